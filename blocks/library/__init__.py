@@ -1,0 +1,2 @@
+"""The generic block library, in the chapters of Modelica.Blocks:
+sources, math, continuous, discrete, sinks."""

@@ -1,0 +1,181 @@
+"""Continuous: blocks with continuous state (Modelica.Blocks.Continuous)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core import Block, Port
+from ..params import Param, ParamError
+from ..registry import register
+
+_U = Port("u", None, doc="input")
+_Y = Port("y", None, doc="output")
+
+
+class _LinearStateBlock(Block):
+    """Shared shape handling for blocks whose state has the shape of their input."""
+
+    inputs = (_U,)
+    outputs = (_Y,)
+
+    def _state_shape(self):
+        return self.out_shapes[0]
+
+    def _start(self, value: np.ndarray) -> np.ndarray:
+        shape = self._state_shape()
+        try:
+            return np.broadcast_to(value, shape).astype(float).ravel()
+        except ValueError:
+            raise ParamError(f"start value of shape {value.shape} does not fit a signal of shape {shape}") from None
+
+
+@register("continuous.Integrator")
+class Integrator(_LinearStateBlock):
+    """y = integral of k u dt, y(0) = y_start. ``role: position`` marks the state as a
+    position for semi-implicit Euler (updated after the velocities)."""
+
+    params = (Param("k", "float", 1.0, "gain"),
+              Param("y_start", "array", 0.0, "start value"),
+              Param("role", "str", "velocity", "for semi-implicit Euler: position or velocity",
+                    choices=("position", "velocity")))
+    feedthrough = False
+
+    def output_shapes(self, in_shapes):
+        known = [s for s in in_shapes if s is not None] + [self.p.y_start.shape]
+        return [tuple(np.broadcast_shapes(*known))]
+
+    def initial_continuous_state(self):
+        return self._start(self.p.y_start)
+
+    def position_mask(self):
+        return np.full(int(np.prod(self._state_shape())), self.p.role == "position")
+
+    def output(self, t, u, x, s):
+        shape = self._state_shape()
+        return (float(x[0]) if shape == () else x.reshape(shape),)
+
+    def derivative(self, t, u, x, s):
+        return self.p.k * np.ravel(u[0])
+
+    def emit_output(self, e, t, u, x, y):
+        return [f"{y[0]} = {x}"]
+
+    def emit_derivative(self, e, t, u, x, dx):
+        k = self.p.k
+        return [f"{dx} = {u[0]}" if k == 1.0 else f"{dx} = {e.const(k)} * {u[0]}"]
+
+
+@register("continuous.FirstOrder")
+class FirstOrder(_LinearStateBlock):
+    """First-order lag: T dy/dt + y = k u."""
+
+    params = (Param("k", "float", 1.0, "gain"),
+              Param("T", "float", 1.0, "time constant", "s", bounds=(1e-12, None)),
+              Param("y_start", "array", 0.0, "start value"))
+    feedthrough = False
+
+    def initial_continuous_state(self):
+        return self._start(self.p.y_start)
+
+    def output(self, t, u, x, s):
+        shape = self._state_shape()
+        return (float(x[0]) if shape == () else x.reshape(shape),)
+
+    def derivative(self, t, u, x, s):
+        return (self.p.k * np.ravel(u[0]) - x) / self.p.T
+
+    def emit_output(self, e, t, u, x, y):
+        return [f"{y[0]} = {x}"]
+
+    def emit_derivative(self, e, t, u, x, dx):
+        return [f"{dx} = ({e.const(self.p.k)} * {u[0]} - {x}) * {e.const(1.0 / self.p.T)}"]
+
+
+@register("continuous.SecondOrder")
+class SecondOrder(Block):
+    """Second-order system: y'' = w^2 (k u - y) - 2 D w y' (scalar)."""
+
+    params = (Param("k", "float", 1.0, "gain"),
+              Param("w", "float", 1.0, "angular frequency", "rad/s", bounds=(0.0, None)),
+              Param("D", "float", 1.0, "damping ratio", bounds=(0.0, None)),
+              Param("y_start", "float", 0.0, "start value"),
+              Param("yd_start", "float", 0.0, "start derivative"))
+    inputs = (Port("u", (), doc="input"),)
+    outputs = (Port("y", (), doc="output"),)
+    feedthrough = False
+
+    def initial_continuous_state(self):
+        return np.array([self.p.y_start, self.p.yd_start])
+
+    def output(self, t, u, x, s):
+        return (float(x[0]),)
+
+    def derivative(self, t, u, x, s):
+        p = self.p
+        return np.array([x[1], p.w * p.w * (p.k * u[0] - x[0]) - 2.0 * p.D * p.w * x[1]])
+
+
+@register("continuous.StateSpace")
+class StateSpace(Block):
+    """dx/dt = A x + B u, y = C x + D u (u and y vectors, or scalars for one column/row)."""
+
+    params = (Param("A", "array", doc="state matrix (n x n)"),
+              Param("B", "array", doc="input matrix (n x m)"),
+              Param("C", "array", doc="output matrix (p x n)"),
+              Param("D", "array", 0.0, "feedthrough matrix (p x m), 0 for none"),
+              Param("x_start", "array", 0.0, "start state"))
+
+    def __init__(self, name, p):
+        A, B, C = np.atleast_2d(p.A), np.atleast_2d(p.B), np.atleast_2d(p.C)
+        n = A.shape[0]
+        if A.shape != (n, n) or B.shape[0] != n or C.shape[1] != n:
+            raise ParamError(f"state-space sizes do not agree: A {A.shape}, B {B.shape}, C {C.shape}")
+        D = np.zeros((C.shape[0], B.shape[1])) if p.D.shape == () and p.D == 0 else np.atleast_2d(p.D)
+        if D.shape != (C.shape[0], B.shape[1]):
+            raise ParamError(f"D has shape {D.shape}, expected {(C.shape[0], B.shape[1])}")
+        self._abcd = (A, B, C, D)
+        super().__init__(name, p)
+
+    @property
+    def feedthrough(self):
+        return bool(np.any(self._abcd[3]))
+
+    def declare_ports(self):
+        A, B, C, D = self._abcd
+        m, q = B.shape[1], C.shape[0]
+        return ((Port("u", () if m == 1 else (m,), doc="input"),),
+                (Port("y", () if q == 1 else (q,), doc="output"),))
+
+    def initial_continuous_state(self):
+        n = self._abcd[0].shape[0]
+        return np.broadcast_to(self.p.x_start, (n,)).astype(float).copy()
+
+    def output(self, t, u, x, s):
+        A, B, C, D = self._abcd
+        y = C @ x + D @ np.atleast_1d(u[0])
+        return (float(y[0]) if y.size == 1 and self.output_ports[0].shape == () else y,)
+
+    def derivative(self, t, u, x, s):
+        A, B, C, D = self._abcd
+        return A @ x + B @ np.atleast_1d(u[0])
+
+
+@register("continuous.TransferFunction")
+class TransferFunction(StateSpace):
+    """y/u = b(s)/a(s), coefficients in descending powers of s (scalar in, scalar out)."""
+
+    params = (Param("b", "array", doc="numerator coefficients"),
+              Param("a", "array", doc="denominator coefficients"),
+              Param("x_start", "array", 0.0, "start state"))
+
+    def __init__(self, name, p):
+        from scipy.signal import tf2ss
+        b, a = np.atleast_1d(p.b), np.atleast_1d(p.a)
+        if a.size == 0 or a[0] == 0:
+            raise ParamError("parameter 'a': the leading denominator coefficient must not be 0")
+        if b.size > a.size:
+            raise ParamError("the transfer function must be proper (len(b) <= len(a))")
+        A, B, C, D = tf2ss(b, a)
+        if A.size == 0:  # a pure gain: keep one inert state so the block stays regular
+            A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
+        self._abcd = (A, B, C, D)
+        Block.__init__(self, name, p)

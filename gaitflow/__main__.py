@@ -1,0 +1,3 @@
+from gaitflow.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,358 @@
+"""Compile a diagram once into lean Python functions (DESIGN.md §1, STYLE.md 4).
+
+The schedule (the diagram's feedthrough-topological order) is turned into the source
+of two functions, then compiled:
+
+* ``major(t, X, S, H, oh, uh, R, r)``: every output at a major step (discrete blocks
+  only at their sample hits ``oh``, held in ``H`` otherwise), the logged signals into
+  row ``r`` of the recorder arrays ``R``, the discrete updates due ``uh``, and
+  returns dX/dt at (t, X);
+* ``deriv(t, X, S, H)``: dX/dt only, evaluating just the continuous-rate blocks that
+  feed continuous state; what discrete blocks output is read, held, from ``H``.
+
+Signals are local variables. Blocks that offer a source template (``emit_output``,
+``emit_derivative``: gains, sums, integrators, ...) are inlined with their parameters
+folded in as constants; the others are called. That is how a chain of simple blocks
+costs tens of nanoseconds a block instead of a Python method call each. The text
+compiled is made here from fixed templates, never from a diagram's strings.
+
+Solvers see only ``deriv``, the state vector and the sample hits: they know nothing
+about blocks.
+"""
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitflow.blocks.core import Block, BlockState, SampleTime
+from gaitflow.blocks.errors import GaitflowError, SimulationError
+from gaitflow.diagrams.diagram import Diagram, Endpoint
+
+
+class NonFinite(Exception):
+    """Raised by the checked variant of ``major`` at the first NaN/inf output."""
+
+    def __init__(self, block: str, port: str, value):
+        super().__init__(block, port)
+        self.block, self.port, self.value = block, port, value
+
+
+def _finite(v) -> bool:
+    try:
+        return math.isfinite(v)
+    except TypeError:
+        return bool(np.isfinite(v).all())
+
+
+class _Emitter:
+    """What a block's source template may ask for: constants and fresh names."""
+
+    def __init__(self, namespace: dict):
+        self.ns = namespace
+        self._n = 0
+
+    def const(self, value) -> str:
+        if isinstance(value, (bool, np.bool_)):
+            return repr(bool(value))
+        if isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(float(value)):
+            return repr(float(value))
+        name = f"_c{self._n}"
+        self._n += 1
+        self.ns[name] = value
+        return name
+
+    def tmp(self) -> str:
+        self._n += 1
+        return f"_t{self._n}"
+
+
+@dataclass
+class RateGroup:
+    sample: SampleTime
+    period_steps: int
+    offset_steps: int
+    blocks: list[str]
+
+
+@dataclass
+class Context:
+    """Everything that changes during a run, owned by the executor, never by blocks."""
+
+    t: float
+    x: np.ndarray                 # all continuous states, one vector
+    states: list[BlockState]      # per block (schedule order): discrete state, cache, rng
+    held: list                    # outputs of discrete blocks between their hits
+
+    def snapshot(self) -> "Context":
+        import copy
+        return Context(self.t, self.x.copy(),
+                       [BlockState(copy.deepcopy(s.d), s.cache, s.rng) for s in self.states],
+                       list(self.held))
+
+
+class CompiledSystem:
+    """A diagram compiled for a fixed step (rates as whole numbers of steps)."""
+
+    def __init__(self, diagram: Diagram, step: float | None = None):
+        self.diagram = diagram
+        self.step = float(step if step is not None else diagram.settings.step)
+        self.order: list[str] = list(diagram.order)
+        self.blocks: list[Block] = [diagram.blocks[n] for n in self.order]
+        self.index = {n: i for i, n in enumerate(self.order)}
+        self._layout_states()
+        self._group_rates()
+        self._wire()
+        self._generate()
+
+    # ---- layout -----------------------------------------------------------------
+    def _layout_states(self) -> None:
+        starts, slices, masks, offset = [], [], [], 0
+        for blk in self.blocks:
+            x0 = blk.initial_continuous_state()
+            if x0 is None:
+                slices.append(None)
+                continue
+            if blk.sample_time() is not None:
+                raise GaitflowError(f"block {blk.name!r}: a sampled block cannot have continuous state",
+                                    self.diagram.specs[blk.name].loc)
+            x0 = np.asarray(x0, dtype=float).ravel()
+            slices.append((offset, offset + x0.size))
+            starts.append(x0)
+            mask = blk.position_mask()
+            masks.append(np.zeros(x0.size, bool) if mask is None else np.asarray(mask, bool))
+            offset += x0.size
+        self.n_x = offset
+        self.x0 = np.concatenate(starts) if starts else np.zeros(0)
+        self.position_mask = np.concatenate(masks) if masks else np.zeros(0, bool)
+        self.state_slices = slices
+
+    def _group_rates(self) -> None:
+        groups: dict[tuple, RateGroup] = {}
+        self.group_of: list[int | None] = []
+        h = self.step
+        for blk in self.blocks:
+            st = blk.sample_time()
+            if st is None:
+                self.group_of.append(None)
+                continue
+            per, off = st.period / h, st.offset / h
+            if abs(per - round(per)) > 1e-6 * max(per, 1) or round(per) < 1 or abs(off - round(off)) > 1e-6 * max(off, 1):
+                raise GaitflowError(
+                    f"block {blk.name!r}: sample period {st.period:g} s (offset {st.offset:g} s) is not a "
+                    f"whole number of steps of {h:g} s", self.diagram.specs[blk.name].loc,
+                    hint="make the period a multiple of simulation.step")
+            key = (int(round(per)), int(round(off)))
+            if key not in groups:
+                groups[key] = RateGroup(st, key[0], key[1], [])
+            groups[key].blocks.append(blk.name)
+            self.group_of.append(list(groups).index(key))
+        self.groups = list(groups.values())
+
+    def _wire(self) -> None:
+        d = self.diagram
+        self.var = {}
+        for i, blk in enumerate(self.blocks):
+            for j, port in enumerate(blk.output_ports):
+                self.var[Endpoint(blk.name, port.name)] = f"v{i}_{j}"
+        self.inputs_of: list[list[str]] = []
+        self.sources_of: list[list[Endpoint]] = []
+        by_dst = {c.dst: c.src for c in d.connections}
+        for blk in self.blocks:
+            srcs = [by_dst[Endpoint(blk.name, p.name)] for p in blk.input_ports]
+            self.sources_of.append(srcs)
+            self.inputs_of.append([self.var[s] for s in srcs])
+        self.held_slot: dict[str, int] = {}
+        for i, blk in enumerate(self.blocks):
+            if self.group_of[i] is not None:
+                for j, port in enumerate(blk.output_ports):
+                    self.held_slot[self.var[Endpoint(blk.name, port.name)]] = len(self.held_slot)
+        self.log_points: list[tuple[str, Endpoint, tuple]] = []
+        for ep in d.log:
+            self.log_points.append((str(ep), ep, d.signal_shape(ep)))
+        for i, blk in enumerate(self.blocks):
+            if getattr(blk, "records", False):
+                src = self.sources_of[i][0]
+                self.log_points.append((f"{blk.name}.u", src, d.signal_shape(src)))
+        self.log_dtypes = []
+        for _, ep, _ in self.log_points:
+            blk = d.blocks[ep.block]
+            port = [p for p in blk.output_ports if p.name == ep.port][0]
+            self.log_dtypes.append({"float": float, "int": np.int64, "bool": bool}[port.dtype])
+        # continuous-rate blocks needed by the state derivatives
+        needed, stack = set(), [i for i, sl in enumerate(self.state_slices) if sl is not None]
+        while stack:
+            i = stack.pop()
+            if i in needed:
+                continue
+            needed.add(i)
+            for src in self.sources_of[i]:
+                k = self.index[src.block]
+                if self.group_of[k] is None:
+                    stack.append(k)
+        self.minor_blocks = sorted(needed)
+
+    # ---- code generation --------------------------------------------------------
+    def _state_expr(self, i: int) -> str | None:
+        sl = self.state_slices[i]
+        if sl is None:
+            return None
+        a, b = sl
+        if b - a == 1 and self.blocks[i].out_shapes and all(s == () for s in self.blocks[i].out_shapes):
+            return f"xs[{a}]"
+        return f"X[{a}:{b}]"
+
+    def _emit_outputs(self, i: int, e: _Emitter, inline: bool) -> list[str]:
+        blk = self.blocks[i]
+        ys = [f"v{i}_{j}" for j in range(len(blk.output_ports))]
+        us = self.inputs_of[i]
+        if inline and blk.emit_output is not None:
+            xe = self._state_expr(i)
+            lines = blk.emit_output(e, "t", us, xe, ys)
+            if lines is not None:
+                return list(lines)
+        sl = self.state_slices[i]
+        xe = "None" if sl is None else f"X[{sl[0]}:{sl[1]}]"
+        call = f"_O{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), {xe}, S[{i}])"
+        if not ys:
+            return [call]
+        return [f"{', '.join(ys)}, = {call}"]
+
+    def _emit_derivative(self, i: int, e: _Emitter, inline: bool) -> list[str]:
+        blk = self.blocks[i]
+        a, b = self.state_slices[i]
+        us = self.inputs_of[i]
+        if inline and blk.emit_derivative is not None:
+            target = f"DX[{a}]" if self._state_expr(i).startswith("xs") else f"DX[{a}:{b}]"
+            lines = blk.emit_derivative(e, "t", us, self._state_expr(i), target)
+            if lines is not None:
+                return list(lines)
+        return [f"DX[{a}:{b}] = _D{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), X[{a}:{b}], S[{i}])"]
+
+    def _generate(self) -> None:
+        ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite}
+        e = _Emitter(ns)
+        for i, blk in enumerate(self.blocks):
+            ns[f"_O{i}"] = blk.output
+            if blk.derivative is not None:
+                ns[f"_D{i}"] = blk.derivative
+            if blk.update is not None:
+                ns[f"_U{i}"] = blk.update
+        self.line_block: dict[tuple[str, int], str] = {}
+        sources = {}
+        for variant, checked in (("major", False), ("major_checked", True)):
+            sources[variant] = "\n".join(self._major_source(e, variant, checked)) + "\n"
+        sources["deriv"] = "\n".join(self._deriv_source(e)) + "\n"
+        self.source = "\n\n".join(sources.values())
+        self.namespace = ns
+        for name, text in sources.items():
+            filename = f"<gaitflow {self.diagram.name}:{name}>"
+            exec(compile(text, filename, "exec"), ns)  # our own templates, see module docstring
+        self.major = ns["major"]
+        self.major_checked = ns["major_checked"]
+        self.deriv = ns["deriv"]
+
+    def _track(self, variant: str, lines: list[str], body: list[str], block: str, indent: str = "    ") -> None:
+        for text in body:
+            lines.append(indent + text)
+            self.line_block[(variant, len(lines))] = block
+
+    def _major_source(self, e: _Emitter, variant: str, checked: bool) -> list[str]:
+        lines = [f"def {variant}(t, X, S, H, oh, uh, R, r):"]
+        lines.append("    xs = X.tolist()")
+        for i, blk in enumerate(self.blocks):
+            g = self.group_of[i]
+            outs = [f"v{i}_{j}" for j in range(len(blk.output_ports))]
+            body = self._emit_outputs(i, e, inline=True)
+            if checked:
+                body += [f"if not _fin({v}): raise _NonFinite({blk.name!r}, {p.name!r}, {v})"
+                         for v, p in zip(outs, blk.output_ports)]
+            if g is None:
+                self._track(variant, lines, body, blk.name)
+                continue
+            self._track(variant, lines, [f"if oh[{g}]:"], blk.name)
+            self._track(variant, lines, body + [f"H[{self.held_slot[v]}] = {v}" for v in outs] or ["pass"],
+                        blk.name, "        ")
+            if outs:
+                self._track(variant, lines, ["else:"], blk.name)
+                self._track(variant, lines, [f"{v} = H[{self.held_slot[v]}]" for v in outs], blk.name, "        ")
+        if self.log_points:
+            lines.append("    if r >= 0:")
+            for k, (_, ep, _) in enumerate(self.log_points):
+                lines.append(f"        R[{k}][r] = {self.var[ep]}")
+        for i, blk in enumerate(self.blocks):
+            if blk.update is not None and self.group_of[i] is not None:
+                us = self.inputs_of[i]
+                self._track(variant, lines, [
+                    f"if uh[{self.group_of[i]}]:",
+                    f"    S[{i}].d = _U{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), None, S[{i}])"],
+                    blk.name)
+        lines.extend(self._deriv_lines(e, variant, checked))
+        return lines
+
+    def _deriv_lines(self, e: _Emitter, variant: str, checked: bool) -> list[str]:
+        lines = [f"    DX = _np.empty({self.n_x})"]
+        for i, sl in enumerate(self.state_slices):
+            if sl is not None:
+                body = self._emit_derivative(i, e, inline=True)
+                if checked:
+                    body.append(f"if not _fin(DX[{sl[0]}:{sl[1]}]): raise _NonFinite({self.blocks[i].name!r}, "
+                                f"'derivative', DX[{sl[0]}:{sl[1]}])")
+                start = len(lines)
+                lines.extend("    " + b for b in body)
+                for k in range(start, len(lines)):
+                    self.line_block[(variant, k + 1)] = self.blocks[i].name
+        lines.append("    return DX")
+        return lines
+
+    def _deriv_source(self, e: _Emitter) -> list[str]:
+        variant = "deriv"
+        lines = ["def deriv(t, X, S, H):", "    xs = X.tolist()"]
+        for i in sorted({self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}):
+            if self.group_of[i] is not None:   # discrete blocks: their held outputs
+                outs = [f"v{i}_{j}" for j in range(len(self.blocks[i].output_ports))]
+                lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+        for i in self.minor_blocks:
+            self._track(variant, lines, self._emit_outputs(i, e, inline=True), self.blocks[i].name)
+        lines.extend(self._deriv_lines(e, variant, False))
+        return lines
+
+    # ---- contexts -----------------------------------------------------------------
+    def new_context(self, seed: int | None = None) -> Context:
+        seed = self.diagram.settings.seed if seed is None else int(seed)
+        states = []
+        for blk in self.blocks:
+            rng = np.random.default_rng([seed, zlib.crc32(blk.name.encode())])
+            d = blk.initial_discrete_state()
+            states.append(BlockState(None if d is None else {k: np.array(v) for k, v in d.items()},
+                                     blk.make_cache(), rng))
+        return Context(0.0, self.x0.copy(), states, [None] * len(self.held_slot))
+
+    def block_at(self, filename: str, lineno: int) -> str | None:
+        """Which block a line of the generated code belongs to (for error messages)."""
+        for variant in ("major", "major_checked", "deriv"):
+            if filename == f"<gaitflow {self.diagram.name}:{variant}>":
+                return self.line_block.get((variant, lineno))
+        return None
+
+    def state_owner(self, k: int) -> str:
+        for i, sl in enumerate(self.state_slices):
+            if sl is not None and sl[0] <= k < sl[1]:
+                return self.blocks[i].name
+        return "?"
+
+
+def locate_exception(system: CompiledSystem, exc: BaseException) -> str | None:
+    """The block whose code raised exc, from the traceback's frames in generated code."""
+    tb, found = exc.__traceback__, None
+    while tb is not None:
+        name = system.block_at(tb.tb_frame.f_code.co_filename, tb.tb_lineno)
+        if name is not None:
+            found = name
+        tb = tb.tb_next
+    return found
+
+
+__all__ = ["CompiledSystem", "Context", "NonFinite", "locate_exception", "SimulationError"]

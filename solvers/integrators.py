@@ -1,0 +1,77 @@
+"""Integrators, registered by name (as scipy.integrate registers its methods).
+
+A fixed-step integrator advances the continuous state over one step given
+``f(t, x) -> dx/dt`` and the derivative ``k1`` already computed at (t, x) by the major
+step; it counts its own evaluations of f in ``nfev``. The adaptive methods are
+scipy's ``solve_ivp``, used for diagrams without discrete blocks.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+Deriv = Callable[[float, np.ndarray], np.ndarray]
+
+
+class FixedStep:
+    """Contract: ``step(f, t, x, h, k1) -> x_next``; ``order``; ``nfev`` counts calls of f."""
+
+    name = ""
+    order = 0
+
+    def __init__(self, position_mask: np.ndarray | None = None):
+        self.nfev = 0
+        self.position_mask = position_mask
+
+    def step(self, f: Deriv, t: float, x: np.ndarray, h: float, k1: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class Euler(FixedStep):
+    """Explicit Euler: x += h f(t, x). First order."""
+
+    name, order = "euler", 1
+
+    def step(self, f, t, x, h, k1):
+        return x + h * k1
+
+
+class SemiImplicitEuler(FixedStep):
+    """Symplectic (semi-implicit) Euler: velocities first with f(t, x), then positions
+    with the new velocities. States are positions where the block says so
+    (``Block.position_mask``); the rest are velocities. First order, but it keeps the
+    energy of an oscillator bounded where explicit Euler lets it grow."""
+
+    name, order = "semi_implicit_euler", 1
+
+    def step(self, f, t, x, h, k1):
+        pos = self.position_mask
+        if pos is None or not pos.any():
+            return x + h * k1
+        vel = ~pos
+        x_new = x.copy()
+        x_new[vel] += h * k1[vel]
+        k2 = f(t, x_new)
+        self.nfev += 1
+        x_new[pos] = x[pos] + h * k2[pos]
+        return x_new
+
+
+class RK4(FixedStep):
+    """The classical fourth-order Runge–Kutta method."""
+
+    name, order = "rk4", 4
+
+    def step(self, f, t, x, h, k1):
+        h2 = 0.5 * h
+        k2 = f(t + h2, x + h2 * k1)
+        k3 = f(t + h2, x + h2 * k2)
+        k4 = f(t + h, x + h * k3)
+        self.nfev += 3
+        return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+FIXED_STEP: dict[str, type[FixedStep]] = {cls.name: cls for cls in (Euler, SemiImplicitEuler, RK4)}
+ADAPTIVE = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+SOLVERS = tuple(FIXED_STEP) + ADAPTIVE

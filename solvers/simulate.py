@@ -1,0 +1,264 @@
+"""Running a compiled diagram: the step loop, multi-rate hits, logging, NaN checks.
+
+Each major step at t_n: every output (discrete blocks at their hits, held between),
+the log, the discrete updates due, then the continuous state is advanced over
+[t_n, t_n + h] by the chosen integrator with the discrete outputs held (a zero-order
+hold between rates). A NaN or infinity stops the run with the block, port and time.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitflow.blocks.errors import GaitflowError, SimulationError
+from gaitflow.diagrams.diagram import Diagram
+
+from .compile import CompiledSystem, Context, NonFinite, locate_exception
+from .integrators import ADAPTIVE, FIXED_STEP, SOLVERS
+
+CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
+
+
+@dataclass
+class Result:
+    """What a run produced: time and every logged signal (``block.port``) as arrays."""
+
+    diagram: Diagram
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    settings: dict[str, Any]
+    wall_time_s: float
+    steps: int
+    nfev: int
+    status: str = "ok"               # ok | stopped (a block ended the run) | failed
+    message: str = ""
+    metrics: dict[str, Any] = field(default_factory=dict)
+    block_evaluations: int = 0
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        try:
+            return self.signals[key]
+        except KeyError:
+            raise KeyError(f"{key!r} was not logged; logged: {', '.join(self.signals)}") from None
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "diagram": self.diagram.name,
+            "source": self.diagram.source,
+            "status": self.status,
+            "message": self.message,
+            "settings": self.settings,
+            "wall_time_s": self.wall_time_s,
+            "steps": self.steps,
+            "nfev": self.nfev,
+            "simulated_s": float(self.t[-1]) if len(self.t) else 0.0,
+            "real_time_factor": (float(self.t[-1]) / self.wall_time_s) if len(self.t) and self.wall_time_s > 0 else None,
+            "signals": {k: list(v.shape) for k, v in self.signals.items()},
+            "metrics": _jsonable(self.metrics),
+        }
+
+    def save(self, out_dir: str | Path) -> Path:
+        """Write signals.npz, summary.json and diagram.yaml, each atomically."""
+        from gaitflow.diagrams.loader import diagram_to_yaml
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        arrays = {"t": self.t, **{k: v for k, v in self.signals.items()}}
+        atomic_write(out / "signals.npz", lambda fh: np.savez_compressed(fh, **arrays), binary=True)
+        atomic_write(out / "diagram.yaml", lambda fh: fh.write(diagram_to_yaml(self.diagram)))
+        atomic_write(out / "summary.json", lambda fh: json.dump(self.summary(), fh, indent=2))
+        return out
+
+
+def atomic_write(path: Path, write, binary: bool = False) -> None:
+    """Write through a temporary file in the same folder, then rename over path."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    return value
+
+
+def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | None = None,
+             step: float | None = None, seed: int | None = None, progress: bool | None = None,
+             system: CompiledSystem | None = None) -> Result:
+    """Compile (unless given) and run a diagram; returns a :class:`Result`."""
+    s = diagram.settings
+    duration = float(duration if duration is not None else s.duration)
+    solver = solver or s.solver
+    step = float(step if step is not None else s.step)
+    seed = s.seed if seed is None else int(seed)
+    if solver not in SOLVERS:
+        import difflib
+        near = difflib.get_close_matches(solver, SOLVERS, n=2)
+        raise GaitflowError(f"unknown solver {solver!r}", None,
+                            hint=(f"did you mean {' or '.join(near)}? " if near else "") + f"solvers: {', '.join(SOLVERS)}")
+    system = system if system is not None else CompiledSystem(diagram, step)
+    settings = {"duration": duration, "step": step, "solver": solver, "seed": seed, "log_every": s.log_every}
+    wall0 = _time.perf_counter()
+    if solver in ADAPTIVE:
+        result = _run_adaptive(system, duration, solver, seed, settings)
+    else:
+        result = _run_fixed(system, duration, solver, seed, settings, progress)
+    result.wall_time_s = _time.perf_counter() - wall0
+    from .metrics import compute_metrics
+    result.metrics = compute_metrics(result)
+    return result
+
+
+def _hits(system: CompiledSystem, n: int) -> list[bool]:
+    return [n >= g.offset_steps and (n - g.offset_steps) % g.period_steps == 0 for g in system.groups]
+
+
+def _progress_bar(total_steps: int, enabled: bool | None):
+    if enabled is False:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return None
+    return tqdm(total=total_steps, unit="step", delay=1.5, leave=False, mininterval=0.5,
+                disable=None if enabled is None else not enabled)
+
+
+def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, settings, progress) -> Result:
+    h = system.step
+    n_steps = int(round(duration / h))
+    if n_steps < 1:
+        raise GaitflowError(f"duration {duration:g} s is shorter than one step of {h:g} s")
+    integ = FIXED_STEP[solver](system.position_mask)
+    ctx = system.new_context(seed)
+    log_every = settings["log_every"]
+    n_rows = n_steps // log_every + 1
+    rec = [np.zeros((n_rows,) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
+    f = lambda t, x: system.deriv(t, x, ctx.states, ctx.held)  # noqa: E731
+    major, major_checked = system.major, system.major_checked
+    every_group = [True] * len(system.groups)
+    bar = _progress_bar(n_steps, progress)
+    status, message, rows, n = "ok", "", 0, 0
+    x = ctx.x
+    try:
+        for n in range(n_steps + 1):
+            t = n * h
+            uh = _hits(system, n)
+            oh = every_group if n == 0 else uh
+            r = rows if n % log_every == 0 else -1
+            fn = major_checked if n % CHECK_EVERY == 0 else major
+            k1 = fn(t, x, ctx.states, ctx.held, oh, uh, rec, r)
+            if r >= 0:
+                rows += 1
+            if n == n_steps:
+                break
+            x_next = integ.step(f, t, x, h, k1)
+            if not math.isfinite(x_next.sum()):
+                _diagnose(system, ctx, t, x, x_next)
+            x = x_next
+            ctx.x, ctx.t = x, t + h
+            if bar is not None and n % 1000 == 0:
+                bar.update(1000 if n else 1)
+    except NonFinite as exc:
+        status, message = "failed", _nan_message(exc, n * h)
+    except SimulationError as exc:
+        status, message = "stopped", exc.format().removeprefix("error: ")
+    except GaitflowError:
+        raise
+    except Exception as exc:
+        block = locate_exception(system, exc)
+        if block is None:
+            raise
+        status = "failed"
+        message = f"block '{block}', t = {n * h:.6g} s: {type(exc).__name__}: {exc}"
+    finally:
+        if bar is not None:
+            bar.close()
+    t_log = np.arange(rows) * (h * log_every)
+    signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
+    evals = _block_evaluations(system, n + 1, integ.nfev)
+    return Result(system.diagram, t_log, signals, settings, 0.0, n, n + 1 + integ.nfev, status, message,
+                  block_evaluations=evals)
+
+
+def _diagnose(system, ctx, t, x, x_next):
+    """The state went non-finite over [t, t+h]: raise NonFinite naming the block."""
+    none = [False] * len(system.groups)
+    system.major_checked(t, x, ctx.states, ctx.held, none, none, [], -1)  # a bad output or derivative
+    bad = int(np.flatnonzero(~np.isfinite(x_next))[0])
+    raise NonFinite(system.state_owner(bad), "state", None)
+
+
+def _nan_message(exc: NonFinite, t: float) -> str:
+    what = "a state" if exc.port in ("state", "derivative") else f"output '{exc.port}'"
+    return (f"block '{exc.block}', t = {t:.6g} s: {what} became NaN or infinite "
+            f"(check its inputs and parameters)")
+
+
+def _block_evaluations(system: CompiledSystem, majors: int, minor_calls: int) -> int:
+    return majors * len(system.blocks) + minor_calls * len(system.minor_blocks)
+
+
+def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: int, settings) -> Result:
+    from scipy.integrate import solve_ivp
+    if system.groups:
+        names = ", ".join(b for g in system.groups for b in g.blocks)
+        raise GaitflowError(f"solver {solver} is for continuous-only diagrams; sampled blocks: {names}",
+                            hint="use a fixed-step solver (rk4, euler, semi_implicit_euler)")
+    ctx = system.new_context(seed)
+    h = system.step * settings["log_every"]
+    t_eval = np.arange(int(round(duration / h)) + 1) * h
+    t_eval = t_eval[t_eval <= duration + 1e-12]
+    counter = [0]
+
+    def f(t, x):
+        counter[0] += 1
+        return system.deriv(t, x, ctx.states, ctx.held)
+
+    if system.n_x:
+        sol = solve_ivp(f, (0.0, float(t_eval[-1])), ctx.x, method=solver, t_eval=t_eval,
+                        rtol=system.diagram.settings.rtol, atol=system.diagram.settings.atol)
+        if not sol.success:
+            raise SimulationError(f"{solver} failed: {sol.message}", time=float(sol.t[-1]) if len(sol.t) else 0.0)
+        xs = sol.y.T
+    else:
+        xs = np.zeros((len(t_eval), 0))
+    rec = [np.zeros((len(t_eval),) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
+    status, message = "ok", ""
+    try:
+        for r, (t, x) in enumerate(zip(t_eval, xs)):
+            system.major_checked(float(t), x, ctx.states, ctx.held, [], [], rec, r)
+    except NonFinite as exc:
+        status, message = "failed", _nan_message(exc, float(t))
+    signals = {name: arr for (name, _, _), arr in zip(system.log_points, rec)}
+    return Result(system.diagram, t_eval, signals, settings, 0.0, len(t_eval) - 1, counter[0] + len(t_eval),
+                  status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks))
+
+
+__all__ = ["simulate", "Result", "Context", "atomic_write"]
