@@ -156,7 +156,8 @@ def test_bump_peak_and_width():
     assert np.all(bump.height(inside, 0.0) > 0)
     x = np.linspace(0.0, 4.0, 4001)
     assert np.all(np.diff(bump.height(x[x <= 2.0], 0.0)) >= 0)
-    np.testing.assert_array_equal(bump.gradient(np.array([1.6, 2.4, 3.0]), 0.0)[0], 0.0)
+    np.testing.assert_allclose(bump.gradient(np.array([1.6, 2.4]), 0.0)[0], 0.0, atol=1e-12)  # C1 edge
+    np.testing.assert_array_equal(bump.gradient(np.array([1.0, 3.0]), 0.0)[0], 0.0)
 
 
 def test_bump_with_y_extent():
@@ -200,7 +201,7 @@ def test_random_rough_flat_start_region():
     x, y = np.meshgrid(np.linspace(-1.0, 1.0, 21), np.linspace(-0.5, 0.5, 11))
     np.testing.assert_array_equal(rough.height(x, y), 0.0)
     np.testing.assert_array_equal(rough.normal(0.0, 0.0), [0.0, 0.0, 1.0])
-    far = rough.grid.heights[(2.0 - -1.0) // 0.05 :]  # x >= 2 m: fully rough
+    far = rough.grid.heights[60:]  # x >= 2 m (row 60 at 0.05 m from x = -1 m): fully rough
     assert far.std() == pytest.approx(0.03, rel=0.1)
 
 
