@@ -183,7 +183,7 @@ class RampUpDown(Terrain):
 
     def __post_init__(self):
         _check_ramp(self.angle_rad, self.x_start, self.x_end)
-        _require(self.plateau_length >= 0, f"plateau_length must be >= 0, got {self.plateau_length}")
+        _require(self.plateau_length >= 0, f"plateau_length must be >= 0: {self.plateau_length}")
         run = self.x_end - self.x_start
         rise = math.tan(self.angle_rad) * run
         top_end = self.x_end + self.plateau_length
@@ -311,7 +311,7 @@ class HeightGrid(Terrain):
 
     def __post_init__(self):
         h = np.array(self.heights, dtype=float)
-        _require(h.ndim == 2 and min(h.shape) >= 2, f"heights must be 2-D, at least 2 x 2, got {h.shape}")
+        _require(h.ndim == 2 and min(h.shape) >= 2, f"heights must be 2-D, >= 2 x 2: {h.shape}")
         _require(bool(np.all(np.isfinite(h))), "heights must be finite")
         _require(self.dx > 0 and self.dy > 0, f"dx and dy must be > 0, got {self.dx}, {self.dy}")
         h.setflags(write=False)
@@ -380,10 +380,12 @@ class RandomRough(Terrain):
 
     def __post_init__(self):
         _require(self.std >= 0, f"std must be >= 0, got {self.std}")
-        _require(self.correlation_length > 0, f"correlation_length must be > 0, got {self.correlation_length}")
+        _require(self.correlation_length > 0,
+                 f"correlation_length must be > 0, got {self.correlation_length}")
         _require(self.resolution > 0, f"resolution must be > 0, got {self.resolution}")
         x_min, x_max, y_min, y_max = self.extent
-        _require(x_max > x_min and y_max > y_min, f"extent must be (x_min, x_max, y_min, y_max), got {self.extent}")
+        _require(x_max > x_min and y_max > y_min,
+                 f"extent must be (x_min, x_max, y_min, y_max), got {self.extent}")
         nx = int(math.ceil((x_max - x_min) / self.resolution - 1e-9)) + 1
         ny = int(math.ceil((y_max - y_min) / self.resolution - 1e-9)) + 1
         dx, dy = (x_max - x_min) / (nx - 1), (y_max - y_min) / (ny - 1)

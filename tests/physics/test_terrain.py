@@ -45,7 +45,11 @@ TERRAINS = {
         _grid_kinks(-0.5, 0.4, 12),
         _grid_kinks(-1.0, 0.3, 9),
     ),
-    "random_rough": (RandomRough(seed=3, **SMALL_ROUGH), _grid_kinks(-1.0, 0.05, 141), _grid_kinks(-2.0, 0.05, 81)),
+    "random_rough": (
+        RandomRough(seed=3, **SMALL_ROUGH),
+        _grid_kinks(-1.0, 0.05, 141),
+        _grid_kinks(-2.0, 0.05, 81),
+    ),
     "sum": (Bump(0.1, 0.8, 2.0) + Sinusoidal(0.05, 1.3, 2.1), (), ()),
 }
 
@@ -109,7 +113,8 @@ def test_scalar_and_broadcast_queries(name):
 def test_flat_is_level():
     terrain = Flat(0.3)
     np.testing.assert_array_equal(terrain.height(np.array([0.0, 5.0]), np.array([1.0, -2.0])), 0.3)
-    np.testing.assert_array_equal(terrain.normal(np.zeros(4), np.zeros(4)), np.tile([0.0, 0.0, 1.0], (4, 1)))
+    normals = terrain.normal(np.zeros(4), np.zeros(4))
+    np.testing.assert_array_equal(normals, np.tile([0.0, 0.0, 1.0], (4, 1)))
 
 
 def test_ramp_angle_measured_from_heights():
@@ -121,6 +126,8 @@ def test_ramp_angle_measured_from_heights():
     assert ramp.height(0.0, 0.0) == pytest.approx(0.2)  # level before
     top = 0.2 + 3.0 * math.tan(angle)
     np.testing.assert_allclose(ramp.height(np.array([4.0, 6.0, 50.0]), 0.0), top)  # plateau after
+    gx, _ = ramp.gradient(np.array([1.0, 4.0]), 0.0)  # at the kinks: the slope on the +x side
+    np.testing.assert_allclose(gx, [math.tan(angle), 0.0])
     normal = ramp.normal(2.0, 0.0)
     assert math.acos(normal[2]) == pytest.approx(angle, rel=1e-12)
     assert normal[0] < 0  # the normal leans back, against the rise
@@ -156,7 +163,8 @@ def test_bump_peak_and_width():
     assert np.all(bump.height(inside, 0.0) > 0)
     x = np.linspace(0.0, 4.0, 4001)
     assert np.all(np.diff(bump.height(x[x <= 2.0], 0.0)) >= 0)
-    np.testing.assert_allclose(bump.gradient(np.array([1.6, 2.4]), 0.0)[0], 0.0, atol=1e-12)  # C1 edge
+    edge_slope = bump.gradient(np.array([1.6, 2.4]), 0.0)[0]
+    np.testing.assert_allclose(edge_slope, 0.0, atol=1e-12)  # C1 at the base
     np.testing.assert_array_equal(bump.gradient(np.array([1.0, 3.0]), 0.0)[0], 0.0)
 
 
@@ -189,7 +197,9 @@ def test_random_rough_is_seeded_and_has_requested_std():
 
 
 def test_random_rough_correlation_length():
-    rough = RandomRough(std=0.02, correlation_length=0.5, seed=4, extent=(0.0, 20.0, 0.0, 10.0), resolution=0.05)
+    rough = RandomRough(
+        std=0.02, correlation_length=0.5, seed=4, extent=(0.0, 20.0, 0.0, 10.0), resolution=0.05
+    )
     h = rough.grid.heights
     lag = 10  # cells = one correlation length
     correlation = np.mean(h[:-lag] * h[lag:]) / np.mean(h * h)
@@ -222,7 +232,8 @@ def test_height_grid_from_npy_interpolates_bilinearly(tmp_path):
 def test_height_grid_clamps_outside_its_extent():
     grid = HeightGrid(GRID_HEIGHTS, -0.5, -1.0, 0.4, 0.3)
     x_max, y_max = -0.5 + 0.4 * 11, -1.0 + 0.3 * 8
-    np.testing.assert_allclose(grid.height(-10.0, np.array([-1.0, y_max])), GRID_HEIGHTS[0, [0, -1]])
+    corners = grid.height(-10.0, np.array([-1.0, y_max]))
+    np.testing.assert_allclose(corners, GRID_HEIGHTS[0, [0, -1]])
     np.testing.assert_allclose(grid.height(x_max + 3.0, y_max + 3.0), GRID_HEIGHTS[-1, -1])
     y = -1.0 + 0.3 * 2.5
     assert grid.height(x_max + 1.0, y) == pytest.approx(grid.height(x_max, y))
@@ -343,17 +354,18 @@ def test_pulling_leg_gets_no_force():
 
 def test_ground_reaction_is_per_leg():
     f = np.array([[20.0, 0.0, 100.0], [20.0, 0.0, 100.0], [0.0, 0.0, -10.0], [5.0, 5.0, 100.0]])
-    normals = np.array([FLAT_NORMAL, FLAT_NORMAL, FLAT_NORMAL, 3.0 * FLAT_NORMAL])  # normalised inside
+    normals = np.array([FLAT_NORMAL, FLAT_NORMAL, FLAT_NORMAL, 3.0 * FLAT_NORMAL])  # normalised
     delivered, slipping = ground_reaction(f, normals, np.array([0.5, 0.1, 0.5, 0.5]))
     np.testing.assert_array_equal(slipping, [False, True, False, False])
-    np.testing.assert_allclose(delivered, [[20.0, 0.0, 100.0], [10.0, 0.0, 100.0], [0.0, 0.0, 0.0], f[3]])
+    expected = [[20.0, 0.0, 100.0], [10.0, 0.0, 100.0], [0.0, 0.0, 0.0], f[3]]
+    np.testing.assert_allclose(delivered, expected)
 
 
 def test_ground_uses_terrain_normal_and_friction_under_each_tip():
     ground = Ground(Ramp(math.radians(20.0), 0.0, 10.0), Patch(0.05, 0.9, 4.0, 6.0))
     tips = np.array([[1.0, 0.0, 0.0], [5.0, 0.0, 0.0]])
     tips[:, 2] = ground.terrain.height(tips[:, 0], tips[:, 1])
-    f = np.tile(np.array([0.0, 0.0, 100.0]), (2, 1))  # straight up: on a slope it has a tangential part
+    f = np.tile([0.0, 0.0, 100.0], (2, 1))  # straight up: on a slope it has a tangential part
     delivered, slipping = ground.reaction(tips, f)
     np.testing.assert_array_equal(slipping, [False, True])  # tan(20 deg) = 0.36 < 0.9, > 0.05
     np.testing.assert_allclose(delivered[0], f[0], atol=1e-12)
