@@ -38,6 +38,12 @@ class Port:
     dtype: str = "float"
     unit: str = "1"
     doc: str = ""
+    #: An input with a default may be left unwired; it then reads this constant.
+    default: object = None
+
+    @property
+    def optional(self) -> bool:
+        return self.default is not None
 
 
 @dataclass(frozen=True)
@@ -51,14 +57,22 @@ class SampleTime:
 class BlockState:
     """What a block may read during a run besides its inputs: its discrete state
     (``d``, a dict of arrays), a solver cache it made itself (``cache``) and its own
-    seeded random stream (``rng``). Owned by the context, one per block per run."""
+    seeded random stream (``rng``). Owned by the context, one per block per run.
+    ``note(t, text)`` adds a message to the run's event log (summary.json ``events``),
+    e.g. a solver that held its last good answer."""
 
-    __slots__ = ("d", "cache", "rng")
+    __slots__ = ("d", "cache", "rng", "_name", "_events")
 
-    def __init__(self, d: dict | None, cache: Any, rng: np.random.Generator):
+    def __init__(self, d: dict | None, cache: Any, rng: np.random.Generator,
+                 name: str = "", events: list | None = None):
         self.d = d
         self.cache = cache
         self.rng = rng
+        self._name = name
+        self._events = events if events is not None else []
+
+    def note(self, t: float, text: str) -> None:
+        self._events.append({"t": float(t), "block": self._name, "message": text})
 
 
 class Block:
@@ -86,6 +100,8 @@ class Block:
 
     def output_shapes(self, in_shapes: list[Shape]) -> list[Shape | None]:
         """Shapes of inherited outputs from the input shapes (default: broadcast)."""
+        if all(port.shape is not None for port in self.output_ports):
+            return [self._fixed_shape(port) for port in self.output_ports]
         known = [s for s in in_shapes if s is not None]
         base = tuple(np.broadcast_shapes(*known)) if known else None
         return [self._fixed_shape(port) if port.shape is not None else base

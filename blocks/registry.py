@@ -21,6 +21,10 @@ _BUILTIN_MODULES = (
     "gaitflow.blocks.library.continuous",
     "gaitflow.blocks.library.discrete",
     "gaitflow.blocks.library.sinks",
+    "gaitflow.blocks.control",
+    "gaitflow.blocks.body",
+    "gaitflow.blocks.ground",
+    "gaitflow.blocks.forces",
 )
 _loaded = False
 

@@ -97,6 +97,8 @@ class Diagram:
     metrics: list[str] = field(default_factory=list)
     source: str = "<python>"
     meta: dict[str, Any] = field(default_factory=dict)
+    #: where settings were written, e.g. locs["simulation.solver"] (for error messages)
+    locs: dict[str, Loc] = field(default_factory=dict)
 
     def source_of(self, block: str, port: str) -> Endpoint:
         """The output wired into input ``block.port``."""
@@ -128,6 +130,7 @@ class DiagramBuilder:
         self.params: dict[str, Any] = {}
         self.metrics: list[str] = []
         self.meta: dict[str, Any] = {}
+        self.locs: dict[str, Loc] = {}
         self.errors: list[GaitflowError] = []
 
     # ---- collecting -------------------------------------------------------------
@@ -165,18 +168,19 @@ class DiagramBuilder:
         wired = self._check_connections(blocks, errors)
         if not errors:
             self._check_unwired(blocks, wired, errors)
+        order: list[str] = []
+        if not errors:   # before sizes: a loop of inherited sizes is an algebraic loop first
+            order = self._schedule(blocks, errors)
         if not errors:
             self._resolve_shapes(blocks, wired, errors)
-        order: list[str] = []
-        if not errors:
-            order = self._schedule(blocks, errors)
         log = self._check_log(blocks, errors)
         if errors:
             errors.sort(key=lambda e: (str(e.loc.file) if e.loc else "", e.loc.line if e.loc else 0,
                                        e.loc.col if e.loc else 0))
             raise DiagramError(errors)
         return Diagram(self.name, blocks, list(self.connections), log, self.settings, dict(self.specs),
-                       order, dict(self.params), list(self.metrics), self.source, dict(self.meta))
+                       order, dict(self.params), list(self.metrics), self.source, dict(self.meta),
+                       dict(self.locs))
 
     def _instantiate(self, errors) -> dict[str, Block]:
         blocks: dict[str, Block] = {}
@@ -245,7 +249,7 @@ class DiagramBuilder:
     def _check_unwired(self, blocks, wired, errors) -> None:
         for name, blk in blocks.items():
             for port in blk.input_ports:
-                if Endpoint(name, port.name) not in wired:
+                if Endpoint(name, port.name) not in wired and not port.optional:
                     errors.append(GaitflowError(
                         f"input {name}.{port.name} of block {name!r} ({blk.type_name}) is not connected",
                         self.specs[name].loc, hint=f"add a connection 'some_block.y -> {name}.{port.name}'"))
@@ -259,7 +263,10 @@ class DiagramBuilder:
             blk = blocks[name]
             shapes = []
             for port in blk.input_ports:
-                c = wired[Endpoint(name, port.name)]
+                c = wired.get(Endpoint(name, port.name))
+                if c is None:   # optional input left unwired: the default's shape
+                    shapes.append(blk.port_shape(port) or np.shape(port.default))
+                    continue
                 src_blk = blocks[c.src.block]
                 idx = [p.name for p in src_blk.output_ports].index(c.src.port)
                 shapes.append(out_shapes[c.src.block][idx])
@@ -293,8 +300,8 @@ class DiagramBuilder:
             shapes = in_shapes(name)
             for port, shape in zip(blk.input_ports, shapes):
                 want = blk.port_shape(port)
-                if want is not None and tuple(want) != tuple(shape):
-                    c = wired[Endpoint(name, port.name)]
+                c = wired.get(Endpoint(name, port.name))
+                if c is not None and want is not None and tuple(want) != tuple(shape):
                     errors.append(GaitflowError(f"connection {c}: size mismatch, {c.src} has shape "
                                                 f"{tuple(shape)} but {c.dst} takes {tuple(want)}", c.loc))
             try:

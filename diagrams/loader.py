@@ -85,6 +85,9 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
     if not full.exists():
         raise GaitflowError(f"extends: no such file {base_path!r}", spec.loc("extends"),
                             hint=f"paths are relative to {path.parent}")
+    if full.resolve() in _stack + (path,):   # report it where the cycle closes, with a line
+        chain = " -> ".join(p.name for p in _stack + (path, full.resolve()))
+        raise GaitflowError(f"extends cycle: {chain}", spec.loc("extends"))
     base = read_spec(full, _stack + (path,))
     return _merge(base, spec)
 
@@ -230,10 +233,22 @@ def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
     raw = spec.get("params", MDict()) or MDict()
     if not isinstance(raw, dict):
         raise GaitflowError("params: expected a mapping", spec.loc("params"))
-    env: dict[str, Any] = {}
-    for key, value in raw.items():
-        loc = raw.loc(key) if isinstance(raw, MDict) else spec.loc("params")
-        env[key] = overrides[key] if key in overrides else resolve_value(value, env, loc)
+    env: dict[str, Any] = {k: overrides[k] for k in raw if k in overrides}
+    pending = [k for k in raw if k not in env]
+    while pending:   # parameters may refer to each other in any order
+        waiting = []
+        for key in pending:
+            refs = set(_REF.findall(str(raw[key]))) if "${" in str(raw[key]) else set()
+            if refs & (set(pending) - {key}):
+                waiting.append(key)
+                continue
+            loc = raw.loc(key) if isinstance(raw, MDict) else spec.loc("params")
+            env[key] = resolve_value(raw[key], env, loc)
+        if len(waiting) == len(pending):
+            key = waiting[0]
+            raise GaitflowError(f"diagram parameters refer to each other in a cycle: {', '.join(waiting)}",
+                                raw.loc(key) if isinstance(raw, MDict) else spec.loc("params"))
+        pending = waiting
     for key in overrides:
         if key not in env:
             raise GaitflowError(f"diagram has no parameter {key!r}", spec.loc("params") if "params" in spec else spec.here,
@@ -433,6 +448,9 @@ def build_from_spec(spec: MDict, source: str, overrides=None, duration: float | 
     try:
         builder = DiagramBuilder(str(spec.get("name", Path(source).stem)), source)
         builder.settings = _settings(spec)
+        sim = spec.get("simulation")
+        if isinstance(sim, MDict):
+            builder.locs.update({f"simulation.{k}": sim.loc(k) for k in sim})
         if duration is not None:
             builder.settings = builder.settings.replace(duration=float(duration))
         builder.params = _diagram_params(spec, diagram_overrides)

@@ -53,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:   # output piped into e.g. head
+        sys.stderr.close()
+        return 0
 
 
 def _run(args) -> int:
@@ -86,9 +89,11 @@ def _validate(args) -> int:
     from gaitflow.diagrams.loader import load_diagram
     from gaitflow.solvers.compile import CompiledSystem
     from gaitflow.solvers.metrics import check_metrics
+    from gaitflow.solvers.simulate import check_solver
     diagram = load_diagram(args.file, args.set)
     check_metrics(diagram)
-    CompiledSystem(diagram)   # rates fit the step, states are well formed
+    system = CompiledSystem(diagram)   # rates fit the step, states are well formed
+    check_solver(diagram, None, system)
     print(f"{args.file}: ok ({len(diagram.blocks)} blocks, {len(diagram.connections)} connections)")
     return 0
 

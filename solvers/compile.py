@@ -85,12 +85,17 @@ class Context:
     x: np.ndarray                 # all continuous states, one vector
     states: list[BlockState]      # per block (schedule order): discrete state, cache, rng
     held: list                    # outputs of discrete blocks between their hits
+    events: list                  # messages blocks noted during the run
 
     def snapshot(self) -> "Context":
+        """An independent copy: a run resumed from it draws the same random numbers
+        (each stream is copied, not shared); solver caches are shared (not state)."""
         import copy
+        events = list(self.events)
         return Context(self.t, self.x.copy(),
-                       [BlockState(copy.deepcopy(s.d), s.cache, s.rng) for s in self.states],
-                       list(self.held))
+                       [BlockState(copy.deepcopy(s.d), s.cache, copy.deepcopy(s.rng), s._name, events)
+                        for s in self.states],
+                       list(self.held), events)
 
 
 class CompiledSystem:
@@ -160,10 +165,21 @@ class CompiledSystem:
         self.inputs_of: list[list[str]] = []
         self.sources_of: list[list[Endpoint]] = []
         by_dst = {c.dst: c.src for c in d.connections}
-        for blk in self.blocks:
-            srcs = [by_dst[Endpoint(blk.name, p.name)] for p in blk.input_ports]
+        self.defaults: dict[str, object] = {}
+        for i, blk in enumerate(self.blocks):
+            srcs, names = [], []
+            for port in blk.input_ports:
+                src = by_dst.get(Endpoint(blk.name, port.name))
+                if src is None:   # an optional input left unwired reads its default
+                    name = f"_in{i}_{port.name}"
+                    value = np.asarray(port.default)
+                    self.defaults[name] = float(value) if value.shape == () and port.dtype == "float" else value
+                    names.append(name)
+                else:
+                    srcs.append(src)
+                    names.append(self.var[src])
             self.sources_of.append(srcs)
-            self.inputs_of.append([self.var[s] for s in srcs])
+            self.inputs_of.append(names)
         self.held_slot: dict[str, int] = {}
         for i, blk in enumerate(self.blocks):
             if self.group_of[i] is not None:
@@ -173,7 +189,7 @@ class CompiledSystem:
         for ep in d.log:
             self.log_points.append((str(ep), ep, d.signal_shape(ep)))
         for i, blk in enumerate(self.blocks):
-            if getattr(blk, "records", False):
+            if getattr(blk, "records", False) and self.sources_of[i]:
                 src = self.sources_of[i][0]
                 self.log_points.append((f"{blk.name}.u", src, d.signal_shape(src)))
         self.log_dtypes = []
@@ -207,7 +223,9 @@ class CompiledSystem:
     def _emit_outputs(self, i: int, e: _Emitter, inline: bool) -> list[str]:
         blk = self.blocks[i]
         ys = [f"v{i}_{j}" for j in range(len(blk.output_ports))]
-        us = self.inputs_of[i]
+        direct = {k for j in range(len(blk.output_ports)) for k in blk.feeds_through(j)}
+        # inputs no output depends on directly may not be computed yet: pass None
+        us = [v if k in direct else "None" for k, v in enumerate(self.inputs_of[i])]
         if inline and blk.emit_output is not None:
             xe = self._state_expr(i)
             lines = blk.emit_output(e, "t", us, xe, ys)
@@ -232,7 +250,7 @@ class CompiledSystem:
         return [f"DX[{a}:{b}] = _D{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), X[{a}:{b}], S[{i}])"]
 
     def _generate(self) -> None:
-        ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite}
+        ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite, **self.defaults}
         e = _Emitter(ns)
         for i, blk in enumerate(self.blocks):
             ns[f"_O{i}"] = blk.output
@@ -322,13 +340,13 @@ class CompiledSystem:
     # ---- contexts -----------------------------------------------------------------
     def new_context(self, seed: int | None = None) -> Context:
         seed = self.diagram.settings.seed if seed is None else int(seed)
-        states = []
+        states, events = [], []
         for blk in self.blocks:
             rng = np.random.default_rng([seed, zlib.crc32(blk.name.encode())])
             d = blk.initial_discrete_state()
             states.append(BlockState(None if d is None else {k: np.array(v) for k, v in d.items()},
-                                     blk.make_cache(), rng))
-        return Context(0.0, self.x0.copy(), states, [None] * len(self.held_slot))
+                                     blk.make_cache(), rng, blk.name, events))
+        return Context(0.0, self.x0.copy(), states, [None] * len(self.held_slot), events)
 
     def block_at(self, filename: str, lineno: int) -> str | None:
         """Which block a line of the generated code belongs to (for error messages)."""

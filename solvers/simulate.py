@@ -42,6 +42,7 @@ class Result:
     message: str = ""
     metrics: dict[str, Any] = field(default_factory=dict)
     block_evaluations: int = 0
+    events: list = field(default_factory=list)
 
     def __getitem__(self, key: str) -> np.ndarray:
         try:
@@ -63,6 +64,7 @@ class Result:
             "real_time_factor": (float(self.t[-1]) / self.wall_time_s) if len(self.t) and self.wall_time_s > 0 else None,
             "signals": {k: list(v.shape) for k, v in self.signals.items()},
             "metrics": _jsonable(self.metrics),
+            "events": _jsonable(_summarise_events(self.events)),
         }
 
     def save(self, out_dir: str | Path) -> Path:
@@ -75,6 +77,15 @@ class Result:
         atomic_write(out / "diagram.yaml", lambda fh: fh.write(diagram_to_yaml(self.diagram)))
         atomic_write(out / "summary.json", lambda fh: json.dump(self.summary(), fh, indent=2))
         return out
+
+
+def _summarise_events(events: list, keep: int = 50) -> dict:
+    """The first messages in full, and a count per block and message."""
+    counts: dict[str, int] = {}
+    for e in events:
+        key = f"{e['block']}: {e['message']}"
+        counts[key] = counts.get(key, 0) + 1
+    return {"total": len(events), "first": events[:keep], "counts": counts}
 
 
 def atomic_write(path: Path, write, binary: bool = False) -> None:
@@ -117,12 +128,9 @@ def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | N
     solver = solver or s.solver
     step = float(step if step is not None else s.step)
     seed = s.seed if seed is None else int(seed)
-    if solver not in SOLVERS:
-        import difflib
-        near = difflib.get_close_matches(solver, SOLVERS, n=2)
-        raise GaitflowError(f"unknown solver {solver!r}", None,
-                            hint=(f"did you mean {' or '.join(near)}? " if near else "") + f"solvers: {', '.join(SOLVERS)}")
+    check_solver(diagram, solver)
     system = system if system is not None else CompiledSystem(diagram, step)
+    check_solver(diagram, solver, system)
     settings = {"duration": duration, "step": step, "solver": solver, "seed": seed, "log_every": s.log_every}
     wall0 = _time.perf_counter()
     if solver in ADAPTIVE:
@@ -133,6 +141,23 @@ def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | N
     from .metrics import compute_metrics
     result.metrics = compute_metrics(result)
     return result
+
+
+def check_solver(diagram: Diagram, solver: str | None = None, system: CompiledSystem | None = None) -> None:
+    """Refuse an unknown solver, or (given the compiled system) an adaptive solver for a
+    diagram with sampled blocks, before a run starts; ``gaitflow validate`` calls it too."""
+    solver = solver or diagram.settings.solver
+    # point at simulation.solver in the file when that is where the name came from
+    loc = getattr(diagram, "locs", {}).get("simulation.solver") if solver == diagram.settings.solver else None
+    if solver not in SOLVERS:
+        import difflib
+        near = difflib.get_close_matches(solver, SOLVERS, n=2)
+        raise GaitflowError(f"unknown solver {solver!r}", loc,
+                            hint=(f"did you mean {' or '.join(near)}? " if near else "") + f"solvers: {', '.join(SOLVERS)}")
+    if solver in ADAPTIVE and system is not None and system.groups:
+        names = ", ".join(b for g in system.groups for b in g.blocks)
+        raise GaitflowError(f"solver {solver} is for continuous-only diagrams; sampled blocks: {names}", loc,
+                            hint="use a fixed-step solver (rk4, euler, semi_implicit_euler)")
 
 
 def _hits(system: CompiledSystem, n: int) -> list[bool]:
@@ -204,7 +229,7 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
     signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
     evals = _block_evaluations(system, n + 1, integ.nfev)
     return Result(system.diagram, t_log, signals, settings, 0.0, n, n + 1 + integ.nfev, status, message,
-                  block_evaluations=evals)
+                  block_evaluations=evals, events=ctx.events)
 
 
 def _diagnose(system, ctx, t, x, x_next):
@@ -258,7 +283,8 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
         status, message = "failed", _nan_message(exc, float(t))
     signals = {name: arr for (name, _, _), arr in zip(system.log_points, rec)}
     return Result(system.diagram, t_eval, signals, settings, 0.0, len(t_eval) - 1, counter[0] + len(t_eval),
-                  status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks))
+                  status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks),
+                  events=ctx.events)
 
 
 __all__ = ["simulate", "Result", "Context", "atomic_write"]

@@ -28,7 +28,7 @@ def plot_signals(run_dir: str | Path, out_dir: str | Path | None = None, max_sig
     t, signals, summary = load_run(run_dir)
     out_dir = Path(out_dir or run_dir)
     names = list(signals)[:max_signals]
-    if not names:
+    if not names or len(t) < 2:
         return []
     plt = _pyplot()
     fig, axes = plt.subplots(len(names), 1, figsize=(8, 1.9 * len(names) + 0.6), sharex=True, squeeze=False)

@@ -17,6 +17,11 @@ class _LinearStateBlock(Block):
     inputs = (_U,)
     outputs = (_Y,)
 
+    def output_shapes(self, in_shapes):
+        # y_start fixes a size too, so a feedback loop through this block resolves
+        known = [s for s in in_shapes if s is not None] + [self.p.y_start.shape]
+        return [tuple(np.broadcast_shapes(*known))]
+
     def _state_shape(self):
         return self.out_shapes[0]
 
@@ -38,10 +43,6 @@ class Integrator(_LinearStateBlock):
               Param("role", "str", "velocity", "for semi-implicit Euler: position or velocity",
                     choices=("position", "velocity")))
     feedthrough = False
-
-    def output_shapes(self, in_shapes):
-        known = [s for s in in_shapes if s is not None] + [self.p.y_start.shape]
-        return [tuple(np.broadcast_shapes(*known))]
 
     def initial_continuous_state(self):
         return self._start(self.p.y_start)

@@ -18,18 +18,29 @@ _OFFSET = Param("offset", "float", 0.0, "value added to the signal", "1")
 class Constant(Block):
     """y = k, a constant of any shape."""
 
-    params = (Param("k", "array", 1.0, "the constant value (a number or nested lists)"),)
-    outputs = (Port("y", None, doc="k"),)
+    params = (Param("k", "array", 1.0, "the constant value (a number or nested lists)"),
+              Param("dtype", "str", "float", "type of the signal", choices=("float", "int", "bool")))
     feedthrough = False
+
+    def declare_ports(self):
+        return (), (Port("y", None, self.p.dtype, doc="k"),)
 
     def output_shapes(self, in_shapes):
         return [self.p.k.shape]
 
+    def _value(self):
+        k = self.p.k
+        if self.p.dtype == "bool":
+            return k.astype(bool) if k.shape else bool(k)
+        if self.p.dtype == "int":
+            return k.astype(np.int64) if k.shape else int(k)
+        return k if k.shape else float(k)
+
     def output(self, t, u, x, s):
-        return (self.p.k if self.p.k.shape else float(self.p.k),)
+        return (self._value(),)
 
     def emit_output(self, e, t, u, x, y):
-        return [f"{y[0]} = {e.const(self.p.k if self.p.k.shape else float(self.p.k))}"]
+        return [f"{y[0]} = {e.const(self._value())}"]
 
 
 @register("sources.Step")

@@ -1,0 +1,85 @@
+"""The body's dynamic plant (paper §3–4): a rigid body moved by the ground's forces.
+
+State (13): c (3, world c.o.g.), q (4, unit quaternion body -> world, w first),
+v (3, world velocity), omega (3, body frame). Newton–Euler with the full inertia
+tensor and the gyroscopic term; the orientation is a quaternion, so there is no
+gimbal lock (DESIGN.md §2).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .core import Block, Port
+from .params import Param, ParamError
+from .physics.rigid_body import (
+    RigidBody as _RigidBodyKernel,
+    quat_to_rotmat,
+    rotmat_to_rpy,
+    rpy_to_quat,
+    wrench_from_feet,
+)
+from .registry import register
+
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+@register("body.RigidBody")
+class RigidBody(Block):
+    """6-DOF rigid body (§4): m c_ddot = sum f_l + f_ext + m g,
+    I omega_dot = tau - omega x I omega, with tau = sum d_l x f_l + t_ext, d_l = p_l - c.
+
+    Ports: f_feet (n, 3) [N] the force the ground exerts on the body through each leg,
+    p_feet (n, 3) [m] where each leg touches, optional f_ext, t_ext (3) [N, N m] (a push)
+    -> c (3) [m], c_dot (3) [m/s], rpy (3) [rad], omega (3, body frame) [rad/s],
+    R (3, 3) body -> world rotation.
+    """
+
+    params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),
+              Param("inertia", "array", [[0.38, 0, 0], [0, 1.83, 0], [0, 0, 1.76]], "body-frame inertia tensor",
+                    "kg m^2", shape=(3, 3)),
+              Param("c_start", "array", [0.0, 0.0, 0.55], "start position of the c.o.g.", "m", shape=(3,)),
+              Param("rpy_start", "array", [0.0, 0.0, 0.0], "start roll, pitch, yaw", "rad", shape=(3,)),
+              Param("v_start", "array", [0.0, 0.0, 0.0], "start velocity, world", "m/s", shape=(3,)),
+              Param("omega_start", "array", [0.0, 0.0, 0.0], "start angular velocity, body frame", "rad/s", shape=(3,)),
+              Param("gravity", "array", [0.0, 0.0, -9.81], "gravity, world", "m/s^2", shape=(3,)))
+    inputs = (Port("f_feet", None, unit="N", doc="force of the ground on the body through each leg, world (n, 3)"),
+              Port("p_feet", None, unit="m", doc="where each leg touches, world (n, 3)"),
+              Port("f_ext", (3,), unit="N", doc="external force at the c.o.g., world", default=_ZERO3),
+              Port("t_ext", (3,), unit="N m", doc="external torque, world", default=_ZERO3))
+    outputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
+               Port("c_dot", (3,), unit="m/s", doc="c.o.g. velocity, world"),
+               Port("rpy", (3,), unit="rad", doc="roll, pitch, yaw (Z-Y-X)"),
+               Port("omega", (3,), unit="rad/s", doc="angular velocity, body frame"),
+               Port("R", (3, 3), doc="rotation body -> world"))
+    feedthrough = False
+
+    def __init__(self, name, p):
+        try:
+            self._kernel = _RigidBodyKernel(p.mass, p.inertia, p.gravity)
+        except ValueError as exc:
+            raise ParamError(str(exc)) from None
+        super().__init__(name, p)
+
+    def output_shapes(self, in_shapes):
+        return [(3,), (3,), (3,), (3,), (3, 3)]
+
+    def bind_shapes(self, in_shapes, out_shapes):
+        f, pf = in_shapes[0], in_shapes[1]
+        if len(f) != 2 or f[1] != 3 or f != pf:
+            raise ParamError(f"f_feet and p_feet must both have shape (n_legs, 3), got {f} and {pf}")
+        super().bind_shapes(in_shapes, out_shapes)
+
+    def initial_continuous_state(self):
+        p = self.p
+        return np.concatenate([p.c_start, rpy_to_quat(*p.rpy_start), p.v_start, p.omega_start])
+
+    def position_mask(self):
+        return np.arange(13) < 7        # c and q are positions; v and omega velocities
+
+    def output(self, t, u, x, s):
+        R = quat_to_rotmat(x[3:7])
+        return x[0:3], x[7:10], np.array(rotmat_to_rpy(R)), x[10:13], R
+
+    def derivative(self, t, u, x, s):
+        F, T = wrench_from_feet(u[0], u[1], x[0:3])
+        return self._kernel.derivative(x, F + u[2], T + u[3])
