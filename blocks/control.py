@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .core import Block, Port
+from .core import Block, Port, SampleTime
 from .params import Param, ParamError
 from .physics.controllers import BodyController as _BodyControllerKernel
 from .physics.controllers import ControllerGains
@@ -103,7 +103,9 @@ class BodyController(Block):
               _gain_param("w", 3.14, "natural frequency", "rad/s"),
               Param("velocity_frame", "str", "world", "frame of v_d: world, or heading (x along the body's heading)",
                     choices=("world", "heading")),
-              Param("compensate_gyroscopic", "bool", True, "add omega x I omega to T^r (False: the paper's T = I alpha)"))
+              Param("compensate_gyroscopic", "bool", True, "add omega x I omega to T^r (False: the paper's T = I alpha)"),
+              Param("period", "float", 0.0, "sample period (0: continuous; > 0: sampled, z by forward Euler)", "s",
+                    bounds=(0.0, None)))
     inputs = (Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity"),
               Port("yaw_d", (), unit="rad", doc="desired heading"),
               Port("height_d", (), unit="m", doc="desired height of the c.o.g. above the ground"),
@@ -127,19 +129,29 @@ class BodyController(Block):
             raise ParamError(str(exc)) from None
         super().__init__(name, p)
 
+    def sample_time(self):
+        return SampleTime(self.p.period) if self.p.period > 0 else None
+
     def initial_continuous_state(self):
-        return np.zeros(2)
+        return None if self.p.period > 0 else np.zeros(2)
+
+    def initial_discrete_state(self):
+        return {"z": np.zeros(2)} if self.p.period > 0 else None
 
     def _compute(self, u, x):
         return self._kernel.compute(v_d_xy=u[0], yaw_d=u[1], height_d=u[2], c=u[3], c_dot=u[4], rpy=u[5],
                                     omega_B=u[6], ground_height=u[7], z_xy=x, roll_d=u[8], pitch_d=u[9])
 
     def output(self, t, u, x, s):
-        out = self._compute(u, x)
+        out = self._compute(u, s.d["z"] if x is None else x)
         return out.force_W, out.torque_W
 
     def derivative(self, t, u, x, s):
         return self._compute(u, x).z_dot
+
+    def update(self, t, u, x, s):
+        z = s.d["z"]
+        return {"z": z + self.p.period * self._compute(u, z).z_dot}
 
 
 def _as_gain(value: np.ndarray):

@@ -85,6 +85,9 @@ class Block:
     #: True: every output depends directly on every input. False: none does. A dict
     #: maps output name -> tuple of the input names it depends on directly.
     feedthrough: ClassVar[bool | dict[str, tuple[str, ...]]] = True
+    #: True when the outputs depend on the time itself (sources); a block that does not
+    #: may run at the rate of its inputs (see solvers.compile, inherited sample times).
+    uses_time: ClassVar[bool] = False
 
     def __init__(self, name: str, p: ParamSet):
         self.name = name

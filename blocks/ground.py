@@ -127,49 +127,63 @@ def _legs_shape(shape, port: str) -> int:
 
 @register("ground.Terrain")
 class Terrain(Block):
-    """What the ground is under the feet and the body (§6): G, its normal and mu at each
-    foot, G under the c.o.g., and the body's clearance. The body never passes through
-    the ground: a clearance below zero records a fall and stops the run.
+    """The ground under the feet (§6): G(x, y), its unit normal and mu(x, y) at each foot.
 
-    Ports: p_feet (n, 3) [m], c (3) [m], R (3, 3) -> height (n) [m], normal (n, 3),
-    mu (n), ground_below (scalar) [m], clearance (scalar) [m].
+    Ports: p_feet (n, 3) [m] -> height (n) [m], normal (n, 3), mu (n).
     """
 
-    params = (TERRAIN, FRICTION,
-              Param("body_half_size", "array", [0.4, 0.12, 0.12], "half length, width, height of the body box",
-                    "m", shape=(3,)),
-              Param("stop_on_fall", "bool", True, "stop the run when the body touches the ground"))
-    inputs = (Port("p_feet", None, unit="m", doc="foot positions, world (n, 3)"),
-              Port("c", (3,), unit="m", doc="c.o.g. position, world"),
-              Port("R", (3, 3), doc="rotation body -> world"))
+    params = (TERRAIN, FRICTION)
+    inputs = (Port("p_feet", None, unit="m", doc="foot positions, world (n, 3)"),)
     outputs = (Port("height", None, unit="m", doc="G(x, y) under each foot"),
                Port("normal", None, doc="unit ground normal under each foot (n, 3)"),
-               Port("mu", None, doc="friction coefficient under each foot"),
-               Port("ground_below", (), unit="m", doc="G(x, y) under the c.o.g."),
-               Port("clearance", (), unit="m", doc="lowest point of the body box above the ground"))
+               Port("mu", None, doc="friction coefficient under each foot"))
 
     def __init__(self, name, p):
         self._terrain = make_terrain(dict(p.terrain))
         self._friction = make_friction(dict(p.friction))
-        hx, hy, hz = p.body_half_size
-        self._corners_B = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
         super().__init__(name, p)
 
     def output_shapes(self, in_shapes):
         n = _legs_shape(in_shapes[0], "p_feet")
-        return [(n,), (n, 3), (n,), (), ()]
+        return [(n,), (n, 3), (n,)]
 
     def output(self, t, u, x, s):
-        p_feet, c, R = u
-        fx, fy = p_feet[:, 0], p_feet[:, 1]
+        fx, fy = u[0][:, 0], u[0][:, 1]
         terrain = self._terrain
-        corners = c + self._corners_B @ R.T
-        clearance = float(np.min(terrain.clearance(corners)))
+        return terrain.height(fx, fy), terrain.normal(fx, fy), self._friction.mu(fx, fy)
+
+
+@register("ground.BodyClearance")
+class BodyClearance(Block):
+    """The ground under the body (§4: "the body of the animal should never hit the
+    ground"): G under the c.o.g. and the height of the body box's lowest corner above the
+    ground. Below zero the run records a fall and stops (``stop_on_fall``).
+
+    Ports: c (3) [m], R (3, 3) -> ground_below [m], clearance [m].
+    """
+
+    params = (TERRAIN,
+              Param("body_half_size", "array", [0.4, 0.12, 0.12], "half length, width, height of the body box",
+                    "m", shape=(3,)),
+              Param("stop_on_fall", "bool", True, "stop the run when the body touches the ground"))
+    inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
+              Port("R", (3, 3), doc="rotation body -> world"))
+    outputs = (Port("ground_below", (), unit="m", doc="G(x, y) under the c.o.g."),
+               Port("clearance", (), unit="m", doc="lowest corner of the body box above the ground"))
+
+    def __init__(self, name, p):
+        self._terrain = make_terrain(dict(p.terrain))
+        hx, hy, hz = p.body_half_size
+        self._corners_B = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        super().__init__(name, p)
+
+    def output(self, t, u, x, s):
+        c, R = u
+        clearance = float(np.min(self._terrain.clearance(c + self._corners_B @ R.T)))
         if clearance < 0.0 and self.p.stop_on_fall:
             raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
                                   f"x = {c[0]:.2f}, y = {c[1]:.2f})", block=self.name, time=t)
-        return (terrain.height(fx, fy), terrain.normal(fx, fy), self._friction.mu(fx, fy),
-                float(terrain.height(c[0], c[1])), clearance)
+        return float(self._terrain.height(c[0], c[1])), clearance
 
 
 @register("ground.Contact")

@@ -18,8 +18,9 @@ blocks:
   push:       {type: sources.Pulse, params: {amplitude: 30.0, period: 100.0, width: 0.002, n_periods: 1, start_time: 2.0}}
   push_dir:   {type: math.Gain, params: {k: [0.0, 1.0, 0.0]}}
   feet:       {type: ground.PlantedFeet, params: {xy: "${feet_xy}", terrain: "${terrain}"}}
-  controller: {type: control.BodyController, params: {mass: "${mass}", inertia: "${inertia}"}}
+  controller: {type: control.BodyController, params: {mass: "${mass}", inertia: "${inertia}", period: 0.005}}
   terrain:    {type: ground.Terrain, params: {terrain: "${terrain}", friction: "${friction}"}}
+  clearance:  {type: ground.BodyClearance, params: {terrain: "${terrain}"}}
   lp:         {type: forces.ForceDistributor, params: {mode: friction, period: 0.005}}
   contact:    {type: ground.Contact}
   body:       {type: body.RigidBody, params: {mass: "${mass}", inertia: "${inertia}", c_start: [0.0, 0.0, "${height}"]}}
@@ -31,10 +32,10 @@ connections:
   - body.c_dot -> controller.c_dot
   - body.rpy -> controller.rpy
   - body.omega -> controller.omega
-  - terrain.ground_below -> controller.ground_height
+  - clearance.ground_below -> controller.ground_height
   - feet.p_feet -> terrain.p_feet
-  - body.c -> terrain.c
-  - body.R -> terrain.R
+  - body.c -> clearance.c
+  - body.R -> clearance.R
   - controller.F_r -> lp.F_r
   - controller.T_r -> lp.T_r
   - feet.p_feet -> lp.p_feet
@@ -51,5 +52,5 @@ connections:
   - push.y -> push_dir.u
   - push_dir.y -> body.f_ext
 log: [body.c, body.c_dot, body.rpy, contact.f_feet, contact.slip, lp.residual, lp.status, lp.solve_time,
-      terrain.clearance, push_dir.y, yaw_cmd.y]
+      clearance.clearance, push_dir.y, yaw_cmd.y]
 simulation: {duration: 8.0, step: 1.0e-3, solver: rk4, seed: 0, log_every: 5}

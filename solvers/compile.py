@@ -35,9 +35,9 @@ from gaitflow.diagrams.diagram import Diagram, Endpoint
 class NonFinite(Exception):
     """Raised by the checked variant of ``major`` at the first NaN/inf output."""
 
-    def __init__(self, block: str, port: str, value):
+    def __init__(self, block: str, port: str, value, time: float | None = None):
         super().__init__(block, port)
-        self.block, self.port, self.value = block, port, value
+        self.block, self.port, self.value, self.time = block, port, value, time
 
 
 def _finite(v) -> bool:
@@ -71,6 +71,9 @@ class _Emitter:
 
 @dataclass
 class RateGroup:
+    """Blocks that run at one rate; ``period_steps == 0`` is the constant group (the
+    first step only)."""
+
     sample: SampleTime
     period_steps: int
     offset_steps: int
@@ -156,6 +159,32 @@ class CompiledSystem:
             self.group_of.append(list(groups).index(key))
         self.groups = list(groups.values())
 
+    def _inherit_rates(self) -> None:
+        """Simulink's inherited sample time. A block without state that does not read the
+        time only changes when its inputs do: if they all come from one rate (or from
+        constants) it runs at that rate's hits and is held between; a block with no
+        such inputs at all is a constant, evaluated once at the start. Results are the
+        same as evaluating it at every integrator stage, without the cost."""
+        const = None
+        for i, blk in enumerate(self.blocks):        # schedule order: sources come first
+            if (self.group_of[i] is not None or self.state_slices[i] is not None or blk.uses_time
+                    or blk.update is not None or not blk.output_ports):
+                continue
+            rates = {self.group_of[self.index[s.block]] for s in self.sources_of[i]}
+            if None in rates:
+                continue
+            rates.discard(const)
+            if len(rates) > 1:
+                continue
+            if not rates:
+                if const is None:
+                    const = len(self.groups)
+                    self.groups.append(RateGroup(SampleTime(math.inf), 0, 0, []))
+                rates = {const}
+            g = rates.pop()
+            self.group_of[i] = g
+            self.groups[g].blocks.append(blk.name)
+
     def _wire(self) -> None:
         d = self.diagram
         self.var = {}
@@ -180,6 +209,7 @@ class CompiledSystem:
                     names.append(self.var[src])
             self.sources_of.append(srcs)
             self.inputs_of.append(names)
+        self._inherit_rates()
         self.held_slot: dict[str, int] = {}
         for i, blk in enumerate(self.blocks):
             if self.group_of[i] is not None:
@@ -332,7 +362,10 @@ class CompiledSystem:
             if self.group_of[i] is not None:   # discrete blocks: their held outputs
                 outs = [f"v{i}_{j}" for j in range(len(self.blocks[i].output_ports))]
                 lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+        feeding = {self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}
         for i in self.minor_blocks:
+            if self.state_slices[i] is not None and i not in feeding:
+                continue   # a state nobody reads during the stages: no need for its outputs
             self._track(variant, lines, self._emit_outputs(i, e, inline=True), self.blocks[i].name)
         lines.extend(self._deriv_lines(e, variant, False))
         return lines

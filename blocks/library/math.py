@@ -188,6 +188,8 @@ class Function(Block):
     """y = f(u, t): a numpy expression over the named inputs and t, through a safe
     evaluator (only arithmetic and whitelisted numpy functions; never eval)."""
 
+    uses_time = True
+
     params = (Param("expr", "str", doc="expression, e.g. 'sin(u) + 2*t'"),
               Param("input_names", "strs", ("u",), "names of the inputs"))
     outputs = (_Y,)

@@ -47,6 +47,8 @@ class Constant(Block):
 class Step(Block):
     """y = offset for t < start_time, offset + height after."""
 
+    uses_time = True
+
     params = (Param("height", "float", 1.0, "height of the step"), _OFFSET, _START)
     outputs = (_Y,)
     feedthrough = False
@@ -64,6 +66,8 @@ class Step(Block):
 @register("sources.Ramp")
 class Ramp(Block):
     """y rises linearly by height over duration from start_time, then holds."""
+
+    uses_time = True
 
     params = (Param("height", "float", 1.0, "height of the ramp"),
               Param("duration", "float", 1.0, "time to rise", "s", bounds=(0.0, None)),
@@ -83,6 +87,8 @@ class Ramp(Block):
 @register("sources.Sine")
 class Sine(Block):
     """y = offset + amplitude sin(2 pi f (t - start_time) + phase) after start_time."""
+
+    uses_time = True
 
     params = (Param("amplitude", "float", 1.0, "amplitude"),
               Param("f", "float", 1.0, "frequency", "Hz", bounds=(0.0, None)),
@@ -107,6 +113,8 @@ class Sine(Block):
 class Pulse(Block):
     """A periodic pulse: offset + amplitude for the first width share of each period."""
 
+    uses_time = True
+
     params = (Param("amplitude", "float", 1.0, "amplitude"),
               Param("period", "float", 1.0, "period", "s", bounds=(1e-12, None)),
               Param("width", "float", 0.5, "share of the period the pulse is high", "1", bounds=(0.0, 1.0)),
@@ -128,6 +136,8 @@ class Pulse(Block):
 @register("sources.TimeTable")
 class TimeTable(Block):
     """y(t) from a table of rows [t, y1, y2, ...], linear or held between rows."""
+
+    uses_time = True
 
     params = (Param("table", "array", doc="rows of [time, value, ...], times increasing"),
               Param("interpolation", "str", "linear", "linear or hold", choices=("linear", "hold")),
