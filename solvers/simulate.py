@@ -161,7 +161,8 @@ def check_solver(diagram: Diagram, solver: str | None = None, system: CompiledSy
 
 
 def _hits(system: CompiledSystem, n: int) -> list[bool]:
-    return [n >= g.offset_steps and (n - g.offset_steps) % g.period_steps == 0 for g in system.groups]
+    return [g.period_steps > 0 and n >= g.offset_steps and (n - g.offset_steps) % g.period_steps == 0
+            for g in system.groups]
 
 
 def _progress_bar(total_steps: int, enabled: bool | None):
@@ -205,13 +206,14 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
                 break
             x_next = integ.step(f, t, x, h, k1)
             if not math.isfinite(x_next.sum()):
-                _diagnose(system, ctx, t, x, x_next)
+                _diagnose(system, ctx, integ, t, x, h, k1, x_next)
             x = x_next
             ctx.x, ctx.t = x, t + h
             if bar is not None and n % 1000 == 0:
                 bar.update(1000 if n else 1)
     except NonFinite as exc:
-        status, message = "failed", _nan_message(exc, n * h)
+        t_bad = exc.time if exc.time is not None else _first_logged_nan(system, rec, rows, exc, h * log_every, n * h)
+        status, message = "failed", _nan_message(exc, t_bad)
     except SimulationError as exc:
         status, message = "stopped", exc.format().removeprefix("error: ")
     except GaitflowError:
@@ -232,12 +234,38 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
                   block_evaluations=evals, events=ctx.events)
 
 
-def _diagnose(system, ctx, t, x, x_next):
-    """The state went non-finite over [t, t+h]: raise NonFinite naming the block."""
+def _diagnose(system, ctx, integ, t, x, h, k1, x_next):
+    """The state went non-finite over [t, t+h]: raise NonFinite naming the block, port and
+    time of the first non-finite output or derivative, found by redoing the step with
+    every stage checked (the output at a stage, e.g. t + h/2, may be the culprit)."""
     none = [False] * len(system.groups)
-    system.major_checked(t, x, ctx.states, ctx.held, none, none, [], -1)  # a bad output or derivative
+
+    def checked(tt, xx):
+        try:
+            return system.major_checked(tt, xx, ctx.states, ctx.held, none, none, [], -1)
+        except NonFinite as exc:
+            exc.time = tt
+            raise
+
+    checked(t, x)
+    nfev = integ.nfev
+    try:
+        integ.step(checked, t, x, h, k1)
+    finally:
+        integ.nfev = nfev
     bad = int(np.flatnonzero(~np.isfinite(x_next))[0])
     raise NonFinite(system.state_owner(bad), "state", None)
+
+
+def _first_logged_nan(system, rec, rows, exc: NonFinite, dt_log: float, t_found: float) -> float:
+    """Outputs are checked every CHECK_EVERY steps: if the bad signal is logged, its log
+    tells when it first went non-finite."""
+    for (_, ep, _), arr in zip(system.log_points, rec):
+        if ep.block == exc.block and ep.port == exc.port and rows:
+            bad = np.flatnonzero(~np.isfinite(arr[:rows].reshape(rows, -1)).any(axis=1))
+            if bad.size:
+                return min(float(bad[0]) * dt_log, t_found)
+    return t_found
 
 
 def _nan_message(exc: NonFinite, t: float) -> str:
@@ -261,27 +289,42 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     t_eval = np.arange(int(round(duration / h)) + 1) * h
     t_eval = t_eval[t_eval <= duration + 1e-12]
     counter = [0]
+    first_bad: list[NonFinite] = []   # the first non-finite output or derivative the solver met
 
     def f(t, x):
         counter[0] += 1
-        return system.deriv(t, x, ctx.states, ctx.held)
+        dx = system.deriv(t, x, ctx.states, ctx.held)
+        if not first_bad and not math.isfinite(dx.sum()):
+            try:
+                system.major_checked(t, x, ctx.states, ctx.held, [], [], [], -1)
+            except NonFinite as exc:
+                exc.time = t
+                first_bad.append(exc)
+        return dx
 
+    status, message = "ok", ""
     if system.n_x:
         sol = solve_ivp(f, (0.0, float(t_eval[-1])), ctx.x, method=solver, t_eval=t_eval,
                         rtol=system.diagram.settings.rtol, atol=system.diagram.settings.atol)
         if not sol.success:
-            raise SimulationError(f"{solver} failed: {sol.message}", time=float(sol.t[-1]) if len(sol.t) else 0.0)
+            if not first_bad:
+                raise SimulationError(f"{solver} failed: {sol.message}", time=float(sol.t[-1]) if len(sol.t) else 0.0)
+            status, message = "failed", _nan_message(first_bad[0], first_bad[0].time)
+        t_eval = t_eval[:len(sol.t)]   # the points reached
         xs = sol.y.T
     else:
         xs = np.zeros((len(t_eval), 0))
     rec = [np.zeros((len(t_eval),) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
-    status, message = "ok", ""
+    rows = len(t_eval)
     try:
         for r, (t, x) in enumerate(zip(t_eval, xs)):
             system.major_checked(float(t), x, ctx.states, ctx.held, [], [], rec, r)
     except NonFinite as exc:
-        status, message = "failed", _nan_message(exc, float(t))
-    signals = {name: arr for (name, _, _), arr in zip(system.log_points, rec)}
+        if status == "ok":
+            status, message = "failed", _nan_message(exc, float(t))
+        rows = r   # the rows filled before the NaN
+    t_eval = t_eval[:rows]
+    signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
     return Result(system.diagram, t_eval, signals, settings, 0.0, len(t_eval) - 1, counter[0] + len(t_eval),
                   status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks),
                   events=ctx.events)
