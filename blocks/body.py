@@ -80,6 +80,32 @@ class RigidBody(Block):
         R = quat_to_rotmat(x[3:7])
         return x[0:3], x[7:10], np.array(rotmat_to_rpy(R)), x[10:13], R
 
+    def make_cache(self):
+        return _WrenchMemo()
+
     def derivative(self, t, u, x, s):
-        F, T = wrench_from_feet(u[0], u[1], x[0:3])
-        return self._kernel.derivative(x, F + u[2], T + u[3])
+        F, M = s.cache.about_origin(u[0], u[1])
+        c0, c1, c2 = x[0], x[1], x[2]
+        T = (M[0] - (c1 * F[2] - c2 * F[1]), M[1] - (c2 * F[0] - c0 * F[2]), M[2] - (c0 * F[1] - c1 * F[0]))
+        fe, te = u[2], u[3]
+        return self._kernel.derivative(x, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]),
+                                       (T[0] + te[0], T[1] + te[1], T[2] + te[2]))
+
+
+class _WrenchMemo:
+    """F = sum f_l and M = sum p_l x f_l (about the world origin), remembered for the
+    arrays last given: between force-distributor samples the feet's forces and positions
+    are held, so the torque about the moving c.o.g. is T = M - c x F, cheap per stage.
+    A memo of a pure function, not simulation state."""
+
+    __slots__ = ("f", "p", "F", "M")
+
+    def __init__(self):
+        self.f = self.p = None
+
+    def about_origin(self, f, p):
+        if f is not self.f or p is not self.p:
+            self.F, self.M = wrench_from_feet(f, p, _ZERO3)
+            self.F, self.M = self.F.tolist(), self.M.tolist()
+            self.f, self.p = f, p
+        return self.F, self.M

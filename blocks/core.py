@@ -111,7 +111,11 @@ class Block:
                 for port in self.output_ports]
 
     def _fixed_shape(self, port: Port) -> Shape:
-        return tuple(int(self.p[d]) if isinstance(d, str) else int(d) for d in port.shape)
+        return tuple(int(self.dim(d)) if isinstance(d, str) else int(d) for d in port.shape)
+
+    def dim(self, name: str) -> int:
+        """A named size in a port shape: an int parameter unless the block says otherwise."""
+        return self.p[name]
 
     def port_shape(self, port: Port) -> Shape | None:
         return None if port.shape is None else self._fixed_shape(port)

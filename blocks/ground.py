@@ -159,7 +159,11 @@ class BodyClearance(Block):
     ground"): G under the c.o.g. and the height of the body box's lowest corner above the
     ground. Below zero the run records a fall and stops (``stop_on_fall``).
 
-    Ports: c (3) [m], R (3, 3) -> ground_below [m], clearance [m].
+    Also the pitch of the ground along the heading under the body (-atan of the rise
+    from hind to front over the body length; nose up is negative pitch), so the posture
+    can follow a slope (§8, Figure 6).
+
+    Ports: c (3) [m], R (3, 3) -> ground_below [m], clearance [m], ground_pitch [rad].
     """
 
     params = (TERRAIN,
@@ -169,7 +173,8 @@ class BodyClearance(Block):
     inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
               Port("R", (3, 3), doc="rotation body -> world"))
     outputs = (Port("ground_below", (), unit="m", doc="G(x, y) under the c.o.g."),
-               Port("clearance", (), unit="m", doc="lowest corner of the body box above the ground"))
+               Port("clearance", (), unit="m", doc="lowest corner of the body box above the ground"),
+               Port("ground_pitch", (), unit="rad", doc="pitch of the ground along the heading under the body"))
 
     def __init__(self, name, p):
         self._terrain = make_terrain(dict(p.terrain))
@@ -183,7 +188,13 @@ class BodyClearance(Block):
         if clearance < 0.0 and self.p.stop_on_fall:
             raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
                                   f"x = {c[0]:.2f}, y = {c[1]:.2f})", block=self.name, time=t)
-        return float(self._terrain.height(c[0], c[1])), clearance
+        hx = self.p.body_half_size[0]
+        fx, fy = R[0, 0], R[1, 0]
+        norm = math.hypot(fx, fy) or 1.0
+        fx, fy = fx / norm, fy / norm
+        rise = float(self._terrain.height(c[0] + hx * fx, c[1] + hx * fy)
+                     - self._terrain.height(c[0] - hx * fx, c[1] - hx * fy))
+        return float(self._terrain.height(c[0], c[1])), clearance, -math.atan2(rise, 2 * hx)
 
 
 @register("ground.Contact")

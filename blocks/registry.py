@@ -25,6 +25,7 @@ _BUILTIN_MODULES = (
     "gaitflow.blocks.body",
     "gaitflow.blocks.ground",
     "gaitflow.blocks.forces",
+    "gaitflow.blocks.gait",
 )
 _loaded = False
 

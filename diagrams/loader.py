@@ -35,11 +35,11 @@ from gaitflow.blocks.params import _jsonable, _nearest
 from .diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
 from .yamlio import MDict, MList, load_file, load_text
 
-TOP_KEYS = ("name", "description", "extends", "params", "blocks", "remove", "connections", "log",
+TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
             "simulation", "ports", "metrics", "meta")
 BLOCK_KEYS = ("type", "diagram", "params", "doc")
 SIM_KEYS = ("duration", "step", "solver", "seed", "log_every", "rtol", "atol")
-_REF = re.compile(r"\$\{\s*([A-Za-z_][A-Za-z0-9_]*)\s*\}")
+_REF = re.compile(r"\$\{\s*([A-Za-z_][A-Za-z0-9_.]*)\s*\}")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
 PACKAGE_DIAGRAMS = Path(__file__).resolve().parent
 
@@ -76,6 +76,14 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
             raise GaitflowError(f"unknown key {key!r} in a diagram", spec.key_loc(key),
                                 hint=_nearest(str(key), TOP_KEYS) or f"keys: {', '.join(TOP_KEYS)}")
     spec.base_dir = path.parent  # type: ignore[attr-defined]
+    if "creature" in spec:   # paths are relative to the file that names them
+        if not isinstance(spec["creature"], str):
+            raise GaitflowError("creature: expected a file name", spec.loc("creature"))
+        creature_path = path.parent / spec["creature"]
+        if not creature_path.exists():
+            raise GaitflowError(f"creature: no such file {spec['creature']!r}", spec.loc("creature"),
+                                hint=f"paths are relative to {path.parent}")
+        spec["creature"] = str(creature_path.resolve())
     if "extends" not in spec:
         return spec
     base_path = spec["extends"]
@@ -213,20 +221,42 @@ def resolve_value(value: Any, env: dict[str, Any], loc: Loc) -> Any:
     if not isinstance(value, str) or "${" not in value:
         return value
     names = _REF.findall(value)
-    for n in names:
-        if n not in env:
-            raise GaitflowError(f"unknown diagram parameter ${{{n}}}", loc,
-                                hint=_nearest(n, env) or f"diagram parameters: {', '.join(env) or 'none'}")
+    values = {n: _lookup(n, env, loc) for n in names}
     whole = _REF.fullmatch(value.strip())
     if whole:
-        return env[whole.group(1)]
-    text = _REF.sub(lambda m: m.group(1), value)
+        return values[whole.group(1)]
+    refs = {n: f"_ref{i}" for i, n in enumerate(values)}
+    text = _REF.sub(lambda m: refs[m.group(1)], value)
     try:
-        return evaluate(text, env)
+        return evaluate(text, {refs[n]: v for n, v in values.items()})
     except ExpressionError as exc:
         raise GaitflowError(f"in {value!r}: {exc}", loc) from None
     except Exception as exc:  # arithmetic on the wrong kinds of values
         raise GaitflowError(f"cannot evaluate {value!r}: {exc}", loc) from None
+
+
+def _lookup(name: str, env: dict[str, Any], loc: Loc) -> Any:
+    """``w`` or a dotted path into a mapping parameter: ``creature.body.mass``."""
+    head, *rest = name.split(".")
+    if head not in env:
+        raise GaitflowError(f"unknown diagram parameter ${{{name}}}", loc,
+                            hint=_nearest(head, env) or f"diagram parameters: {', '.join(env) or 'none'}")
+    value = env[head]
+    for i, key in enumerate(rest):
+        if not isinstance(value, dict) or key not in value:
+            where = ".".join([head] + rest[:i])
+            keys = ", ".join(map(str, value)) if isinstance(value, dict) else "none"
+            raise GaitflowError(f"${{{name}}}: {where} has no key {key!r}", loc, hint=f"keys: {keys}")
+        value = value[key]
+    return value
+
+
+def _creature(spec: MDict) -> dict | None:
+    if "creature" not in spec:
+        return None
+    from gaitflow.blocks.creature import creature_to_dict, parse_creature
+    data = load_file(spec["creature"])
+    return creature_to_dict(parse_creature(data))
 
 
 def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -234,11 +264,14 @@ def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(raw, dict):
         raise GaitflowError("params: expected a mapping", spec.loc("params"))
     env: dict[str, Any] = {k: overrides[k] for k in raw if k in overrides}
+    creature = _creature(spec)
+    if creature is not None:      # the creature file's data, as ${creature.body.mass} etc.
+        env["creature"] = creature
     pending = [k for k in raw if k not in env]
     while pending:   # parameters may refer to each other in any order
         waiting = []
         for key in pending:
-            refs = set(_REF.findall(str(raw[key]))) if "${" in str(raw[key]) else set()
+            refs = {r.split(".")[0] for r in _REF.findall(str(raw[key]))} if "${" in str(raw[key]) else set()
             if refs & (set(pending) - {key}):
                 waiting.append(key)
                 continue
