@@ -94,7 +94,8 @@ class BodyController(Block):
 
     Ports: v_d (2) [m/s], yaw_d [rad], height_d [m], c, c_dot (3) [m, m/s],
     rpy (3) [rad], omega (3, body frame) [rad/s], ground_height [m],
-    optional roll_d, pitch_d [rad] -> F_r (3) [N], T_r (3) [N m].
+    optional roll_d, pitch_d [rad], a_d (2) [m/s^2] (feed-forward: F^r gains m a_d, so a
+    speed ramp is tracked without lag) -> F_r (3) [N], T_r (3) [N m].
     """
 
     params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),
@@ -115,7 +116,9 @@ class BodyController(Block):
               Port("omega", (3,), unit="rad/s", doc="angular velocity, body frame"),
               Port("ground_height", (), unit="m", doc="ground elevation under the c.o.g."),
               Port("roll_d", (), unit="rad", doc="desired roll", default=0.0),
-              Port("pitch_d", (), unit="rad", doc="desired pitch (e.g. the slope)", default=0.0))
+              Port("pitch_d", (), unit="rad", doc="desired pitch (e.g. the slope)", default=0.0),
+              Port("a_d", (2,), unit="m/s^2", doc="desired horizontal acceleration (feed-forward)",
+                   default=(0.0, 0.0)))
     outputs = (Port("F_r", (3,), unit="N", doc="required force, world"),
                Port("T_r", (3,), unit="N m", doc="required torque about the c.o.g., world"))
     feedthrough = True
@@ -144,7 +147,9 @@ class BodyController(Block):
 
     def output(self, t, u, x, s):
         out = self._compute(u, s.d["z"] if x is None else x)
-        return out.force_W, out.torque_W
+        a_d = u[10]
+        m = self.p.mass
+        return out.force_W + np.array([m * a_d[0], m * a_d[1], 0.0]), out.torque_W
 
     def derivative(self, t, u, x, s):
         return self._compute(u, x).z_dot

@@ -61,7 +61,12 @@ class GaitController(Block):
     slipping stance foot slides along its push) -> contact (n, bool), p_feet (n, 3) [m],
     leg_state (n, int: 4 stance, 1 lift, 2 place, 3 jammed), leg_phase (n), gait
     (continuous gait index: 0 first gait of the creature file, 1 the next, blends between),
-    stride_frequency [Hz], jams (count).
+    stride_frequency [Hz], jams (count), v_body_d (2) [m/s].
+
+    In a static gait (duty > 0.5) the body sways sideways toward the centroid of the feet
+    that will carry it when the next leg lifts, so the c.o.g. stays over the support
+    triangle (§7's static stability) even when the weight is not centred between the
+    feet (a dog carries about 60 % on its fore legs).
     """
 
     params = (_CREATURE, TERRAIN,
@@ -70,7 +75,9 @@ class GaitController(Block):
               Param("k_velocity", "float", 0.08, "set-down correction per velocity error (Raibert)", "s", bounds=(0.0, None)),
               Param("jam_recovery_time", "float", 0.15, "time a jammed leg is lifted to recover", "s", bounds=(1e-3, None)),
               Param("slide_speed", "float", 0.6, "speed of a slipping stance foot along its push", "m/s", bounds=(0.0, None)),
-              Param("start_gait", "int", 0, "index of the gait to start in", bounds=(0, None)))
+              Param("start_gait", "int", 0, "index of the gait to start in", bounds=(0, None)),
+              Param("k_sway", "float", 2.0, "lateral sway toward the next support triangle, per second "
+                    "(static gaits, duty > 0.5; 0: none)", "1/s", bounds=(0.0, None)))
     inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
               Port("c_dot", (3,), unit="m/s", doc="c.o.g. velocity, world"),
               Port("rpy", (3,), unit="rad", doc="roll, pitch, yaw"),
@@ -84,7 +91,9 @@ class GaitController(Block):
                Port("leg_phase", ("n_legs",), doc="phase of each leg in its stride, 0..1"),
                Port("gait", (), doc="gait index (0: first gait of the creature), fractional while blending"),
                Port("stride_frequency", (), unit="Hz", doc="stride frequency"),
-               Port("jams", (), "int", doc="jams so far"))
+               Port("jams", (), "int", doc="jams so far"),
+               Port("v_body_d", (2,), unit="m/s", doc="desired body velocity: v_d plus the sway that keeps "
+                    "the c.o.g. over the next support triangle"))
     feedthrough = False
 
     def __init__(self, name, p):
@@ -155,12 +164,13 @@ class GaitController(Block):
         return {"phi": np.array(0.0), "beta": np.array(beta), "target": np.array(beta),
                 "state": state, "foot": feet, "start": feet.copy(), "mid": feet.copy(),
                 "jam_left": np.zeros(c.n_legs), "jams": np.array(0.0), "freq": np.array(0.0),
-                "psi": psi}
+                "psi": psi, "v_body": np.zeros(2)}
 
     def output(self, t, u, x, s):
         d = s.d
         state = d["state"].astype(np.int64)
-        return (state == STANCE, d["foot"], state, d["psi"], float(d["beta"]), float(d["freq"]), int(d["jams"]))
+        return (state == STANCE, d["foot"], state, d["psi"], float(d["beta"]), float(d["freq"]), int(d["jams"]),
+                d["v_body"])
 
     def update(self, t, u, x, s):
         c, c_dot, rpy, omega_B, v_d, slip, f_cmd = u
@@ -250,10 +260,29 @@ class GaitController(Block):
             q = np.clip(1.0 - jam_left[jammed] / p.jam_recovery_time, 0.0, 1.0)
             foot[jammed] = self._swing_point(start[jammed], self._ground(neutral[jammed]), _smooth(q)[:, None],
                                              np.sin(np.pi * q))
+        v_body = np.asarray(v_d, float) + self._sway(c, yaw, state, psi, duty, foot, set_down)
         return {"phi": np.array(phi), "beta": np.array(beta), "target": np.array(float(target)),
                 "state": state.astype(float), "foot": foot, "start": start, "mid": mid,
                 "jam_left": np.maximum(jam_left, 0.0) * jammed, "jams": np.array(jams),
-                "freq": np.array(freq), "psi": psi}
+                "freq": np.array(freq), "psi": psi, "v_body": v_body}
+
+    def _sway(self, c, yaw, state, psi, duty, foot, set_down):
+        """Lateral velocity toward the centroid of the next support (all feet but the next
+        to lift, swing feet at their set-down points), scaled from 1 at duty >= 0.75 to 0
+        at duty 0.5 (a trot balances dynamically)."""
+        weight = min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
+        if weight == 0.0:
+            return np.zeros(2)
+        stance = state == STANCE
+        if not stance.any():
+            return np.zeros(2)
+        next_lift = int(np.argmax(np.where(stance, psi, -1.0)))
+        support = np.where(stance[:, None], foot[:, :2], set_down)
+        keep = np.ones(len(psi), bool)
+        keep[next_lift] = False
+        offset = support[keep].mean(axis=0) - c[:2]
+        side = np.array([-math.sin(yaw), math.cos(yaw)])
+        return weight * (offset @ side) * side
 
     def _swing_point(self, a_pt, b_pt, blend, lift_shape):
         """Between two ground points, lifted by swing_height * lift_shape above the ground."""
@@ -279,16 +308,21 @@ class GaitController(Block):
 @register("gait.MotionCommand")
 class MotionCommand(Block):
     """The desired motion (§3: "the desired values for the body's velocity and the heading"):
-    speed and heading as tables of time, linearly interpolated.
+    speed and heading as tables of time, linearly interpolated, and the acceleration they
+    imply (a feed-forward: with it the velocity loop tracks a speed ramp without lag).
 
-    Ports: -> v_d (2) [m/s] desired velocity, world; yaw_d [rad]; speed [m/s].
+    Ports: -> v_d (2) [m/s] desired velocity, world; yaw_d [rad]; speed [m/s];
+    a_d (2) [m/s^2] desired acceleration (the turn-rate part limited to max_turn_rate).
     """
 
     params = (Param("speed", "array", [[0.0, 0.6]], "rows of [time, speed]", "s, m/s"),
-              Param("heading", "array", [[0.0, 0.0]], "rows of [time, heading]", "s, rad"))
+              Param("heading", "array", [[0.0, 0.0]], "rows of [time, heading]", "s, rad"),
+              Param("max_turn_rate", "float", 1.5, "turn rate used in the feed-forward at most", "rad/s",
+                    bounds=(0.0, None)))
     outputs = (Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity, world"),
                Port("yaw_d", (), unit="rad", doc="desired heading"),
-               Port("speed", (), unit="m/s", doc="desired speed"))
+               Port("speed", (), unit="m/s", doc="desired speed"),
+               Port("a_d", (2,), unit="m/s^2", doc="desired acceleration, world"))
     feedthrough = False
     uses_time = True
 
@@ -303,4 +337,18 @@ class MotionCommand(Block):
         sp, hd = self.p.speed, self.p.heading
         v = float(np.interp(t, sp[:, 0], sp[:, 1]))
         yaw = float(np.interp(t, hd[:, 0], hd[:, 1]))
-        return np.array([v * math.cos(yaw), v * math.sin(yaw)]), yaw, v
+        dv, dyaw = _slope(sp, t), _slope(hd, t)
+        dyaw = max(-self.p.max_turn_rate, min(self.p.max_turn_rate, dyaw))
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        a = np.array([dv * cy - v * dyaw * sy, dv * sy + v * dyaw * cy])
+        return np.array([v * cy, v * sy]), yaw, v, a
+
+
+def _slope(table: np.ndarray, t: float) -> float:
+    """d/dt of the linear interpolation of a [time, value] table at t (0 outside it)."""
+    times = table[:, 0]
+    i = int(np.searchsorted(times, t, side="right"))
+    if i == 0 or i >= len(times):
+        return 0.0
+    dt = times[i] - times[i - 1]
+    return float((table[i, 1] - table[i - 1, 1]) / dt) if dt > 0 else 0.0

@@ -18,7 +18,8 @@ blocks:
   contact:    {type: ground.Contact}
   body:       {type: body.RigidBody, params: {mass: "${creature.body.mass}", inertia: "${creature.body.inertia}", c_start: [0.0, 0.0, "${creature.body.height}"]}}
 connections:
-  - command.v_d -> controller.v_d
+  - gait.v_body_d -> controller.v_d
+  - command.a_d -> controller.a_d
   - command.yaw_d -> controller.yaw_d
   - height_cmd.y -> controller.height_d
   - body.c -> controller.c
@@ -53,4 +54,5 @@ connections:
 log: [body.c, body.c_dot, body.rpy, body.omega, gait.contact, gait.p_feet, gait.leg_state, gait.leg_phase, gait.gait,
       gait.stride_frequency, gait.jams, contact.f_feet, contact.slip, lp.residual, lp.status, clearance.clearance,
       command.v_d, command.yaw_d]
+metrics: [locomotion]
 simulation: {duration: 10.0, step: 1.0e-3, solver: rk4, seed: 0, log_every: 5}

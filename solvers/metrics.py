@@ -29,6 +29,7 @@ def register_metric(name: str):
 def metric_names() -> list[str]:
     from gaitflow.blocks.registry import load_builtin
     load_builtin()
+    import gaitflow.solvers.locomotion_metrics  # noqa: F401  (registers "locomotion")
     return sorted(_METRICS)
 
 
