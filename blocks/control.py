@@ -94,8 +94,8 @@ class BodyController(Block):
 
     Ports: v_d (2) [m/s], yaw_d [rad], height_d [m], c, c_dot (3) [m, m/s],
     rpy (3) [rad], omega (3, body frame) [rad/s], ground_height [m],
-    optional roll_d, pitch_d [rad], a_d (2) [m/s^2] (feed-forward: F^r gains m a_d, so a
-    speed ramp is tracked without lag) -> F_r (3) [N], T_r (3) [N m].
+    optional roll_d, pitch_d [rad], a_d (2) [m/s^2] and yaw_rate_d [rad/s] (feed-forwards:
+    a speed ramp and a steady turn are tracked without lag) -> F_r (3) [N], T_r (3) [N m].
     """
 
     params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),
@@ -118,7 +118,8 @@ class BodyController(Block):
               Port("roll_d", (), unit="rad", doc="desired roll", default=0.0),
               Port("pitch_d", (), unit="rad", doc="desired pitch (e.g. the slope)", default=0.0),
               Port("a_d", (2,), unit="m/s^2", doc="desired horizontal acceleration (feed-forward)",
-                   default=(0.0, 0.0)))
+                   default=(0.0, 0.0)),
+              Port("yaw_rate_d", (), unit="rad/s", doc="desired turn rate (feed-forward)", default=0.0))
     outputs = (Port("F_r", (3,), unit="N", doc="required force, world"),
                Port("T_r", (3,), unit="N m", doc="required torque about the c.o.g., world"))
     feedthrough = True
@@ -142,8 +143,10 @@ class BodyController(Block):
         return {"z": np.zeros(2)} if self.p.period > 0 else None
 
     def _compute(self, u, x):
+        yaw_rate_d = u[11]
         return self._kernel.compute(v_d_xy=u[0], yaw_d=u[1], height_d=u[2], c=u[3], c_dot=u[4], rpy=u[5],
-                                    omega_B=u[6], ground_height=u[7], z_xy=x, roll_d=u[8], pitch_d=u[9])
+                                    omega_B=u[6], ground_height=u[7], z_xy=x, roll_d=u[8], pitch_d=u[9],
+                                    rpy_rate_d=None if yaw_rate_d == 0.0 else (0.0, 0.0, yaw_rate_d))
 
     def output(self, t, u, x, s):
         out = self._compute(u, s.d["z"] if x is None else x)

@@ -312,7 +312,8 @@ class MotionCommand(Block):
     imply (a feed-forward: with it the velocity loop tracks a speed ramp without lag).
 
     Ports: -> v_d (2) [m/s] desired velocity, world; yaw_d [rad]; speed [m/s];
-    a_d (2) [m/s^2] desired acceleration (the turn-rate part limited to max_turn_rate).
+    a_d (2) [m/s^2] desired acceleration; yaw_rate_d [rad/s] desired turn rate (both
+    feed-forwards use the turn rate limited to max_turn_rate).
     """
 
     params = (Param("speed", "array", [[0.0, 0.6]], "rows of [time, speed]", "s, m/s"),
@@ -322,7 +323,8 @@ class MotionCommand(Block):
     outputs = (Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity, world"),
                Port("yaw_d", (), unit="rad", doc="desired heading"),
                Port("speed", (), unit="m/s", doc="desired speed"),
-               Port("a_d", (2,), unit="m/s^2", doc="desired acceleration, world"))
+               Port("a_d", (2,), unit="m/s^2", doc="desired acceleration, world"),
+               Port("yaw_rate_d", (), unit="rad/s", doc="desired turn rate"))
     feedthrough = False
     uses_time = True
 
@@ -341,7 +343,7 @@ class MotionCommand(Block):
         dyaw = max(-self.p.max_turn_rate, min(self.p.max_turn_rate, dyaw))
         cy, sy = math.cos(yaw), math.sin(yaw)
         a = np.array([dv * cy - v * dyaw * sy, dv * sy + v * dyaw * cy])
-        return np.array([v * cy, v * sy]), yaw, v, a
+        return np.array([v * cy, v * sy]), yaw, v, a, dyaw
 
 
 def _slope(table: np.ndarray, t: float) -> float:

@@ -20,6 +20,7 @@ blocks:
 connections:
   - gait.v_body_d -> controller.v_d
   - command.a_d -> controller.a_d
+  - command.yaw_rate_d -> controller.yaw_rate_d
   - command.yaw_d -> controller.yaw_d
   - height_cmd.y -> controller.height_d
   - body.c -> controller.c

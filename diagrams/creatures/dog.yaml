@@ -44,5 +44,5 @@ gaits:
   # lift order LF -> RH -> RF -> LH (the paper, §7), three feet down at a time
   walk: {duty: 0.75, phase: {LF: 0.0, RH: 0.25, RF: 0.5, LH: 0.75}, speed: [0.0, 1.25], frequency: [0.5, 0.75]}
   # diagonal pairs together, two feet down
-  trot: {duty: 0.5, phase: {LF: 0.0, RH: 0.0, RF: 0.5, LH: 0.5}, speed: [1.0, 4.0], frequency: [1.3, 0.45]}
+  trot: {duty: 0.5, phase: {LF: 0.0, RH: 0.0, RF: 0.5, LH: 0.5}, speed: [1.05, 4.0], frequency: [1.3, 0.45]}
 swing_height: 0.08
