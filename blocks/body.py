@@ -7,6 +7,8 @@ gimbal lock (DESIGN.md §2).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .core import Block, Port
@@ -78,7 +80,13 @@ class RigidBody(Block):
 
     def output(self, t, u, x, s):
         R = quat_to_rotmat(x[3:7])
-        return x[0:3], x[7:10], np.array(rotmat_to_rpy(R)), x[10:13], R
+        r20 = R[2, 0]
+        pitch = math.asin(-r20) if -1.0 < r20 < 1.0 else -math.copysign(math.pi / 2, r20)
+        if abs(r20) < 1.0 - 1e-12:
+            rpy = np.array((math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])))
+        else:
+            rpy = np.array(rotmat_to_rpy(R))   # gimbal lock: the kernel's convention
+        return x[0:3], x[7:10], rpy, x[10:13], R
 
     def make_cache(self):
         return _WrenchMemo()

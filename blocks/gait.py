@@ -27,7 +27,6 @@ from .creature import Creature, parse_creature
 from .errors import GaitflowError
 from .ground import TERRAIN, make_terrain
 from .params import Param, ParamError
-from .physics.rigid_body import rpy_to_rotmat
 from .registry import register
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
@@ -39,12 +38,6 @@ def creature_param(p) -> Creature:
         return parse_creature(p.creature)
     except GaitflowError as exc:
         raise ParamError(exc.message, exc.hint) from None
-
-
-def _smooth(s):
-    """0 -> 1 with zero slope at both ends (a cycloid-like swing profile)."""
-    s = np.clip(s, 0.0, 1.0)
-    return s * s * (3.0 - 2.0 * s)
 
 
 def _wrap_phase(d):
@@ -103,7 +96,8 @@ class GaitController(Block):
         self._hips_B = c.hips_B
         self._offsets_B = np.array([[leg.hip_B[0] + leg.stance_offset[0], leg.hip_B[1] + leg.stance_offset[1]]
                                     for leg in c.legs])
-        self._reach = np.array([leg.reach for leg in c.legs])
+        self._reach_list = [leg.reach for leg in c.legs]
+        self._offsets_list = self._offsets_B.tolist()
         self._phases = np.array([g.phase for g in c.gaits])
         self._duties = np.array([g.duty for g in c.gaits])
         if p.start_gait >= len(c.gaits):
@@ -173,136 +167,165 @@ class GaitController(Block):
                 d["v_body"])
 
     def update(self, t, u, x, s):
+        """One step of the phase clock and of every leg's automaton (plain floats per leg:
+        with four to six legs that is several times faster than numpy on tiny arrays)."""
         c, c_dot, rpy, omega_B, v_d, slip, f_cmd = u
         p, d = self.p, s.d
         h = p.period
-        speed = math.hypot(c_dot[0], c_dot[1])
-        target = self._next_gait(int(d["target"]), speed, math.hypot(v_d[0], v_d[1]))
+        cx, cy, _ = c.tolist()
+        vx, vy, _ = c_dot.tolist()
+        vdx, vdy = float(v_d[0]), float(v_d[1])
+        roll, pitch, yaw = rpy.tolist()
+        w0, w1, w2 = omega_B.tolist()
+        speed = math.hypot(vx, vy)
+        target = self._next_gait(int(d["target"]), speed, math.hypot(vdx, vdy))
         beta = float(d["beta"])
         step = h / p.blend_time
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
         duty, offsets = self._blend(beta)
         freq = self._frequency(beta, speed)
         phi = (float(d["phi"]) + freq * h) % 1.0
-        psi = (phi - offsets) % 1.0
-        in_stance = psi < duty
-
-        yaw = rpy[2]
-        R = rpy_to_rotmat(*rpy)
-        omega_W = R @ omega_B
-        neutral = self._neutral_W(c, yaw)
-        # hip velocity (linear + angular): feet go where the hips will be
-        arms = (self._offsets_B @ R[:2, :2].T)
-        v_hip = c_dot[:2] + omega_W[2] * np.column_stack([-arms[:, 1], arms[:, 0]])
-        t_touch = np.where(in_stance, 0.0, (1.0 - psi) / freq)
         t_stance = duty / freq
-        set_down = neutral + v_hip * (t_touch + 0.5 * t_stance)[:, None] + p.k_velocity * (c_dot[:2] - v_d)
-        set_down = self._clamp_to_reach(set_down, neutral, yaw)
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        # world yaw rate: third row of R (Z-Y-X) times omega_B
+        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
+        kv = p.k_velocity
+        ex, ey = kv * (vx - vdx), kv * (vy - vdy)
+        slip_l = np.broadcast_to(np.asarray(slip, bool), (self.creature.n_legs,)).tolist()
+        push = (-np.asarray(f_cmd, float)).reshape(-1, 3)[:, :2].tolist() if any(slip_l) else None
 
-        state = d["state"].astype(np.int64).copy()
-        foot, start, mid = d["foot"].copy(), d["start"].copy(), d["mid"].copy()
-        jam_left = d["jam_left"] - h
+        state = d["state"].astype(np.int64).tolist()
+        foot = d["foot"].tolist()
+        start = d["start"].tolist()
+        mid = d["mid"].tolist()
+        jam_left = (d["jam_left"] - h).tolist()
         jams = float(d["jams"])
+        jammed_now = []
+        n = len(state)
+        psi = ((phi - offsets) % 1.0).tolist()
+        neutral, set_down = [], []
+        for i in range(n):
+            ox, oy = self._offsets_list[i]
+            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+            nx, ny = cx + ax, cy + ay
+            neutral.append((nx, ny))
+            # feet go half a stance ahead of where the hip will be at touchdown (Raibert)
+            tt = (0.0 if psi[i] < duty else (1.0 - psi[i]) / freq) + 0.5 * t_stance
+            sx = nx + (vx - wz * ay) * tt + ex
+            sy_ = ny + (vy + wz * ax) * tt + ey
+            set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
+        # ground under the points feet may go to
+        zs = self._terrain.height(np.array([q[0] for q in set_down + neutral]),
+                                  np.array([q[1] for q in set_down + neutral])).tolist()
+        z_set, z_neutral = zs[:n], zs[n:]
 
-        stance = state == STANCE
-        # a slipping stance foot slides along the direction the leg pushes the ground (-f)
-        sliding = stance & np.asarray(slip, bool)
-        if sliding.any():
-            push = -np.asarray(f_cmd, float)[:, :2]
-            norm = np.linalg.norm(push, axis=1)
-            move = np.where((norm > 1e-9)[:, None], push / np.maximum(norm, 1e-9)[:, None], 0.0) * p.slide_speed * h
-            foot[sliding, :2] += move[sliding]
-            foot[sliding] = self._ground(foot[sliding, :2])
-
-        # 4 -> 3: the hip has left the operational range of the foot
-        rel = self._in_heading(foot[:, :2] - neutral, yaw)
-        out_of_range = (rel[:, 0] > self._reach[:, 0]) | (rel[:, 0] < -self._reach[:, 1]) | \
-                       (np.abs(rel[:, 1]) > self._reach[:, 2])
-        jam = stance & out_of_range
-        if jam.any():
-            state[jam] = JAMMED
-            start[jam] = foot[jam]
-            jam_left[jam] = p.jam_recovery_time
-            jams += int(jam.sum())
-            s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in np.flatnonzero(jam)))
-        # 4 -> 1: the duty interval is over
-        lift = (state == STANCE) & ~in_stance
-        state[lift] = LIFT
-        start[lift] = foot[lift]
-        # swing progress 0..1 over the transfer phase
-        prog = np.clip((psi - duty) / max(1.0 - duty, 1e-6), 0.0, 1.0)
-        # 1 -> 2: the foot reached the centre of its swing
-        centre = (state == LIFT) & (prog >= 0.5)
-        state[centre] = PLACE
-        mid[centre] = self._ground(neutral[centre])
-        # 2 (or 1) -> 4: the duty interval begins: set the foot down
-        land = ((state == LIFT) | (state == PLACE)) & in_stance
-        state[land] = STANCE
-        foot[land] = self._ground(set_down[land])
-        # 3 -> 4: recovered at a safe place near the centre of motion
-        recovered = (state == JAMMED) & (jam_left <= 0.0)
-        state[recovered] = STANCE
-        foot[recovered] = self._ground(neutral[recovered])
-
-        # swing feet follow a smooth lift-and-place path
-        lifting = state == LIFT
-        if lifting.any():
-            a = _smooth(2.0 * prog[lifting])[:, None]
-            foot[lifting] = self._swing_point(start[lifting], self._ground(neutral[lifting]), a,
-                                              0.5 * (1 - np.cos(np.pi * prog[lifting])))
-        placing = state == PLACE
-        if placing.any():
-            a = _smooth(2.0 * prog[placing] - 1.0)[:, None]
-            foot[placing] = self._swing_point(mid[placing], self._ground(set_down[placing]), a,
-                                              0.5 * (1 + np.cos(np.pi * (2 * prog[placing] - 1))))
-        jammed = state == JAMMED
-        if jammed.any():
-            q = np.clip(1.0 - jam_left[jammed] / p.jam_recovery_time, 0.0, 1.0)
-            foot[jammed] = self._swing_point(start[jammed], self._ground(neutral[jammed]), _smooth(q)[:, None],
-                                             np.sin(np.pi * q))
-        v_body = np.asarray(v_d, float) + self._sway(c, yaw, state, psi, duty, foot, set_down)
+        prog = [0.0] * n
+        denom = max(1.0 - duty, 1e-6)
+        swing_queries = []   # (leg, from point, to point, blend, lift shape)
+        for i in range(n):
+            st = state[i]
+            nx, ny = neutral[i]
+            in_stance = psi[i] < duty
+            if st == STANCE:
+                if slip_l[i] and push is not None:      # a slipping foot slides along its push
+                    px, py = push[i]
+                    norm = math.hypot(px, py)
+                    if norm > 1e-9:
+                        step_len = p.slide_speed * h / norm
+                        foot[i][0] += px * step_len
+                        foot[i][1] += py * step_len
+                        swing_queries.append((i, None, None, 0.0, 0.0))   # re-ground it
+                fx, fy = foot[i][0] - nx, foot[i][1] - ny
+                fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
+                reach = self._reach_list[i]
+                if fwd > reach[0] or fwd < -reach[1] or abs(lat) > reach[2]:
+                    state[i] = st = JAMMED             # 4 -> 3: out of the operational range
+                    start[i] = list(foot[i])
+                    jam_left[i] = p.jam_recovery_time
+                    jams += 1
+                    jammed_now.append(i)
+                elif not in_stance:
+                    state[i] = st = LIFT               # 4 -> 1: the duty interval is over
+                    start[i] = list(foot[i])
+            prog[i] = min(max((psi[i] - duty) / denom, 0.0), 1.0)
+            if st == LIFT and prog[i] >= 0.5:          # 1 -> 2: the centre of the swing
+                state[i] = st = PLACE
+                mid[i] = [nx, ny, z_neutral[i]]
+            if st in (LIFT, PLACE) and in_stance:      # 2 -> 4: set the foot down
+                state[i] = st = STANCE
+                foot[i] = [set_down[i][0], set_down[i][1], z_set[i]]
+            if st == JAMMED and jam_left[i] <= 0.0:    # 3 -> 4: safe again, near the centre
+                state[i] = st = STANCE
+                foot[i] = [nx, ny, z_neutral[i]]
+            if st == LIFT:
+                a = _smooth1(2.0 * prog[i])
+                swing_queries.append((i, start[i], (nx, ny, z_neutral[i]), a,
+                                      0.5 * (1.0 - math.cos(math.pi * prog[i]))))
+            elif st == PLACE:
+                a = _smooth1(2.0 * prog[i] - 1.0)
+                swing_queries.append((i, mid[i], (set_down[i][0], set_down[i][1], z_set[i]), a,
+                                      0.5 * (1.0 + math.cos(math.pi * (2.0 * prog[i] - 1.0)))))
+            elif st == JAMMED:
+                q = min(max(1.0 - jam_left[i] / p.jam_recovery_time, 0.0), 1.0)
+                swing_queries.append((i, start[i], (nx, ny, z_neutral[i]), _smooth1(q), math.sin(math.pi * q)))
+        if swing_queries:
+            self._place_swing_feet(foot, swing_queries)
+        if jammed_now:
+            s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
+        state_a = np.array(state, dtype=float)
+        foot_a = np.array(foot)
+        v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy)
         return {"phi": np.array(phi), "beta": np.array(beta), "target": np.array(float(target)),
-                "state": state.astype(float), "foot": foot, "start": start, "mid": mid,
-                "jam_left": np.maximum(jam_left, 0.0) * jammed, "jams": np.array(jams),
-                "freq": np.array(freq), "psi": psi, "v_body": v_body}
+                "state": state_a, "foot": foot_a, "start": np.array(start), "mid": np.array(mid),
+                "jam_left": np.array([max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)]),
+                "jams": np.array(jams), "freq": np.array(freq), "psi": np.array(psi), "v_body": v_body}
 
-    def _sway(self, c, yaw, state, psi, duty, foot, set_down):
-        """Lateral velocity toward the centroid of the next support (all feet but the next
-        to lift, swing feet at their set-down points), scaled from 1 at duty >= 0.75 to 0
-        at duty 0.5 (a trot balances dynamically)."""
+    def _place_swing_feet(self, foot, queries):
+        """Feet in the air between two ground points, lifted swing_height * shape above the
+        ground under them; a sliding stance foot is put back on the ground."""
+        xy = []
+        for i, a_pt, b_pt, blend, _ in queries:
+            if a_pt is None:
+                xy.append((foot[i][0], foot[i][1]))
+            else:
+                xy.append((a_pt[0] + (b_pt[0] - a_pt[0]) * blend, a_pt[1] + (b_pt[1] - a_pt[1]) * blend))
+        ground = self._terrain.height(np.array([q[0] for q in xy]), np.array([q[1] for q in xy])).tolist()
+        lift = self.creature.swing_height
+        for (i, a_pt, b_pt, blend, shape), (x, y), g in zip(queries, xy, ground):
+            if a_pt is None:
+                foot[i] = [x, y, g]
+            else:
+                base = max(g, a_pt[2] + (b_pt[2] - a_pt[2]) * blend)
+                foot[i] = [x, y, base + lift * shape]
+
+    def _clamp(self, dx, dy, nx, ny, cyaw, syaw, i, share):
+        """A point nx + dx, ny + dy kept inside share of leg i's operational range."""
+        reach = self._reach_list[i]
+        fwd, lat = cyaw * dx + syaw * dy, -syaw * dx + cyaw * dy
+        fwd = min(max(fwd, -share * reach[1]), share * reach[0])
+        lat = min(max(lat, -share * reach[2]), share * reach[2])
+        return (nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat)
+
+    def _sway(self, cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy):
+        """v_d plus a lateral velocity toward the centroid of the next support (all feet
+        but the next to lift, swing feet at their set-down points), scaled from 1 at duty
+        >= 0.75 to 0 at duty 0.5 (a trot balances dynamically)."""
         weight = min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
-        if weight == 0.0:
-            return np.zeros(2)
-        stance = state == STANCE
-        if not stance.any():
-            return np.zeros(2)
-        next_lift = int(np.argmax(np.where(stance, psi, -1.0)))
-        support = np.where(stance[:, None], foot[:, :2], set_down)
-        keep = np.ones(len(psi), bool)
-        keep[next_lift] = False
-        offset = support[keep].mean(axis=0) - c[:2]
-        side = np.array([-math.sin(yaw), math.cos(yaw)])
-        return weight * (offset @ side) * side
+        stance = [i for i, st in enumerate(state) if st == STANCE]
+        if weight == 0.0 or not stance:
+            return np.array([vdx, vdy])
+        next_lift = max(stance, key=lambda i: psi[i])
+        pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
+               for i in range(len(state)) if i != next_lift]
+        ox = sum(q[0] for q in pts) / len(pts) - cx
+        oy = sum(q[1] for q in pts) / len(pts) - cy
+        lateral = weight * (-syaw * ox + cyaw * oy)
+        return np.array([vdx - syaw * lateral, vdy + cyaw * lateral])
 
-    def _swing_point(self, a_pt, b_pt, blend, lift_shape):
-        """Between two ground points, lifted by swing_height * lift_shape above the ground."""
-        xy = a_pt[:, :2] + (b_pt[:, :2] - a_pt[:, :2]) * blend
-        ground = self._terrain.height(xy[:, 0], xy[:, 1])
-        base = np.maximum(ground, a_pt[:, 2] + (b_pt[:, 2] - a_pt[:, 2]) * blend[:, 0])
-        return np.column_stack([xy, base + self.creature.swing_height * lift_shape])
 
-    @staticmethod
-    def _in_heading(vec_xy, yaw):
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        return np.column_stack([cy * vec_xy[:, 0] + sy * vec_xy[:, 1], -sy * vec_xy[:, 0] + cy * vec_xy[:, 1]])
-
-    def _clamp_to_reach(self, target, neutral, yaw):
-        """Keep set-down points inside 90 % of each leg's operational range."""
-        rel = self._in_heading(target - neutral, yaw)
-        rel[:, 0] = np.clip(rel[:, 0], -0.9 * self._reach[:, 1], 0.9 * self._reach[:, 0])
-        rel[:, 1] = np.clip(rel[:, 1], -0.9 * self._reach[:, 2], 0.9 * self._reach[:, 2])
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        return neutral + np.column_stack([cy * rel[:, 0] - sy * rel[:, 1], sy * rel[:, 0] + cy * rel[:, 1]])
+def _smooth1(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
 
 
 @register("gait.MotionCommand")
@@ -319,7 +342,8 @@ class MotionCommand(Block):
     params = (Param("speed", "array", [[0.0, 0.6]], "rows of [time, speed]", "s, m/s"),
               Param("heading", "array", [[0.0, 0.0]], "rows of [time, heading]", "s, rad"),
               Param("max_turn_rate", "float", 1.5, "turn rate used in the feed-forward at most", "rad/s",
-                    bounds=(0.0, None)))
+                    bounds=(0.0, None)),
+              Param("period", "float", 0.0, "sample period (0: every step)", "s", bounds=(0.0, None)))
     outputs = (Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity, world"),
                Port("yaw_d", (), unit="rad", doc="desired heading"),
                Port("speed", (), unit="m/s", doc="desired speed"),
@@ -334,6 +358,9 @@ class MotionCommand(Block):
             if table.ndim != 2 or table.shape[1] != 2 or np.any(np.diff(table[:, 0]) < 0):
                 raise ParamError(f"parameter {key!r}: expected rows of [time, value] with times increasing")
         super().__init__(name, p)
+
+    def sample_time(self):
+        return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
         sp, hd = self.p.speed, self.p.heading

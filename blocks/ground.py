@@ -23,7 +23,7 @@ import numpy as np
 
 from gaitflow.blocks.errors import SimulationError
 
-from .core import Block, Port
+from .core import Block, Port, SampleTime
 from .params import Param, ParamError
 from .physics import terrain as _t
 from .registry import register
@@ -169,7 +169,8 @@ class BodyClearance(Block):
     params = (TERRAIN,
               Param("body_half_size", "array", [0.4, 0.12, 0.12], "half length, width, height of the body box",
                     "m", shape=(3,)),
-              Param("stop_on_fall", "bool", True, "stop the run when the body touches the ground"))
+              Param("stop_on_fall", "bool", True, "stop the run when the body touches the ground"),
+              Param("period", "float", 0.0, "sample period (0: every step)", "s", bounds=(0.0, None)))
     inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
               Port("R", (3, 3), doc="rotation body -> world"))
     outputs = (Port("ground_below", (), unit="m", doc="G(x, y) under the c.o.g."),
@@ -181,6 +182,9 @@ class BodyClearance(Block):
         hx, hy, hz = p.body_half_size
         self._corners_B = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
         super().__init__(name, p)
+
+    def sample_time(self):
+        return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
         c, R = u

@@ -8,12 +8,12 @@ params:
   terrain: {kind: flat}
   friction: {kind: uniform, mu: 0.8}
 blocks:
-  command:    {type: gait.MotionCommand, params: {speed: [[0.0, 0.6]], heading: [[0.0, 0.0]]}}
+  command:    {type: gait.MotionCommand, params: {speed: [[0.0, 0.6]], heading: [[0.0, 0.0]], period: 0.005}}
   height_cmd: {type: sources.Constant, params: {k: "${creature.body.height}"}}
   gait:       {type: gait.GaitController, params: {creature: "${creature}", terrain: "${terrain}", period: 0.005}}
   controller: {type: control.BodyController, params: {mass: "${creature.body.mass}", inertia: "${creature.body.inertia}", period: 0.005}}
   terrain:    {type: ground.Terrain, params: {terrain: "${terrain}", friction: "${friction}"}}
-  clearance:  {type: ground.BodyClearance, params: {terrain: "${terrain}", body_half_size: "0.5*array(${creature.body.size})"}}
+  clearance:  {type: ground.BodyClearance, params: {terrain: "${terrain}", body_half_size: "0.5*array(${creature.body.size})", period: 0.005}}
   lp:         {type: forces.ForceDistributor, params: {mode: friction, period: 0.005, weights: [1, 1, 1, 5, 5, 5]}}
   contact:    {type: ground.Contact}
   body:       {type: body.RigidBody, params: {mass: "${creature.body.mass}", inertia: "${creature.body.inertia}", c_start: [0.0, 0.0, "${creature.body.height}"]}}
@@ -56,4 +56,4 @@ log: [body.c, body.c_dot, body.rpy, body.omega, gait.contact, gait.p_feet, gait.
       gait.stride_frequency, gait.jams, contact.f_feet, contact.slip, lp.residual, lp.status, clearance.clearance,
       command.v_d, command.yaw_d]
 metrics: [locomotion]
-simulation: {duration: 10.0, step: 1.0e-3, solver: rk4, seed: 0, log_every: 5}
+simulation: {duration: 10.0, step: 1.0e-3, solver: semi_implicit_euler, seed: 0, log_every: 5}
