@@ -26,6 +26,10 @@ _BUILTIN_MODULES = (
     "gaitflow.blocks.ground",
     "gaitflow.blocks.forces",
     "gaitflow.blocks.gait",
+    "gaitflow.blocks.kinematics",
+    "gaitflow.blocks.world",
+    "gaitflow.blocks.vision",
+    "gaitflow.blocks.planning",
 )
 _loaded = False
 

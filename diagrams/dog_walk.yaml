@@ -16,6 +16,8 @@ blocks:
   clearance:  {type: ground.BodyClearance, params: {terrain: "${terrain}", body_half_size: "0.5*array(${creature.body.size})", period: 0.005}}
   lp:         {type: forces.ForceDistributor, params: {mode: friction, period: 0.005, weights: [1, 1, 1, 5, 5, 5]}}
   contact:    {type: ground.Contact}
+  legs:       {type: gait.LegKinematics, params: {creature: "${creature}", period: 0.02}}
+  head:       {type: gait.HeadNeckTail, params: {creature: "${creature}", period: 0.02}}
   body:       {type: body.RigidBody, params: {mass: "${creature.body.mass}", inertia: "${creature.body.inertia}", c_start: [0.0, 0.0, "${creature.body.height}"]}}
 connections:
   - gait.v_body_d -> controller.v_d
@@ -52,8 +54,13 @@ connections:
   - gait.contact -> contact.contact
   - contact.f_feet -> body.f_feet
   - gait.p_feet -> body.p_feet
+  - gait.p_feet -> legs.p_feet
+  - body.c -> legs.c
+  - body.R -> legs.R
+  - body.c -> head.c
+  - body.R -> head.R
 log: [body.c, body.c_dot, body.rpy, body.omega, gait.contact, gait.p_feet, gait.leg_state, gait.leg_phase, gait.gait,
       gait.stride_frequency, gait.jams, contact.f_feet, contact.slip, lp.residual, lp.status, clearance.clearance,
-      command.v_d, command.yaw_d]
+      command.v_d, command.yaw_d, legs.joints, legs.points, head.angles, head.points, head.gaze]
 metrics: [locomotion]
 simulation: {duration: 10.0, step: 1.0e-3, solver: semi_implicit_euler, seed: 0, log_every: 5}

@@ -122,8 +122,13 @@ def _merge(base: MDict, child: MDict) -> MDict:
         elif key == "connections":
             value = _merge_connections(base.get("connections", MList()), value)
         elif key in ("log", "metrics"):
-            merged = MList(base.get(key, []), here=child.loc(key))
-            merged.item_locs = list(getattr(base.get(key), "item_locs", []))
+            merged = MList(here=child.loc(key))
+            child_names = {_metric_name(m) for m in (value or [])} if key == "metrics" else set()
+            for i, item in enumerate(base.get(key, []) or []):
+                if key == "metrics" and _metric_name(item) in child_names:
+                    continue   # the variant's entry replaces the base's
+                merged.append(item)
+                merged.item_locs.append(base[key].loc(i) if isinstance(base[key], MList) else base.here)
             for i, item in enumerate(value or []):
                 if item not in merged:
                     merged.append(item)
@@ -148,8 +153,20 @@ def _merge(base: MDict, child: MDict) -> MDict:
                 keep.append(text)
                 keep.item_locs.append(conns.loc(j))
         out["connections"] = keep
+        logs = out.get("log", MList())
+        kept_logs = MList(here=getattr(logs, "here", Loc()))
+        for j, text in enumerate(logs or []):
+            if not (isinstance(text, str) and text.rsplit(".", 1)[0] == name):
+                kept_logs.append(text)
+                kept_logs.item_locs.append(logs.loc(j) if isinstance(logs, MList) else Loc())
+        if "log" in out:
+            out["log"] = kept_logs
     out.pop("remove", None)
     return out
+
+
+def _metric_name(item) -> str:
+    return next(iter(item)) if isinstance(item, dict) and item else str(item)
 
 
 def _merge_blocks(base: MDict, child: MDict, child_spec: MDict) -> MDict:

@@ -47,6 +47,7 @@ def diagram_schema() -> dict:
             "name": {"type": "string"},
             "description": {"type": "string"},
             "extends": {"type": "string", "description": "base diagram file this one modifies"},
+            "creature": {"type": "string", "description": "creature file, read as ${creature.<key>...}"},
             "params": {"type": "object", "description": "diagram parameters, referenced as ${name}"},
             "blocks": {"type": "object", "additionalProperties": block},
             "remove": {"type": "array", "items": {"type": "string"}},

@@ -110,3 +110,16 @@ def step_response(result, signal: str, target: float = 1.0, start: float = 0.0, 
                   band: float = 0.02) -> dict:
     figs = step_response_figures(result.t, result[signal], float(target), float(start), float(initial), float(band))
     return {"step_response": {"signal": signal, **figs}}
+
+
+@register_metric("pursuit")
+def pursuit(result, ball: str = "ball", planner: str = "planner") -> dict:
+    """Catches of the ball (§8): how many, and when (the times the catch count rose)."""
+    catches = np.asarray(result[f"{ball}.catches"]).reshape(-1)
+    rises = np.flatnonzero(np.diff(catches) > 0) + 1
+    out = {"catches": int(catches[-1]) if catches.size else 0,
+           "catch_times": [float(result.t[i]) for i in rises]}
+    key = f"{planner}.searching"
+    if key in result.signals:
+        out["searching_fraction"] = float(np.mean(result.signals[key]))
+    return out

@@ -152,7 +152,9 @@ class StateSpace(Block):
 
     def output(self, t, u, x, s):
         A, B, C, D = self._abcd
-        y = C @ x + D @ np.atleast_1d(u[0])
+        y = C @ x
+        if self.feedthrough:   # without D the executor may pass u as None (not computed yet)
+            y = y + D @ np.atleast_1d(u[0])
         return (float(y[0]) if y.size == 1 and self.output_ports[0].shape == () else y,)
 
     def derivative(self, t, u, x, s):
