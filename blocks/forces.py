@@ -19,7 +19,8 @@ class ForceDistributor(Block):
     sign convention), subject to the force limits (eq. 7).
 
     ``mode: paper`` is the paper's program as written; ``mode: friction`` (the default)
-    adds f_normal >= 0, the linearised friction pyramid with mu at each foot, and a small
+    adds f_normal >= 0, the friction cone linearised (an inscribed octagon) with mu at each
+    foot, and a small
     secondary cost on tangential force so forces are balanced. Only legs in contact get
     force. A failed or infeasible solve holds the last good forces and notes it.
 

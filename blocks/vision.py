@@ -166,7 +166,8 @@ class CameraVision(_VisionBase):
     def measure(self, t, head, gaze, target, s):
         p = self.p
         img = s.cache.render(head, gaze, target)
-        red = (img[:, :, 0] > 150) & (img[:, :, 1] < 90) & (img[:, :, 2] < 90)
+        r, g, b = (img[:, :, k].astype(np.int16) for k in range(3))
+        red = (r > 110) & (r > 2 * g) & (r > 2 * b)   # the ball, and its anti-aliased rim
         n = int(red.sum())
         if n < p.min_pixels:
             return None
@@ -186,6 +187,8 @@ class _Camera:
 
     def __init__(self, block: CameraVision):
         import pyvista as pv
+        import vtk
+        vtk.vtkObject.GlobalWarningDisplayOff()   # no "bad X server" chatter off-screen
         p = block.p
         self.block = block
         x0, x1, y0, y1 = p.extent

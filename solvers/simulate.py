@@ -154,10 +154,15 @@ def check_solver(diagram: Diagram, solver: str | None = None, system: CompiledSy
         near = difflib.get_close_matches(solver, SOLVERS, n=2)
         raise GaitflowError(f"unknown solver {solver!r}", loc,
                             hint=(f"did you mean {' or '.join(near)}? " if near else "") + f"solvers: {', '.join(SOLVERS)}")
-    if solver in ADAPTIVE and system is not None and system.groups:
-        names = ", ".join(b for g in system.groups for b in g.blocks)
+    if solver in ADAPTIVE and system is not None and _sampled(system):
+        names = ", ".join(b for g in _sampled(system) for b in g.blocks)
         raise GaitflowError(f"solver {solver} is for continuous-only diagrams; sampled blocks: {names}", loc,
                             hint="use a fixed-step solver (rk4, euler, semi_implicit_euler)")
+
+
+def _sampled(system: CompiledSystem) -> list:
+    """Rate groups with hits during the run (not the constant group, evaluated once)."""
+    return [g for g in system.groups if math.isfinite(g.sample.period)]
 
 
 def _hits(system: CompiledSystem, n: int) -> list[bool]:
@@ -280,26 +285,29 @@ def _block_evaluations(system: CompiledSystem, majors: int, minor_calls: int) ->
 
 def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: int, settings) -> Result:
     from scipy.integrate import solve_ivp
-    if system.groups:
-        names = ", ".join(b for g in system.groups for b in g.blocks)
+    if _sampled(system):
+        names = ", ".join(b for g in _sampled(system) for b in g.blocks)
         raise GaitflowError(f"solver {solver} is for continuous-only diagrams; sampled blocks: {names}",
                             hint="use a fixed-step solver (rk4, euler, semi_implicit_euler)")
     ctx = system.new_context(seed)
+    held = [False] * len(system.groups)   # only the constant group: evaluated once, then held
+    system.major(0.0, ctx.x, ctx.states, ctx.held, [True] * len(system.groups), held, [], -1)
     h = system.step * settings["log_every"]
     t_eval = np.arange(int(round(duration / h)) + 1) * h
     t_eval = t_eval[t_eval <= duration + 1e-12]
     counter = [0]
-    first_bad: list[NonFinite] = []   # the first non-finite output or derivative the solver met
+    first_bad: list[NonFinite] = []   # the earliest non-finite output or derivative the solver met
 
     def f(t, x):
         counter[0] += 1
         dx = system.deriv(t, x, ctx.states, ctx.held)
-        if not first_bad and not math.isfinite(dx.sum()):
+        # the solver may first probe far past the trouble, then close in on it: keep the earliest
+        if not math.isfinite(dx.sum()) and (not first_bad or t < first_bad[0].time):
             try:
-                system.major_checked(t, x, ctx.states, ctx.held, [], [], [], -1)
+                system.major_checked(t, x, ctx.states, ctx.held, held, held, [], -1)
             except NonFinite as exc:
                 exc.time = t
-                first_bad.append(exc)
+                first_bad[:] = [exc]
         return dx
 
     status, message = "ok", ""
@@ -318,14 +326,14 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     rows = len(t_eval)
     try:
         for r, (t, x) in enumerate(zip(t_eval, xs)):
-            system.major_checked(float(t), x, ctx.states, ctx.held, [], [], rec, r)
+            system.major_checked(float(t), x, ctx.states, ctx.held, held, held, rec, r)
     except NonFinite as exc:
         if status == "ok":
             status, message = "failed", _nan_message(exc, float(t))
         rows = r   # the rows filled before the NaN
     t_eval = t_eval[:rows]
     signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
-    return Result(system.diagram, t_eval, signals, settings, 0.0, len(t_eval) - 1, counter[0] + len(t_eval),
+    return Result(system.diagram, t_eval, signals, settings, 0.0, max(len(t_eval) - 1, 0), counter[0] + len(t_eval),
                   status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks),
                   events=ctx.events)
 

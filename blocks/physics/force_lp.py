@@ -21,17 +21,18 @@ variables), so that C = sum_k c^k (e+_k + e-_k) is eq. (6) at an optimum.
   written in its ground frame (unit normal n_l, tangents t1_l, t2_l, see
   :func:`tangent_basis`): f_l = n_l fn_l + t1_l (p1_l - m1_l) + t2_l (p2_l - m2_l)
   (three tie rows per leg), with 0 <= fn_l <= f_max (unilateral, bounded normal force)
-  and p, m >= 0. The linearised friction pyramid |f.t_i| <= mu_l fn_l is
-  p_il + m_il <= mu_l fn_l. Two small secondary costs make the distribution balanced:
+  and p, m >= 0. The Coulomb cone of eq. (8) is linearised as the regular octagon
+  inscribed in it (vertices on the cone along +-t1, +-t2 and the diagonals):
+  (p1 + m1) + k (p2 + m2) <= mu fn and k (p1 + m1) + (p2 + m2) <= mu fn, k = sqrt 2 - 1.
+  Every force it allows is inside the cone, so the ground (eq. 9) never clips it, and
+  along either tangent axis it allows exactly mu fn. Two small secondary costs make the distribution balanced:
   ``tangential_weight * sum (p + m)``, the L1 tangential magnitude, stops legs from
   pulling against each other; ``balance_weight * z`` with z >= fn_l for every leg
   minimises the largest normal force. A statically indeterminate stance (4 legs, 3
   equations Fz, Tx, Ty) has a one-parameter family of exact vertical distributions; any
   L1 cost is flat along it (a simplex may return either end, one leg unloaded), and the
   min-max term picks its most even member, which for a left/right-symmetric stance is the equal
-  left/right split per axle. The pyramid circumscribes the Coulomb cone of eq. (8): a
-  force on a pyramid edge is sqrt(2) mu fn tangential and the ground model (eq. 9) will
-  clip it; pass mu / sqrt(2) to get the inscribed pyramid.
+  left/right split per axle.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ import numpy as np
 MODES = ("paper", "friction")
 N_WRENCH = 6
 LOCAL_COLS_PER_LEG = 5  # fn, p1, m1, p2, m2
-FRICTION_ROWS_PER_LEG = 6  # tie x, y, z; pyramid t1, t2; peak normal force
+FRICTION_ROWS_PER_LEG = 6  # tie x, y, z; two octagon facets; peak normal force
+OCTAGON_K = math.sqrt(2.0) - 1.0   # facets of the regular octagon with vertices on the cone
 _INF = highspy.kHighsInf
 _OPTIMAL = highspy.HighsModelStatus.kOptimal
 _STATUS = {
@@ -191,8 +193,11 @@ def _program(mode, F_req, T_req, d_W, contact, weights, f_max, mu=None, normals_
         row0 = N_WRENCH + FRICTION_ROWS_PER_LEG * leg
         col0 = local0 + LOCAL_COLS_PER_LEG * leg
         A[row0:row0 + 3, 3 * leg:3 * leg + 3] = np.eye(3)  # tie: f - (local sum) = 0
-        A[row0 + 3, col0 + 1:col0 + 3] = 1.0  # p1 + m1 - mu fn <= 0
-        A[row0 + 4, col0 + 3:col0 + 5] = 1.0  # p2 + m2 - mu fn <= 0
+        # the octagon inscribed in the cone: |f1| + k |f2| <= mu fn and k |f1| + |f2| <= mu fn
+        A[row0 + 3, col0 + 1:col0 + 3] = 1.0
+        A[row0 + 3, col0 + 3:col0 + 5] = OCTAGON_K
+        A[row0 + 4, col0 + 1:col0 + 3] = OCTAGON_K
+        A[row0 + 4, col0 + 3:col0 + 5] = 1.0
         A[row0 + 5, col0] = 1.0  # fn - z <= 0
         A[row0 + 5, z] = -1.0
         row_lo[row0 + 3:row0 + 6] = -_INF
