@@ -173,8 +173,13 @@ class CameraVision(_VisionBase):
             return None
         rows, cols = np.nonzero(red)
         u_c, v_c = cols.mean() + 0.5, rows.mean() + 0.5
-        bearing = math.atan2(p.width / 2.0 - u_c, self._f)
-        elevation = math.atan2(p.height / 2.0 - v_c, math.hypot(self._f, p.width / 2.0 - u_c))
+        # the centroid's ray through the pinhole, in the world: forward, left and up axes
+        fwd = np.asarray(gaze, float) / np.linalg.norm(gaze)
+        left = np.cross((0.0, 0.0, 1.0), fwd)
+        left /= np.linalg.norm(left) or 1.0
+        up = np.cross(fwd, left)
+        ray = self._f * fwd + (p.width / 2.0 - u_c) * left + (p.height / 2.0 - v_c) * up
+        bearing, elevation, _ = self.geometry(np.zeros(3), fwd, ray)
         r_px = math.sqrt(n / math.pi)
         distance = p.target_radius / math.sin(math.atan(r_px / self._f))
         if distance > p.range:

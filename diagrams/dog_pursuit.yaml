@@ -10,7 +10,6 @@ blocks:
   ball:    {type: world.Ball, params: {terrain: "${terrain}", start: [6.0, 3.0], radius: 0.1, catch_radius: 0.8}}
   vision:  {type: vision.GeometricVision, params: {terrain: "${terrain}", target_radius: 0.1}}
   planner: {type: planning.Pursuit}
-  head:    {params: {period: 0.02}}
 connections:
   - body.c -> ball.dog
   - head.head_position -> vision.head_position
@@ -27,6 +26,7 @@ connections:
   - planner.look -> head.look
   - planner.look_at -> head.target
 log: [ball.position, ball.catches, vision.visible, vision.bearing, vision.distance, planner.v_d, planner.yaw_d,
+      head.head_position,
       planner.speed, planner.searching]
 metrics:
   - locomotion: {command: planner}
