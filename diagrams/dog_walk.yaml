@@ -16,7 +16,7 @@ blocks:
   clearance:  {type: ground.BodyClearance, params: {terrain: "${terrain}", body_half_size: "0.5*array(${creature.body.size})", period: 0.005}}
   lp:         {type: forces.ForceDistributor, params: {mode: friction, period: 0.005, weights: [1, 1, 1, 5, 5, 5]}}
   contact:    {type: ground.Contact}
-  legs:       {type: gait.LegKinematics, params: {creature: "${creature}", period: 0.01}}
+  legs:       {type: gait.LegKinematics, params: {creature: "${creature}", period: 0.02}}
   head:       {type: gait.HeadNeckTail, params: {creature: "${creature}", period: 0.01}}
   body:       {type: body.RigidBody, params: {mass: "${creature.body.mass}", inertia: "${creature.body.inertia}", c_start: [0.0, 0.0, "${creature.body.height}"]}}
 connections:
