@@ -213,7 +213,7 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
             if n == n_steps:
                 break
             x_next = integ.step(f, t, x, h, k1)
-            if not math.isfinite(x_next.sum()):
+            if not math.isfinite(sum(x_next.tolist())):
                 _diagnose(system, ctx, integ, t, x, h, k1, x_next)
             x = x_next
             ctx.x, ctx.t = x, t + h
@@ -283,7 +283,20 @@ def _nan_message(exc: NonFinite, t: float) -> str:
 
 
 def _block_evaluations(system: CompiledSystem, majors: int, minor_calls: int) -> int:
-    return majors * len(system.blocks) + minor_calls * len(system.minor_blocks)
+    """Block output evaluations made: continuous-rate blocks at every major step, sampled
+    ones at their hits (and at the first step), the constant group once, plus the blocks
+    of every integrator stage."""
+    sampled = 0
+    for g in system.groups:
+        last = majors - 1
+        if g.period_steps == 0:
+            hits = 1
+        else:
+            hits = (last - g.offset_steps) // g.period_steps + 1 if last >= g.offset_steps else 0
+            hits += 1 if g.offset_steps > 0 else 0          # the first step evaluates every group
+        sampled += hits * len(g.blocks)
+    continuous = len(system.blocks) - sum(len(g.blocks) for g in system.groups)
+    return majors * continuous + sampled + minor_calls * len(system.minor_blocks)
 
 
 def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: int, settings) -> Result:
