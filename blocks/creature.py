@@ -222,14 +222,15 @@ def parse_creature(data) -> Creature:
                           (float(freq[0]), float(freq[1]))))
     swing = float(data.get("swing_height", 0.08))
     return Creature(str(data["name"]), mass, inertia, size, height, tuple(legs), tuple(gaits), swing,
-                    _plain(data.get("head", {}) or {}), _plain(data.get("tail", {}) or {}))
+                    plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}))
 
 
-def _plain(value):
+def plain(value):
+    """Plain dicts and lists from YAML data (which may carry locations)."""
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: plain(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     return value
 
 

@@ -30,6 +30,7 @@ import yaml
 
 from gaitflow.blocks.errors import DiagramError, GaitflowError, Loc
 from gaitflow.blocks.expr import ExpressionError, evaluate
+from gaitflow.blocks.creature import plain as _plain
 from gaitflow.blocks.params import _jsonable, _nearest
 
 from .diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
@@ -460,14 +461,6 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     key, raw = text.split("=", 1)
     value = load_text(raw or "''", "<command line>")
     return key.strip(), _plain(value)
-
-
-def _plain(value):
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_plain(v) for v in value]
-    return value
 
 
 def load_diagram(path: str | Path, overrides: list[str] | dict[str, Any] | None = None,
