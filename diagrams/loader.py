@@ -53,7 +53,8 @@ def find_diagram(name: str) -> Path:
     for candidate in (PACKAGE_DIAGRAMS / name, PACKAGE_DIAGRAMS / f"{name}.yaml"):
         if candidate.exists():
             return candidate
-    hits = sorted(PACKAGE_DIAGRAMS.rglob(f"{Path(name).stem}.yaml"))
+    hits = sorted(p for p in PACKAGE_DIAGRAMS.rglob(f"{Path(name).stem}.yaml")
+                  if not {"creatures", "experiments"} & set(p.relative_to(PACKAGE_DIAGRAMS).parts))
     if hits:
         return hits[0]
     raise GaitflowError(f"no such diagram file: {name}", Loc(str(name)),

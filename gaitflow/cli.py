@@ -1,4 +1,4 @@
-"""The ``gaitflow`` command line: run, validate, blocks, schema.
+"""The ``gaitflow`` command line: run, validate, blocks, schema, sweep, sweep-plot, render, graph.
 
 User errors print ``file:line:col: error: ...`` and exit non-zero, never a traceback:
 2 for a bad diagram or command line, 1 for a run that stopped or failed.
@@ -30,6 +30,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="random seed")
     run.add_argument("--no-plots", action="store_true", help="do not write plots")
     run.add_argument("--quiet", action="store_true", help="print only errors")
+    from gaitflow.viz.cli import add_run_options as _add_viz_run_options
+    _add_viz_run_options(run)   # --video, --gif, --plots and their options
 
     val = sub.add_parser("validate", help="check a diagram: exit 0, or 2 with the errors")
     val.add_argument("file")
@@ -40,13 +42,19 @@ def _parser() -> argparse.ArgumentParser:
 
     schema = sub.add_parser("schema", help="write the JSON Schema of the diagram format")
     schema.add_argument("--out", help="file to write (default: standard output)")
+
+    from gaitflow.solvers.sweep.cli import add_parsers as _add_sweep_parsers
+    _add_sweep_parsers(sub)   # sweep, sweep-plot
+    from gaitflow.viz.cli import add_parsers as _add_viz_parsers
+    _add_viz_parsers(sub)     # render, graph
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema}[args.command](args)
+        return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
+                "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -71,6 +79,8 @@ def _run(args) -> int:
     if not args.no_plots:
         from gaitflow.viz.plots import plot_signals
         written += plot_signals(out)
+    from gaitflow.viz.cli import after_run as _viz_after_run
+    written += _viz_after_run(args, out)   # --video, --gif, --plots
     if not args.quiet:
         s = result.summary()
         rtf = s["real_time_factor"]
@@ -141,3 +151,23 @@ def _schema(args) -> int:
     else:
         print(text)
     return 0
+
+
+def _sweep(args) -> int:
+    from gaitflow.solvers.sweep.cli import sweep
+    return sweep(args)
+
+
+def _sweep_plot(args) -> int:
+    from gaitflow.solvers.sweep.cli import sweep_plot
+    return sweep_plot(args)
+
+
+def _render(args) -> int:
+    from gaitflow.viz.cli import render
+    return render(args)
+
+
+def _graph(args) -> int:
+    from gaitflow.viz.cli import graph
+    return graph(args)

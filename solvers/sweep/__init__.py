@@ -14,8 +14,15 @@ with a row per run as runs finish (:mod:`.table`).
 """
 from __future__ import annotations
 
-from .experiment import Experiment, Run, load_experiment
-from .run import SweepReport, run_sweep
-from .table import SweepTable, read_table
+_EXPORTS = {"Experiment": "experiment", "Run": "experiment", "load_experiment": "experiment",
+            "run_sweep": "run", "SweepReport": "run", "SweepTable": "table", "read_table": "table"}
+
+
+def __getattr__(name: str):   # imported when used: ``gaitflow --help`` stays quick
+    if name in _EXPORTS:
+        import importlib
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["Experiment", "Run", "load_experiment", "run_sweep", "SweepReport", "SweepTable", "read_table"]

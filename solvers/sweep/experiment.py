@@ -46,6 +46,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import re
 import zlib
 from dataclasses import dataclass, field
@@ -66,7 +67,7 @@ VALUE_KINDS = ("values", "range", "cases")
 RANDOM_KINDS = ("uniform", "loguniform", "normal", "integers", "choice")
 AXIS_KEYS = VALUE_KINDS + RANDOM_KINDS + ("num", "step", "scale", "samples", "round", "description")
 PLOT_KINDS = ("heatmap", "line", "variants")
-PLOT_KEYS = PLOT_KINDS + ("x", "y", "by", "variant", "file", "title")
+PLOT_KEYS = PLOT_KINDS + ("x", "y", "by", "variant", "file", "title", "log")
 # columns of the table that are not axes or metrics
 RESERVED = ("point_id", "variant", "seed", "status", "failure", "message", "attempts", "wall_time_s",
             "worker", "run_key")
@@ -119,6 +120,7 @@ class Axis:
     values: list
     cases: dict[str, Contribution] | None = None
     applied: bool = False            # applied directly as the change ``name: value``
+    random: tuple | None = None      # (kind, spec) until sampled with the sample seed
 
     @property
     def is_cases(self) -> bool:
@@ -183,9 +185,14 @@ class Experiment:
     def runs(self) -> list[Run]:
         if self._runs is None:
             out = []
+            seen: dict[str, int] = {}
             for variant, combo in self.points():
                 for seed in self.seeds:
-                    out.append(self._make_run(len(out), variant, combo, seed))
+                    run = self._make_run(len(out), variant, combo, seed)
+                    n = seen[run.key] = seen.get(run.key, 0) + 1
+                    if n > 1:   # the same point twice (an axis value given twice): a row each
+                        run.key = run.task["run_key"] = f"{run.key}-{n}"
+                    out.append(run)
             self._runs = out
         return self._runs
 
@@ -225,7 +232,7 @@ class Experiment:
             "seed": int(seed),
             "metrics": dict(self.metrics),
         }
-        key = run_key(task, self.source.parent)
+        key = run_key({**task, "point": [variant.name, plain(values)]}, self.source.parent)
         task.update(run_key=key, point_id=point_id, attempt=1)
         return Run(point_id, variant.name, plain(values), int(seed), key, task)
 
@@ -319,14 +326,15 @@ def _override_key(message: str, overrides: dict) -> str | None:
 
 
 def run_key(task: dict, root: Path) -> str:
-    """A digest of everything that decides a run's outcome (not its metrics list)."""
+    """A digest of everything that decides a run's outcome (not its metrics list), and of
+    the point's name (variant, axis values), so that two variants alike stay two rows."""
     path = Path(task["diagram"])
     try:
-        shown = Path(__import__("os").path.relpath(path, root)).as_posix()
+        shown = Path(os.path.relpath(path, root)).as_posix()
     except ValueError:
         shown = path.as_posix()
     what = {"diagram": shown, "spec": plain(task["spec"]) or None, "overrides": plain(task["overrides"]),
-            "duration": task["duration"], "seed": task["seed"]}
+            "duration": task["duration"], "seed": task["seed"], "point": task.get("point")}
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -452,6 +460,8 @@ def _parse(path: Path) -> Experiment:
     top = _contribution("(experiment)", data, root, data.here, top=True)
     axes = _axes(data, root)
     variants = _variants(data, root)
+    sample_seed = _int(data.get("sample_seed", 0), "sample_seed", data.loc("sample_seed"))
+    _sample_random_axes(data, axes, sample_seed)
     combine = data.get("combine", "product")
     if combine not in ("product", "zip"):
         raise _err(f"combine: expected product or zip, got {combine!r}", data.loc("combine"))
@@ -460,8 +470,6 @@ def _parse(path: Path) -> Experiment:
         if len(set(lengths.values())) > 1:
             raise _err("combine: zip needs axes of one length; got " +
                        ", ".join(f"{k}: {n}" for k, n in lengths.items()), data.loc("combine"))
-    sample_seed = _int(data.get("sample_seed", 0), "sample_seed", data.loc("sample_seed"))
-    _sample_random_axes(data, axes, sample_seed)
     _check_bases(top, variants, axes)
     referenced = _refs(data.get("set", {})) | _refs(data.get("duration")) | _refs(top.spec)
     for c in variants + [c for a in axes if a.is_cases for c in a.cases.values()]:
@@ -589,9 +597,7 @@ def _axis(name: str, spec, vloc: Loc, loc: Loc, root: Path) -> Axis:
         return Axis(name, loc, list(contribs), cases=contribs)
     if kind == "range":
         return Axis(name, loc, _range(name, spec, kloc))
-    axis = Axis(name, loc, [])
-    axis.random = (kind, spec)  # type: ignore[attr-defined]   sampled once the sample seed is known
-    return axis
+    return Axis(name, loc, [], random=(kind, spec))   # sampled once the sample seed is known
 
 
 def _range(name: str, spec: MDict, loc: Loc) -> list:
@@ -630,10 +636,10 @@ def _sample_random_axes(data: MDict, axes: list[Axis], sample_seed: int) -> None
     """Each random axis has its own stream, seeded by the sample seed and its name, so
     that adding an axis leaves the others' samples as they were."""
     for axis in axes:
-        if not hasattr(axis, "random"):
+        if axis.random is None:
             continue
         kind, spec = axis.random
-        del axis.random
+        axis.random = None
         loc = spec.loc(kind)
         if "samples" not in spec:
             raise _err(f"axis {axis.name!r}: {kind}: needs samples: (how many values to draw)", loc)
@@ -786,6 +792,9 @@ def _plots(data: MDict, exp: Experiment) -> tuple[list[dict], list[Loc]]:
             if key in spec and spec[key] not in axes:
                 raise _err(f"plots: {key}: {spec[key]!r} is not an axis", entry.loc(key),
                            hint=_nearest(str(spec[key]), axes) or f"axes: {', '.join(axes)}")
+        if "log" in spec and not (isinstance(spec["log"], bool) or
+                                  (isinstance(spec["log"], list) and all(m in metrics for m in spec["log"]))):
+            raise _err("plots: log: true, or a list of the plot's metrics", entry.loc("log"))
         if "variant" in spec and spec["variant"] not in [v.name for v in exp.variants]:
             raise _err(f"plots: no variant {spec['variant']!r}", entry.loc("variant"))
         spec = {"kind": kind, "metrics": metrics, **spec}
