@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import register_metric
+from .metrics import jsonable, register_metric
 
 #: Tolerance for "on the edge of the support polygon counts as inside", m.
 EDGE_TOL = 1e-9
@@ -70,24 +70,6 @@ MIN_COMMAND_SPEED = 0.3
 
 
 # ---- helpers -------------------------------------------------------------------------------
-def _plain(value):
-    """JSON-friendly copy: Python scalars, lists, dicts; non-finite floats become None."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [_plain(v) for v in value.tolist()]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        f = float(value)
-        return f if math.isfinite(f) else None
-    return value
-
-
 def _round_index(g: np.ndarray, n_gaits: int) -> np.ndarray:
     """round(gait index) with halves rounded up (numpy's rint rounds half to even), clipped."""
     g = np.where(np.isfinite(g), g, 0.0)
@@ -386,4 +368,4 @@ def locomotion(result, gait: str = "gait", body: str = "body", command: str = "c
 
     out["locomotion_window"] = [t0, t1 if math.isfinite(t1) else (float(t[-1]) if n else None)]
     out["locomotion_notes"] = notes
-    return _plain(out)
+    return jsonable(out)

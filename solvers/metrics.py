@@ -9,6 +9,7 @@ Libraries register more with :func:`register_metric` (the locomotion figures do)
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Callable
 
 import numpy as np
@@ -17,6 +18,24 @@ from gaitflow.blocks.errors import GaitflowError
 
 MetricFn = Callable[..., dict]
 _METRICS: dict[str, MetricFn] = {}
+
+
+def jsonable(value):
+    """A JSON-friendly copy: Python scalars, lists and dicts; NaN and infinity become None."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    return value
 
 
 def register_metric(name: str):

@@ -22,6 +22,7 @@ from gaitflow.blocks.errors import GaitflowError, SimulationError
 from gaitflow.diagrams.diagram import Diagram
 
 from .compile import CompiledSystem, Context, NonFinite, locate_exception
+from .metrics import jsonable
 from .integrators import ADAPTIVE, FIXED_STEP, SOLVERS
 
 CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
@@ -63,8 +64,8 @@ class Result:
             "simulated_s": float(self.t[-1]) if len(self.t) else 0.0,
             "real_time_factor": (float(self.t[-1]) / self.wall_time_s) if len(self.t) and self.wall_time_s > 0 else None,
             "signals": {k: list(v.shape) for k, v in self.signals.items()},
-            "metrics": _jsonable(self.metrics),
-            "events": _jsonable(_summarise_events(self.events)),
+            "metrics": jsonable(self.metrics),
+            "events": jsonable(_summarise_events(self.events)),
         }
 
     def save(self, out_dir: str | Path) -> Path:
@@ -103,23 +104,6 @@ def atomic_write(path: Path, write, binary: bool = False) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.bool_, bool)):
-        return bool(value)
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    return value
 
 
 def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | None = None,
