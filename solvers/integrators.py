@@ -45,11 +45,16 @@ class SemiImplicitEuler(FixedStep):
 
     name, order = "semi_implicit_euler", 1
 
+    def __init__(self, position_mask=None):
+        super().__init__(position_mask)
+        pos = np.zeros(0, bool) if position_mask is None else np.asarray(position_mask, bool)
+        self._pos = np.flatnonzero(pos)
+        self._vel = np.flatnonzero(~pos)
+
     def step(self, f, t, x, h, k1):
-        pos = self.position_mask
-        if pos is None or not pos.any():
+        if not self._pos.size:
             return x + h * k1
-        vel = ~pos
+        pos, vel = self._pos, self._vel
         x_new = x.copy()
         x_new[vel] += h * k1[vel]
         k2 = f(t, x_new)
