@@ -104,7 +104,7 @@ def measure(path: Path, backend: str, workers: int, out: Path) -> tuple[float, f
                 pass
 
     t_self0, busy0, wall0 = sum(me.cpu_times()[:2]), busy_seconds(), time.perf_counter()
-    report = run_sweep(exp, out, backend=backend, workers=workers, progress=False, plots=False, on_row=tally)
+    report = run_sweep(exp, out, backend=backend, workers=workers, progress=False, on_row=tally)
     others = (busy_seconds() - busy0) - (sum(me.cpu_times()[:2]) - t_self0) - sum(ours.values())
     others_cores = max(0.0, others) / (time.perf_counter() - wall0)
     if report.counts.get("failed"):

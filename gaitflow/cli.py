@@ -43,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     schema = sub.add_parser("schema", help="write the JSON Schema of the diagram format")
     schema.add_argument("--out", help="file to write (default: standard output)")
 
-    from gaitflow.solvers.sweep.cli import add_parsers as _add_sweep_parsers
+    from gaitflow.sweep_cli import add_parsers as _add_sweep_parsers
     _add_sweep_parsers(sub)   # sweep, sweep-plot
     from gaitflow.viz.cli import add_parsers as _add_viz_parsers
     _add_viz_parsers(sub)     # render, graph
@@ -154,12 +154,12 @@ def _schema(args) -> int:
 
 
 def _sweep(args) -> int:
-    from gaitflow.solvers.sweep.cli import sweep
+    from gaitflow.sweep_cli import sweep
     return sweep(args)
 
 
 def _sweep_plot(args) -> int:
-    from gaitflow.solvers.sweep.cli import sweep_plot
+    from gaitflow.sweep_cli import sweep_plot
     return sweep_plot(args)
 
 

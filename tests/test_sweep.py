@@ -137,7 +137,7 @@ def test_variants_and_cases_swap_blocks_and_bases(tmp_path):
                                                               ("undamped", "fast"), ("undamped", "slow")]
     assert runs[1].task["duration"] == 4.0 and runs[0].task["duration"] == 2.0
     assert runs[2].task["spec"]["blocks"]["kd"]["type"] == "continuous.Integrator"
-    report = run_sweep(exp, tmp_path / "out", backend="inline", progress=False, plots=False)
+    report = run_sweep(exp, tmp_path / "out", backend="inline", progress=False)
     by = {(r["variant"], r["plant"]): r for r in report.rows}
     assert all(r["status"] == "ok" for r in report.rows)
     # the integrator in place of the damping gain feeds back position, not velocity: no damping
@@ -211,7 +211,7 @@ def reference(tmp_path_factory):
     """The 20-point gains sweep run in this process: the table every backend must give."""
     tmp = tmp_path_factory.mktemp("reference")
     exp = load_experiment(gains(tmp))
-    return run_sweep(exp, tmp / "out", backend="inline", progress=False, plots=False)
+    return run_sweep(exp, tmp / "out", backend="inline", progress=False)
 
 
 def test_the_table_has_a_row_per_run_sorted_and_typed(reference, tmp_path):
@@ -229,8 +229,7 @@ def test_the_table_has_a_row_per_run_sorted_and_typed(reference, tmp_path):
     assert manifest["status"] == "complete" and manifest["rows"] == 20
     assert [a["name"] for a in manifest["axes"]] == ["u", "w"]
     # same seeds, same metrics: run to run
-    again = run_sweep(load_experiment(gains(tmp_path)), tmp_path / "again", backend="inline", progress=False,
-                      plots=False)
+    again = run_sweep(load_experiment(gains(tmp_path)), tmp_path / "again", backend="inline", progress=False)
     assert project(again.rows) == project(table.rows)
 
 
@@ -238,7 +237,7 @@ def test_csv_where_there_is_no_pyarrow(reference, tmp_path, monkeypatch):
     full = {(r["u"], r["w"]): r for r in read_table(reference.out_dir).rows}
     monkeypatch.setattr(table_mod, "have_pyarrow", lambda: False)
     exp = load_experiment(gains(tmp_path, u=(0.5, 0.707), w_num=2))
-    report = run_sweep(exp, tmp_path / "csv", backend="inline", progress=False, plots=False)
+    report = run_sweep(exp, tmp_path / "csv", backend="inline", progress=False)
     assert report.table_path.name == "results.csv"
     table = read_table(tmp_path / "csv")
     for row in table.rows:   # types and values come back from the CSV as they went in
@@ -258,8 +257,7 @@ def test_process_pool_gives_the_same_table_and_survives_faults(reference, tmp_pa
         if row["point_id"] == 5 and row["failure"] == "timeout":
             hung_pids.append(int(row["worker"].rsplit(":", 1)[1]))
 
-    report = run_sweep(exp, tmp_path / "out", backend="processes", workers=2, timeout=2.0, progress=False,
-                       plots=False, inject_faults={2: "raise", 5: "hang", 7: "die", 9: "die!"}, on_row=watch)
+    report = run_sweep(exp, tmp_path / "out", backend="processes", workers=2, timeout=2.0, progress=False, inject_faults={2: "raise", 5: "hang", 7: "die", 9: "die!"}, on_row=watch)
     rows = {r["point_id"]: r for r in report.rows}
     assert sorted(rows) == list(range(20))
     assert report.executed == 20 + 4
@@ -296,22 +294,22 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resume_skips_them(reference, tm
         if row["point_id"] == 2:
             raise KeyboardInterrupt
 
-    first = run_sweep(load_experiment(path), out, backend="inline", progress=False, plots=False,
+    first = run_sweep(load_experiment(path), out, backend="inline", progress=False,
                       on_row=stop_after_three)
     assert first.interrupted and len(first.rows) == 3
     assert len(read_table(out)) == 3 and json.loads((out / "sweep.json").read_text())["status"] == "interrupted"
     with open(out / "runs.jsonl", "a") as fh:   # a line cut short by a kill
         fh.write('{"point_id": 3, "run_k')
     with pytest.raises(Exception, match="already holds sweep results"):
-        run_sweep(load_experiment(path), out, backend="inline", progress=False, plots=False)
+        run_sweep(load_experiment(path), out, backend="inline", progress=False)
     # the experiment gains a metric: recorded runs get it from the journal, without running again
     path.write_text(path.read_text().replace("metrics:\n", "metrics:\n  - {final: step_response.final_value}\n"))
-    second = run_sweep(load_experiment(path), out, backend="inline", resume=True, progress=False, plots=False)
+    second = run_sweep(load_experiment(path), out, backend="inline", resume=True, progress=False)
     assert (second.skipped, second.executed) == (3, 17)
     table = read_table(out)
     assert project(table.rows) == project(reference.rows)
     assert all(0.8 < r["final"] < 1.1 for r in table.rows)   # the first three too: from the journal
-    third = run_sweep(load_experiment(path), out, backend="inline", resume=True, progress=False, plots=False)
+    third = run_sweep(load_experiment(path), out, backend="inline", resume=True, progress=False)
     assert (third.skipped, third.executed) == (20, 0)
 
 
@@ -324,7 +322,7 @@ def test_a_dog_sweep_collects_locomotion_metrics(tmp_path):
           paper_lp: {{blocks: {{lp: {{type: forces.ForceDistributor, params: {{mode: paper, period: 0.005}}}}}}}}
         metrics: [fell, jams, min_feet_down, {{residual: lp_residual.mean}}, {{no_such: lp_residual.median}}]
     """)
-    report = run_sweep(load_experiment(path), tmp_path / "out", backend="inline", progress=False, plots=False)
+    report = run_sweep(load_experiment(path), tmp_path / "out", backend="inline", progress=False)
     assert [r["variant"] for r in report.rows] == ["friction_lp", "paper_lp"]
     for r in report.rows:
         assert r["status"] == "ok" and r["fell"] is False and isinstance(r["min_feet_down"], int)
@@ -363,7 +361,7 @@ def test_a_sweep_on_a_dask_cluster_gives_the_in_process_table(reference, tmp_pat
     c, client = cluster
     assert c.scheduler_address.startswith("tcp://127.0.0.1:")
     report = run_sweep(load_experiment(gains(tmp_path)), tmp_path / "out", scheduler=c.scheduler_address,
-                       progress=False, plots=False)
+                       progress=False)
     assert report.backend == "dask" and report.workers == 2 and report.counts == {"ok": 20}
     assert project(read_table(tmp_path / "out").rows) == project(reference.rows)
     workers = {r["worker"].rsplit("/", 1)[0] for r in report.rows}
@@ -393,7 +391,7 @@ def test_a_worker_killed_mid_sweep_loses_no_point(reference, tmp_path, cluster):
     thread = threading.Thread(target=killer, daemon=True)
     thread.start()
     report = run_sweep(load_experiment(gains(tmp_path)), tmp_path / "out", scheduler=c.scheduler_address,
-                       timeout=60, progress=False, plots=False, inject_faults={4: "hang"})
+                       timeout=60, progress=False, inject_faults={4: "hang"})
     thread.join(5)
     assert killed, "the worker running point 4 was not found"
     rows = {r["point_id"]: r for r in report.rows}

@@ -98,7 +98,7 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
               scheduler: str | None = None, backend: str = "auto", resume: bool = False,
               rerun_failed: bool = False, timeout: float | None = None, fmt: str = "auto",
               progress: bool | None = None, on_row: Callable[[dict, object], None] | None = None,
-              inject_faults: dict[int, str] | None = None, plots: bool = True) -> SweepReport:
+              inject_faults: dict[int, str] | None = None) -> SweepReport:
     """Run every point of an experiment; returns the rows (sorted by point_id).
 
     ``on_row(row, backend)`` is called after each finished attempt (tests use it to
@@ -197,12 +197,6 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
     rows = store.sorted_rows()
     report = SweepReport(out, store.table_path, rows, executed, skipped, engine.name, engine.workers,
                          time.perf_counter() - t0, compute_s, interrupted, warnings)
-    if plots and exp.plots and rows and not interrupted:
-        try:
-            from gaitflow.viz.sweep_plots import plot_experiment
-            plot_experiment(out)
-        except ImportError as exc:   # pragma: no cover - matplotlib is a dependency
-            warnings.append(f"no plots: {exc}")
     return report
 
 

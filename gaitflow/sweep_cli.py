@@ -1,4 +1,5 @@
-"""``gaitflow sweep`` and ``gaitflow sweep-plot`` (wired into :mod:`gaitflow.cli`).
+"""``gaitflow sweep`` and ``gaitflow sweep-plot`` (wired into :mod:`gaitflow.cli`; the sweep
+itself is :mod:`gaitflow.solvers.sweep`, its pictures :mod:`gaitflow.viz.sweep_plots`).
 
     gaitflow sweep EXPERIMENT.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--resume]
                    [--timeout S] [--backend auto|dask|processes|inline] [--format auto|parquet|csv]
@@ -51,8 +52,8 @@ def add_parsers(sub) -> None:
 
 def sweep(args) -> int:
     from gaitflow.blocks.errors import GaitflowError, Loc
-    from .experiment import load_experiment
-    from .run import run_sweep
+    from gaitflow.solvers.sweep.experiment import load_experiment
+    from gaitflow.solvers.sweep.run import run_sweep
     if args.workers is not None and args.scheduler:
         raise GaitflowError("--workers is for this machine; with --scheduler the cluster's workers run",
                             Loc("<command line>"), hint="give one of them")
@@ -75,7 +76,10 @@ def sweep(args) -> int:
     out = Path(args.out or Path("runs") / "sweeps" / exp.name)
     report = run_sweep(exp, out, workers=args.workers, scheduler=args.scheduler, backend=args.backend,
                        resume=args.resume, rerun_failed=args.rerun_failed, timeout=args.timeout, fmt=args.format,
-                       progress=False if args.quiet else None, plots=not args.no_plots)
+                       progress=False if args.quiet else None)
+    if not args.no_plots and exp.plots and report.rows and not report.interrupted:
+        from gaitflow.viz.sweep_plots import plot_experiment
+        plot_experiment(out)
     for w in report.warnings:
         print(w, file=sys.stderr)
     counts = report.counts
@@ -98,7 +102,7 @@ def sweep(args) -> int:
 def sweep_plot(args) -> int:
     from gaitflow.blocks.errors import GaitflowError, Loc
     from gaitflow.viz.sweep_plots import plot, plot_experiment
-    from .table import read_table
+    from gaitflow.solvers.sweep.table import read_table
     folder = Path(args.dir) if Path(args.dir).is_dir() else Path(args.dir).parent
     cmd = Loc("<command line>")
     if not (args.heatmap or args.line or args.variants):
