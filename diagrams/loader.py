@@ -34,7 +34,7 @@ from gaitflow.blocks.creature import plain as _plain
 from gaitflow.blocks.params import _jsonable, _nearest
 
 from .diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
-from .yamlio import MDict, MList, load_file, load_text
+from .yamlio import MDict, MList, load_file, load_mapping_file, load_text
 
 TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
             "simulation", "ports", "metrics", "meta")
@@ -68,15 +68,7 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
     if path in _stack:
         chain = " -> ".join(p.name for p in _stack + (path,))
         raise GaitflowError(f"extends cycle: {chain}", Loc(str(path)))
-    spec = load_file(path)
-    if not isinstance(spec, MDict):
-        raise GaitflowError("a diagram file must be a mapping (name:, blocks:, connections:, ...)",
-                            getattr(spec, "here", Loc(str(path), 1, 1)))
-    spec.here = Loc(str(path), 1, 1)
-    for key in spec:
-        if key not in TOP_KEYS:
-            raise GaitflowError(f"unknown key {key!r} in a diagram", spec.key_loc(key),
-                                hint=_nearest(str(key), TOP_KEYS) or f"keys: {', '.join(TOP_KEYS)}")
+    spec = load_mapping_file(path, TOP_KEYS, "a diagram", "name:, blocks:, connections:, ...")
     spec.base_dir = path.parent  # type: ignore[attr-defined]
     if "creature" in spec:   # paths are relative to the file that names them
         if not isinstance(spec["creature"], str):

@@ -11,6 +11,7 @@ import re
 import yaml
 
 from gaitflow.blocks.errors import GaitflowError, Loc
+from gaitflow.blocks.params import _nearest
 
 _FLOAT_12 = re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$")
 
@@ -89,6 +90,21 @@ def load_text(text: str, file: str = "<input>"):
     if node is None:
         return MDict(here=Loc(file, 1, 1))
     return _build(node, file)
+
+
+def load_mapping_file(path, keys, what: str, example: str) -> MDict:
+    """A YAML file that must be a mapping with only the given top-level keys
+    (``what``: "a diagram", "an experiment"; ``example``: the keys to suggest)."""
+    data = load_file(path)
+    if not isinstance(data, MDict):
+        raise GaitflowError(f"{what} file must be a mapping ({example})",
+                            getattr(data, "here", Loc(str(path), 1, 1)))
+    data.here = Loc(str(path), 1, 1)
+    for key in data:
+        if key not in keys:
+            raise GaitflowError(f"unknown key {key!r} in {what}", data.key_loc(key),
+                                hint=_nearest(str(key), keys) or f"keys: {', '.join(keys)}")
+    return data
 
 
 def load_file(path) -> object:

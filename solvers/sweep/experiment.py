@@ -58,7 +58,7 @@ import numpy as np
 from gaitflow.blocks.errors import DiagramError, GaitflowError, Loc
 from gaitflow.blocks.expr import ExpressionError, evaluate
 from gaitflow.blocks.params import _nearest
-from gaitflow.diagrams.yamlio import MDict, MList, load_file
+from gaitflow.diagrams.yamlio import MDict, MList, load_mapping_file
 
 TOP_KEYS = ("name", "description", "base", "duration", "set", "blocks", "connections", "remove", "axes",
             "combine", "variants", "seeds", "sample_seed", "metrics", "timeout_s", "retries", "plots")
@@ -440,16 +440,8 @@ def load_experiment(path: str | Path, check: bool = True) -> Experiment:
 
 
 def _parse(path: Path) -> Experiment:
-    data = load_file(path)
+    data = load_mapping_file(path, TOP_KEYS, "an experiment", "base:, axes:, metrics:, ...")
     text = path.read_text(encoding="utf-8")
-    if not isinstance(data, MDict):
-        raise _err("an experiment file must be a mapping (base:, axes:, metrics:, ...)",
-                   getattr(data, "here", Loc(str(path), 1, 1)))
-    data.here = Loc(str(path), 1, 1)
-    for key in data:
-        if key not in TOP_KEYS:
-            raise _err(f"unknown key {key!r} in an experiment", data.key_loc(key),
-                       hint=_nearest(str(key), TOP_KEYS) or f"keys: {', '.join(TOP_KEYS)}")
     if "base" not in data:
         raise _err("an experiment needs a base diagram (base: file.yaml)", data.here,
                    hint="paths are relative to the experiment file, or name a shipped diagram")
