@@ -1,14 +1,23 @@
 """Time the persistent ForceDistributor against a fresh scipy linprog per step (Section 5).
 
 Run: /work/venv/bin/python benchmarks/force_lp.py [--rounds 5] [--steps 300]
+     [--problems recorded|random|both]
 
-For 2, 3 and 4 of a dog's 4 legs in contact, and for both modes, each round generates a
-sequence of problems that changes every call the way a simulation does (d_W drifts a
-little each step, the contact set changes every few steps, a foot touching down gets the
-normal of its new foothold), then solves the same sequence with our persistent model and
-with scipy.optimize.linprog(method="highs") built from the *_program_matrices functions.
-Prints per-solve median and 95th percentile in microseconds; ratio is the median of
-linprog with the matrices built over ours; max rel gap is the largest
+Two sets of problems, each solved in the same order by our persistent model and by
+scipy.optimize.linprog(method="highs") built from the *_program_matrices functions:
+
+* recorded: the programs the dog's force distributor is given in a simulation, recorded
+  from dog_trot (2 legs in contact), dog_walk (3) and dog_stand (4, pushed sideways and
+  turned), at the diagram's 200 Hz;
+* random: a stress set, harsher than a simulation: each foot's d_W random-walks on its
+  own (about 1 mm a step), the request random-walks (about 4 N and 1 N m a step), the
+  contact set changes every 5 steps and a foot touching down gets a random normal.
+
+Between contact events a simulation's programs change little, and the distributor then
+answers most of them from its last basis (re-checked, no HiGHS run); the random set
+defeats that much more often. Prints per-solve median and 95th percentile in
+microseconds; ratio is the median of linprog with the matrices built over ours; reused
+is the share of solves answered from the last basis; max rel gap is the largest
 |our objective - linprog's| / (1 + |linprog's|) (linprog's default tolerances can leave
 it ~1e-6 above the optimum).
 """
@@ -22,8 +31,11 @@ import time
 import numpy as np
 from scipy.optimize import linprog
 
+from gaitflow.blocks import forces
 from gaitflow.blocks.physics.force_lp import (ForceDistributor, friction_program_matrices,
                                               paper_program_matrices)
+from gaitflow.diagrams.loader import load_diagram
+from gaitflow.solvers.simulate import simulate
 
 MASS_KG, G = 30.0, 9.81
 F_MAX_N = 2.0 * MASS_KG * G
@@ -69,6 +81,35 @@ def problem_sequence(n_stance, steps, rng):
     return problems
 
 
+RECORDED_FROM = {2: "dog_trot", 3: "dog_walk", 4: "dog_stand"}
+
+
+def recorded_sequence(diagram_name, steps):
+    """[(F_req, T_req, d_W, contact, normals_W)] the diagram's distributor is given.
+
+    The first 0.5 s (the dog getting going) is skipped; the sequence keeps only solves
+    with the number of legs down that the diagram has most of the time.
+    """
+    calls = []
+
+    class Recording(ForceDistributor):
+        def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None):
+            calls.append((np.array(F_req, float), np.array(T_req, float), np.array(d_W, float),
+                          np.array(contact, bool), np.array(normals, float)))
+            return super().solve(F_req, T_req, d_W, contact, mu, normals)
+
+    kernel, forces._Kernel = forces._Kernel, Recording
+    try:
+        diagram = load_diagram(diagram_name)
+        period = 0.005
+        simulate(diagram, duration=0.5 + (steps + 1) * period, progress=False)
+    finally:
+        forces._Kernel = kernel
+    calls = calls[int(0.5 / period):][:steps]
+    assert all(c[3].sum() == calls[0][3].sum() for c in calls), diagram_name
+    return calls
+
+
 def linprog_matrices(mode, F_req, T_req, d_W, contact, normals_W):
     if mode == "paper":
         return paper_program_matrices(F_req, T_req, d_W, contact, WEIGHTS, F_MAX_N)
@@ -79,6 +120,7 @@ def linprog_matrices(mode, F_req, T_req, d_W, contact, normals_W):
 def time_round(distributor, mode, problems):
     """Per-solve seconds: ours, linprog incl. building matrices, linprog alone; max gap."""
     ours, ours_objective = [], []
+    distributor.reset()
     gc.collect()
     for F_req, T_req, d_W, contact, normals_W in problems:
         start = time.perf_counter()
@@ -101,35 +143,49 @@ def time_round(distributor, mode, problems):
     return ours, built, solved, gap
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=300)
-    args = parser.parse_args()
-    rng = np.random.default_rng(1995)
-
+def table(title, sequences, rounds):
+    """Time both modes on sequences(n_stance, round) -> problems; print one table."""
     def us(samples):
         return np.median(samples) * 1e6, np.percentile(samples, 95) * 1e6
 
-    print(f"{args.rounds} rounds x {args.steps} solves; microseconds per solve, median / p95")
+    print(f"\n{title}; microseconds per solve, median / p95")
     print(f"{'mode':9s}{'stance':>7s}{'ours':>17s}{'linprog+build':>19s}{'linprog only':>19s}"
-          f"{'ratio':>8s}{'max rel gap':>13s}")
+          f"{'ratio':>8s}{'reused':>8s}{'max rel gap':>13s}")
     for mode in ("friction", "paper"):
         for n_stance in (2, 3, 4):
             distributor = ForceDistributor(4, mode, f_max=F_MAX_N, weights=WEIGHTS, mu=MU,
                                            tangential_weight=TANGENTIAL_WEIGHT,
                                            balance_weight=BALANCE_WEIGHT)
-            ours, built, solved, gaps = [], [], [], []
-            for _ in range(args.rounds):
-                o, b, s, gap = time_round(distributor, mode,
-                                          problem_sequence(n_stance, args.steps, rng))
+            ours, built, solved, gaps, reused = [], [], [], [], 0
+            for round_ in range(rounds):
+                o, b, s, gap = time_round(distributor, mode, sequences(n_stance, round_))
                 ours += o
                 built += b
                 solved += s
                 gaps.append(gap)
+                reused += distributor.basis_reuses
             (om, op), (bm, bp), (sm, sp) = us(ours), us(built), us(solved)
             print(f"{mode:9s}{n_stance:7d}{om:9.1f} /{op:6.1f}{bm:11.1f} /{bp:6.1f}"
-                  f"{sm:11.1f} /{sp:6.1f}{bm / om:8.1f}{max(gaps):13.1e}")
+                  f"{sm:11.1f} /{sp:6.1f}{bm / om:8.1f}{100 * reused / len(ours):7.0f}%"
+                  f"{max(gaps):13.1e}")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--problems", choices=("recorded", "random", "both"), default="both")
+    args = parser.parse_args()
+    print(f"{args.rounds} rounds x {args.steps} solves")
+    if args.problems in ("recorded", "both"):
+        recorded = {n: recorded_sequence(name, args.steps) for n, name in RECORDED_FROM.items()}
+        table("recorded from simulations (" + ", ".join(
+            f"{n} legs: {name}" for n, name in RECORDED_FROM.items()) + ")",
+            lambda n, _: recorded[n], args.rounds)
+    if args.problems in ("random", "both"):
+        rng = np.random.default_rng(1995)
+        table("random-walk stress problems",
+              lambda n, _: problem_sequence(n, args.steps, rng), args.rounds)
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ from typing import NamedTuple
 
 import highspy
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv, dgetrs as _dgetrs
 
 MODES = ("paper", "friction")
 N_WRENCH = 6
@@ -61,6 +62,8 @@ _STATUS = {
 # d component), e.g. T_x = d_y f_z - d_z f_y.
 _TORQUE_ENTRIES = ((3, 2, 1.0, 1), (3, 1, -1.0, 2), (4, 0, 1.0, 2),
                    (4, 2, -1.0, 0), (5, 1, 1.0, 0), (5, 0, -1.0, 1))
+_TORQUE_D = [d for _, _, _, d in _TORQUE_ENTRIES]
+_TORQUE_SIGN = np.array([sign for _, _, sign, _ in _TORQUE_ENTRIES])
 
 
 class LPResult(NamedTuple):
@@ -102,25 +105,47 @@ def tangent_basis(normals_W):
     t2 = n x t1. Returns (n_W, t1_W, t2_W), each (n_legs, 3), orthonormal and
     right-handed per foot.
     """
-    normals_W = np.asarray(normals_W, dtype=float)
-    n_W = normals_W / np.linalg.norm(normals_W, axis=1, keepdims=True)
-    t1_W = np.eye(3)[0] - n_W[:, :1] * n_W
-    along_x = np.linalg.norm(t1_W, axis=1) < 1e-3
-    t1_W[along_x] = (np.eye(3)[1] - n_W[:, 1:2] * n_W)[along_x]
-    t1_W /= np.linalg.norm(t1_W, axis=1, keepdims=True)
-    return n_W, t1_W, np.cross(n_W, t1_W)
+    frames = [_ground_frame(normal) for normal in np.asarray(normals_W, dtype=float).tolist()]
+    return tuple(np.array(axis, dtype=float).reshape(-1, 3) for axis in zip(*frames))
 
 
-def _ground_coefficients(mu, normals_W):
-    """Per leg, the 17 friction-mode coefficients that depend on the ground.
+def _ground_frame(normal):
+    """(n, t1, t2) of :func:`tangent_basis` for one foot, as tuples of floats.
+
+    Plain float arithmetic: the distributor calls it per touchdown, where numpy's
+    per-call overhead would dominate.
+    """
+    x, y, z = normal
+    length = math.sqrt(x * x + y * y + z * z)
+    nx, ny, nz = x / length, y / length, z / length
+    ax, ay, az = 1.0 - nx * nx, -nx * ny, -nx * nz  # e_x - n_x n
+    if math.sqrt(ax * ax + ay * ay + az * az) < 1e-3:
+        ax, ay, az = -ny * nx, 1.0 - ny * ny, -ny * nz  # e_y - n_y n
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / length, ay / length, az / length
+    return ((nx, ny, nz), (ax, ay, az),
+            (ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax))
+
+
+def _leg_ground_coefficients(mu, normal):
+    """The 17 friction-mode coefficients of one leg that depend on the ground.
 
     Entries 0-14: tie rows x, y, z against columns fn, p1, m1, p2, m2 (-n, -t1, t1, -t2,
     t2), row-major; entries 15-16: -mu against fn in the two pyramid rows.
     """
-    n_W, t1_W, t2_W = tangent_basis(normals_W)
-    tie = np.stack([-n_W, -t1_W, t1_W, -t2_W, t2_W], axis=2)  # (legs, xyz, column)
-    mu = np.broadcast_to(np.asarray(mu, dtype=float), (len(n_W),))
-    return np.hstack([tie.reshape(-1, 15), -mu[:, None], -mu[:, None]])
+    n, t1, t2 = _ground_frame(normal)
+    values = []
+    for axis in range(3):
+        values += [-n[axis], -t1[axis], t1[axis], -t2[axis], t2[axis]]
+    return values + [-mu, -mu]
+
+
+def _ground_coefficients(mu, normals_W):
+    """(n_legs, 17): :func:`_leg_ground_coefficients` of every leg."""
+    normals_W = np.asarray(normals_W, dtype=float).reshape(-1, 3)
+    mu = np.broadcast_to(np.asarray(mu, dtype=float), (len(normals_W),))
+    return np.array([_leg_ground_coefficients(m, normal)
+                     for m, normal in zip(mu.tolist(), normals_W.tolist())]).reshape(-1, 17)
 
 
 def _ground_entries(n_legs):
@@ -262,7 +287,11 @@ class ForceDistributor:
     coefficients of stance legs (d_W changes every step), the six right-hand sides, the
     bounds of legs whose contact changed, and in friction mode the ground coefficients
     of stance legs whose normal or mu changed; then dual simplex restarts from the
-    previous basis.
+    previous basis. Before that, while the contact set and the ground stay the same, the
+    previous optimal basis is checked against the new data (:class:`_BasisReuse`); if it
+    is still optimal its vertex is the answer and HiGHS is not run (``basis_reuses``
+    counts these; their ``iterations`` is 0). The coefficient and bound changes are
+    then written to HiGHS at its next run.
 
     Parameters: ``mode`` "friction" or "paper" (module docstring); ``f_max``, N:
     per-component limit of eq. (7) in paper mode (scalar or per world axis), normal-force
@@ -304,6 +333,7 @@ class ForceDistributor:
         n = self.n_legs = int(n_legs)
         self.mode = mode
         self.weights = weights
+        self._weight_list = weights.tolist()
         self._friction = mode == "friction"
         self._e_plus = 3 * n + (LOCAL_COLS_PER_LEG * n + 1 if self._friction else 0)
         self._program_args = (f_max, float(mu), tangential_weight, balance_weight)
@@ -326,24 +356,28 @@ class ForceDistributor:
         n = self.n_legs
         f_max, mu, tangential_weight, balance_weight = self._program_args
         # Every leg in swing, d = 0 and flat ground, so that all later changes go
-        # through the incremental path.
-        self._contact = np.zeros(n, dtype=bool)
-        self._stance_legs = []
-        self._stance_mask = np.zeros((n, 1))
-        self._mu = np.full(n, mu)
-        self._mu_uniform = mu  # the scalar mu was given as, else None
-        self._normals_raw = np.tile([0.0, 0.0, 1.0], (n, 1))
-        self._normals = self._normals_raw.copy()
-        self._highs = _build_highs(*_program(
-            self.mode, np.zeros(3), np.zeros(3), np.zeros((n, 3)), self._contact,
-            self.weights, f_max, self._mu, self._normals, tangential_weight,
-            balance_weight), self._highs_options)
-        # In-model coefficient values, per leg, kept as Python lists for a cheap diff.
+        # through the incremental path. The per-leg state is kept in Python lists:
+        # for four legs, comparing lists costs a fraction of a numpy call.
+        self._contact = [False] * n
+        self._set_contact_cache([False] * n)
+        self._mu = [mu] * n
+        self._normals_given = None  # the normals array of the last call, as a list
+        self._normals = [[0.0, 0.0, 1.0]] * n
+        program = _program(self.mode, np.zeros(3), np.zeros(3), np.zeros((n, 3)),
+                           np.zeros(n, bool), self.weights, f_max, self._mu, self._normals,
+                           tangential_weight, balance_weight)
+        self._highs = _build_highs(*program, self._highs_options)
+        self._reuse = _BasisReuse(
+            *program,
+            self._highs.getOptionValue("primal_feasibility_tolerance")[1],
+            self._highs.getOptionValue("dual_feasibility_tolerance")[1])
+        # In-model coefficient values, per leg.
         self._torque_model = [[0.0] * len(_TORQUE_ENTRIES) for _ in range(n)]
         if self._friction:
             self._ground_model = _ground_coefficients(self._mu, self._normals).tolist()
-            self._ground_stale = np.zeros(n, dtype=bool)
+            self._ground_stale = [False] * n
         self._last_good_forces = np.zeros((n, 3))
+        self.basis_reuses = 0  # solves answered by the last basis, without a HiGHS run
 
     def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None) -> LPResult:
         """Distribute F_req (N) and T_req (N m, about the c.o.g.) to the legs in contact.
@@ -357,103 +391,144 @@ class ForceDistributor:
         """
         start = time.perf_counter()
         n = self.n_legs
-        required = np.concatenate([np.asarray(F_req, dtype=float).reshape(3),
-                                   np.asarray(T_req, dtype=float).reshape(3)])
+        required = np.empty(N_WRENCH)
+        required[:3] = np.asarray(F_req, dtype=float).reshape(3)
+        required[3:] = np.asarray(T_req, dtype=float).reshape(3)
         d_W = np.asarray(d_W, dtype=float).reshape(n, 3)
         contact = np.asarray(contact, dtype=bool).reshape(n)
-        valid = math.isfinite(required.sum() + d_W.sum())  # NaN or inf if any entry is
+        d_list = d_W.tolist()
+        valid = math.isfinite(sum(required.tolist()) + sum(map(sum, d_list)))
         if self._friction and valid and (mu is not None or normals is not None):
             valid = self._request_ground(mu, normals)
         if not valid:
             return self._fallback("invalid_input", required, d_W, contact, 0, start)
 
-        highs = self._highs
-        contact_changed = contact != self._contact
-        if contact_changed.any():
-            self._set_contact(contact, contact_changed)
-        if self._friction and self._ground_stale.any():
-            self._sync_ground()
+        reuse = self._reuse
+        same_basis_may_hold = reuse.basic is not None
+        contact_list = contact.tolist()
+        if contact_list != self._contact:
+            self._set_contact(contact_list)
+            same_basis_may_hold = False
+        if self._friction and True in self._ground_stale and self._sync_ground():
+            same_basis_may_hold = False
+        # The stance legs' torque coefficients (n_stance, 6), as _TORQUE_ENTRIES. K
+        # mirrors the HiGHS model exactly: a swing leg's columns may be basic (at zero),
+        # and their coefficients then enter the duals.
+        torque = d_W[self._stance_d_index] * _TORQUE_SIGN
+        reuse.K[self._stance_K_index] = torque.ravel()
+        reuse.set_required(required)
+        if same_basis_may_hold:
+            v = reuse.check()
+            if v is not None:
+                self.basis_reuses += 1
+                x = v[:reuse.n_cols]
+                return self._optimal(x, float(reuse.cost[:reuse.n_cols] @ x), 0, start)
 
+        highs = self._highs
         change_coeff = highs.changeCoeff
-        d_list = d_W.tolist()
-        for leg in self._stance_legs:
-            dx, dy, dz = d_list[leg]
-            torque = [dy, -dz, dz, -dx, dx, -dy]  # sign * d component of _TORQUE_ENTRIES
-            if torque != self._torque_model[leg]:
-                for (row, col), value in zip(self._torque_entries[leg], torque):
+        for leg, values in zip(self._stance_legs, torque.tolist()):
+            if values != self._torque_model[leg]:
+                for (row, col), value in zip(self._torque_entries[leg], values):
                     change_coeff(row, col, value)
-                self._torque_model[leg] = torque
+                self._torque_model[leg] = values
         highs.changeRowsBounds(N_WRENCH, self._wrench_rows, required, required)
 
         highs.run()
-        iterations = highs.getInfoValue("simplex_iteration_count")[1]
         model_status = highs.getModelStatus()
+        iterations = highs.getInfoValue("simplex_iteration_count")[1]
         if model_status != _OPTIMAL:
             highs.clearSolver()  # the next solve starts clean rather than from this basis
+            reuse.basic = None
             return self._fallback(_STATUS.get(model_status, "failed"), required, d_W,
                                   contact, iterations, start)
 
-        x = highs.getSolution().col_value
+        solution = highs.getSolution()
+        x = solution.col_value
+        reuse.adopt(highs.getBasicVariables()[1], x, solution.row_value)
+        return self._optimal(x, highs.getObjectiveValue(), iterations, start)
+
+    def _optimal(self, x, objective, iterations, start) -> LPResult:
+        """The result for an optimal column vector x (a list or an array)."""
+        n = self.n_legs
         forces = np.array(x[:3 * n]).reshape(n, 3) * self._stance_mask
-        e = np.array(x[self._e_plus:self._e_plus + 2 * N_WRENCH]).reshape(2, N_WRENCH)
+        e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
+        residual = sum(w * abs(e[k] - e[k + N_WRENCH]) for k, w in enumerate(self._weight_list))
         self._last_good_forces = forces
-        return LPResult(forces.copy(), float(self.weights @ np.abs(e[0] - e[1])), "optimal",
-                        highs.getObjectiveValue(), time.perf_counter() - start, iterations)
+        return LPResult(forces.copy(), float(residual), "optimal", objective,
+                        time.perf_counter() - start, iterations)
 
     def _request_ground(self, mu, normals) -> bool:
-        """Take new mu / normals if valid, marking the legs whose values changed.
+        """Take new mu / normals if valid, marking the stance legs whose values changed.
 
         Inputs equal to the previous call's are recognised cheaply, as a simulation
         passes the same ground data step after step.
         """
-        new_mu, mu_uniform = self._mu, self._mu_uniform
-        if mu is not None and not (isinstance(mu, float) and mu == mu_uniform):
-            mu_uniform = float(mu) if np.ndim(mu) == 0 else None
-            new_mu = np.array(mu, dtype=float).reshape(-1) * np.ones(self.n_legs)
-            if not (math.isfinite(new_mu.sum()) and new_mu.min() >= 0):
+        n = self.n_legs
+        new_mu = self._mu
+        if mu is not None:
+            new_mu = np.broadcast_to(np.asarray(mu, dtype=float).reshape(-1), (n,)).tolist()
+            if new_mu != self._mu and not (math.isfinite(sum(new_mu)) and min(new_mu) >= 0):
                 return False
         new_normals = self._normals
         if normals is not None:
-            normals = np.asarray(normals, dtype=float).reshape(self.n_legs, 3)
-            if not (normals == self._normals_raw).all():
-                length = np.sqrt((normals * normals).sum(axis=1))
-                if not (math.isfinite(normals.sum()) and length.min() > 0):
+            given = np.asarray(normals, dtype=float).reshape(n, 3).tolist()
+            if given != self._normals_given:
+                if not all(math.isfinite(x * x + y * y + z * z) and x * x + y * y + z * z > 0
+                           for x, y, z in given):
                     return False
-                self._normals_raw = normals.copy()
-                new_normals = normals / length[:, None]
+                self._normals_given = given
+                new_normals = given
         if new_mu is not self._mu or new_normals is not self._normals:
-            self._ground_stale |= (new_mu != self._mu) | (new_normals != self._normals).any(1)
-            self._mu, self._mu_uniform, self._normals = new_mu, mu_uniform, new_normals
+            stale = self._ground_stale
+            for leg in range(n):
+                if new_mu[leg] != self._mu[leg] or new_normals[leg] != self._normals[leg]:
+                    stale[leg] = True
+            self._mu, self._normals = new_mu, new_normals
         return True
 
-    def _set_contact(self, contact, changed):
-        cols = self._leg_cols[changed]
-        in_stance = contact[changed][:, None]
-        self._highs.changeColsBounds(cols.size, cols.ravel(),
-                                     np.where(in_stance, self._stance_lo, 0.0).ravel(),
-                                     np.where(in_stance, self._stance_hi, 0.0).ravel())
-        self._contact = contact.copy()
-        self._stance_legs = np.flatnonzero(contact).tolist()
-        self._stance_mask = contact[:, None].astype(float)
+    def _set_contact(self, contact):
+        changed = [leg for leg in range(self.n_legs) if contact[leg] != self._contact[leg]]
+        cols = self._leg_cols[changed].ravel()
+        in_stance = np.array([contact[leg] for leg in changed])[:, None]
+        lo = np.where(in_stance, self._stance_lo, 0.0).ravel()
+        hi = np.where(in_stance, self._stance_hi, 0.0).ravel()
+        self._highs.changeColsBounds(cols.size, cols, lo, hi)
+        self._reuse.lo[cols] = lo
+        self._reuse.hi[cols] = hi
+        self._set_contact_cache(contact)
 
-    def _sync_ground(self):
+    def _set_contact_cache(self, contact):
+        self._contact = contact
+        self._stance_legs = [leg for leg in range(self.n_legs) if contact[leg]]
+        self._stance_mask = np.array(contact, dtype=float)[:, None]
+        self._stance_d_index = (np.array(self._stance_legs, dtype=int)[:, None],
+                                np.array(_TORQUE_D)[None, :])
+        entries = [entry for leg in self._stance_legs for entry in self._torque_entries[leg]]
+        self._stance_K_index = (np.array([row for row, _ in entries], dtype=int),
+                                np.array([col for _, col in entries], dtype=int))
+
+    def _sync_ground(self) -> bool:
         """Write the ground coefficients of stance legs whose mu or normal changed.
 
         A swing leg's coefficients do not matter (its columns are fixed at zero), so
-        they are written when it touches down.
+        they are written when it touches down. Returns whether any were written.
         """
-        legs = np.flatnonzero(self._ground_stale & self._contact)
-        if not len(legs):
-            return
-        ground = _ground_coefficients(self._mu[legs], self._normals[legs]).tolist()
         change_coeff = self._highs.changeCoeff
-        for leg, values in zip(legs.tolist(), ground):
+        K = self._reuse.K
+        written = False
+        for leg in self._stance_legs:
+            if not self._ground_stale[leg]:
+                continue
+            values = _leg_ground_coefficients(self._mu[leg], self._normals[leg])
             for (row, col), value, old in zip(self._ground_entries[leg], values,
                                               self._ground_model[leg]):
                 if value != old:
                     change_coeff(row, col, value)
+                    K[row, col] = value
+                    written = True
             self._ground_model[leg] = values
-        self._ground_stale[legs] = False
+            self._ground_stale[leg] = False
+        return written
 
     def _fallback(self, status, required, d_W, contact, iterations, start) -> LPResult:
         forces = self._last_good_forces * contact[:, None]
@@ -461,6 +536,89 @@ class ForceDistributor:
         return LPResult(forces, float(self.weights @ np.abs(error)), status, math.nan,
                         time.perf_counter() - start, iterations)
 
+
+class _BasisReuse:
+    """The last optimal basis, checked against new data before HiGHS is asked.
+
+    Between contact events consecutive programs differ only in the lever arms d (the
+    torque rows' coefficients) and the six right-hand sides, and their optimal basis
+    seldom changes (in a trot, nine solves in ten). If the last basis is still primal
+    and dual feasible for the new data, within HiGHS's own tolerances, its vertex is an
+    optimum: the one HiGHS's hot-started dual simplex would return after zero
+    iterations. The check is one dense LU of the rows x rows basis matrix, a fraction
+    of the cost of a HiGHS run with its per-call set-up.
+
+    Standard form: K v = 0 with K = [A, -I], v = (columns x, row activities r), and
+    bounds lo <= v <= hi. The distributor keeps ``K``, ``lo`` and ``hi`` current.
+    """
+
+    def __init__(self, cost, A, row_lo, row_hi, col_lo, col_hi, primal_tol, dual_tol):
+        n_rows, n_cols = A.shape
+        self.n_cols = n_cols
+        self.K = np.hstack([A, -np.eye(n_rows)])
+        self.lo = np.concatenate([col_lo, row_lo])
+        self.hi = np.concatenate([col_hi, row_hi])
+        self.cost = np.concatenate([cost, np.zeros(n_rows)])
+        self.wrench = n_cols + np.arange(N_WRENCH)  # the fixed rows whose value changes
+        self.primal_tol, self.dual_tol = primal_tol, dual_tol
+        self.basic = None
+
+    def set_required(self, required):
+        self.lo[self.wrench] = required
+        self.hi[self.wrench] = required
+
+    def adopt(self, basic_variables, col_value, row_value):
+        """Take HiGHS's optimal basis (getBasicVariables: col j, or -1-i for row i)."""
+        basic_variables = np.asarray(basic_variables)
+        basic = np.where(basic_variables >= 0, basic_variables,
+                         self.n_cols - 1 - basic_variables)
+        value = np.array(col_value + row_value)
+        lo, hi = self.lo, self.hi
+        nonbasic = np.ones(len(value), dtype=bool)
+        nonbasic[basic] = False
+        bounded = nonbasic & (lo != hi) & ((lo > -_INF) | (hi < _INF))
+        at_upper = bounded & (np.abs(value - hi) < np.abs(value - lo))
+        at_lower = bounded & ~at_upper
+        free = nonbasic & (lo == -_INF) & (hi == _INF)
+        # Nonbasic variables sit on their bound (a free one where HiGHS left it; the
+        # wrench rows' values are written at each check).
+        self.value = np.where(at_upper, hi, np.where(at_lower, lo, value))
+        self.value[basic] = 0.0
+        self.lo_basic = lo[basic] - self.primal_tol
+        self.hi_basic = hi[basic] + self.primal_tol
+        # A wrench row can be basic (degenerate: e.g. no yaw torque asked, none given);
+        # its bounds are the requirement, which moves: rewritten at each check.
+        self.basic_wrench = np.flatnonzero((basic >= self.wrench[0]) & (basic <= self.wrench[-1]))
+        self.basic_wrench_var = basic[self.basic_wrench]
+        self.cost_basic = self.cost[basic]
+        # Dual feasibility: reduced cost >= 0 at a lower bound, <= 0 at an upper one,
+        # 0 when free; one signed index list makes it one comparison.
+        lower, upper, free = np.flatnonzero(at_lower), np.flatnonzero(at_upper), np.flatnonzero(free)
+        self.dual_index = np.concatenate([lower, free, upper, free])
+        self.dual_sign = np.repeat([1.0, -1.0], [len(lower) + len(free), len(upper) + len(free)])
+        self.cost_dual = self.cost[self.dual_index] * self.dual_sign
+        self.basic = basic
+
+    def check(self):
+        """v of the last basis for the current data if it is still optimal, else None."""
+        basic = self.basic
+        K = self.K
+        v = self.value
+        v[self.wrench] = self.lo[self.wrench]
+        if len(self.basic_wrench):
+            self.lo_basic[self.basic_wrench] = self.lo[self.basic_wrench_var] - self.primal_tol
+            self.hi_basic[self.basic_wrench] = self.hi[self.basic_wrench_var] + self.primal_tol
+        lu, piv, v_basic, info = _dgesv(K.take(basic, axis=1), K @ v)
+        v_basic *= -1.0
+        if info != 0 or not ((v_basic >= self.lo_basic).all() and (v_basic <= self.hi_basic).all()):
+            return None
+        y, info = _dgetrs(lu, piv, self.cost_basic, trans=1)
+        reduced = self.cost_dual - (K.take(self.dual_index, axis=1).T @ y) * self.dual_sign
+        if not (reduced >= -self.dual_tol).all():
+            return None
+        v = v.copy()
+        v[basic] = v_basic
+        return v
 
 def _build_highs(cost, A, row_lo, row_hi, col_lo, col_hi, highs_options):
     """A silent HiGHS model of the row-bounded program, solved once to warm it up."""

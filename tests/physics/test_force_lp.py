@@ -5,6 +5,7 @@ scipy.optimize.linprog on the *_program_matrices, whose encoding is itself check
 against the definitions.
 """
 
+import math
 import subprocess
 import sys
 
@@ -282,12 +283,62 @@ def test_contact_changes_and_warm_starts_give_the_fresh_model_answer():
             given = (mu, normals) if step % 10 == 0 else (None, None)
             warm = persistent.solve(F_req, T_req, d_W, contact, *given)
             fresh = make(mode).solve(F_req, T_req, d_W, contact, mu, normals)
-            assert warm.status == fresh.status == "optimal"
-            assert abs(warm.objective - fresh.objective) <= 1e-7 * max(1.0, fresh.objective)
-            assert abs(warm.residual - fresh.residual) <= 1e-6 * max(1.0, fresh.residual)
-            assert np.all(warm.forces[~contact] == 0.0)
-            if mode == "friction":
-                assert_in_pyramid(warm.forces, normals, mu)
+            assert_same_answer(mode, warm, fresh, contact, normals, mu)
+
+
+def assert_same_answer(mode, warm, fresh, contact, normals, mu):
+    """A persistent distributor's answer is the optimum a fresh model finds."""
+    assert warm.status == fresh.status == "optimal"
+    assert abs(warm.objective - fresh.objective) <= 1e-7 * max(1.0, fresh.objective)
+    assert abs(warm.residual - fresh.residual) <= 1e-6 * max(1.0, fresh.residual)
+    assert np.all(warm.forces[~contact] == 0.0)
+    if mode == "friction":
+        assert_in_pyramid(warm.forces, normals, mu)
+
+
+def test_a_reused_basis_gives_the_fresh_answer_along_a_smooth_trajectory():
+    """Between contact events the last basis is re-checked before HiGHS is called; where
+    it still holds, the answer must be the optimum of the new program."""
+    rng = np.random.default_rng(45)
+    for mode in ("paper", "friction"):
+        distributor = make(mode)
+        normals, mu = random_ground(rng)
+        feet_W = random_d(rng)
+        steps = 0
+        for contact in (np.ones(N_LEGS, bool), np.array([True, True, False, True]),
+                        np.array([True, False, False, True])):
+            for k in range(40):
+                c = np.array([0.01 * k, 0.001 * k, 0.0])  # the c.o.g. moves, the feet stay
+                F_req = np.array([5.0 * math.sin(0.1 * k), 2.0, 280.0 + k])
+                T_req = np.array([0.5, -1.0 + 0.05 * k, 0.2])
+                warm = distributor.solve(F_req, T_req, feet_W - c, contact, mu, normals)
+                fresh = make(mode).solve(F_req, T_req, feet_W - c, contact, mu, normals)
+                assert_same_answer(mode, warm, fresh, contact, normals, mu)
+                if mode == "friction":
+                    np.testing.assert_allclose(warm.forces, fresh.forces, atol=1e-6)
+                steps += 1
+        assert distributor.basis_reuses > steps // 2, (mode, distributor.basis_reuses)
+
+
+def test_a_basis_that_no_longer_holds_is_not_reused():
+    """The c.o.g. jumps by centimetres between calls: the old basis often stays primal
+    feasible but stops being optimal (dual infeasible), and must then be re-solved."""
+    rng = np.random.default_rng(0)
+    reuses = 0
+    for mode in ("friction", "paper"):
+        for _ in range(12):
+            distributor = make(mode)
+            normals, mu = random_ground(rng)
+            feet_W = random_d(rng)
+            contact = rng.random(N_LEGS) < 0.8
+            for _ in range(30):
+                c = rng.normal(0, 0.05, 3) * [1.0, 1.0, 0.2]
+                F_req, T_req = np.array([0, 0, 280.0]) + rng.normal(0, 5, 3), rng.normal(0, 1, 3)
+                warm = distributor.solve(F_req, T_req, feet_W - c, contact, mu, normals)
+                fresh = make(mode).solve(F_req, T_req, feet_W - c, contact, mu, normals)
+                assert_same_answer(mode, warm, fresh, contact, normals, mu)
+            reuses += distributor.basis_reuses
+    assert reuses > 0
 
 
 def test_reset_makes_reruns_bit_identical():
