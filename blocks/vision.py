@@ -36,7 +36,7 @@ class _VisionBase(Block):
                    Param("fov", "float", 1.6, "horizontal field of view", "rad", bounds=(0.01, 2 * math.pi)),
                    Param("fov_vertical", "float", 1.2, "vertical field of view", "rad", bounds=(0.01, math.pi)),
                    Param("range", "float", 30.0, "how far the dog can see", "m", bounds=(0.0, None)),
-                   Param("period", "float", 0.033, "sample period (about 30 Hz)", "s", bounds=(1e-4, None)),
+                   Param("period", "float", 0.035, "sample period (about 30 Hz; a whole number of 5 ms steps)", "s", bounds=(1e-4, None)),
                    Param("latency", "float", 0.1, "how late a sample is reported (whole samples)", "s",
                          bounds=(0.0, None)),
                    Param("bearing_noise", "float", 0.0, "std of the bearing and elevation noise", "rad",
