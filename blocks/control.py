@@ -154,12 +154,15 @@ class BodyController(Block):
         m = self.p.mass
         return out.force_W + np.array([m * a_d[0], m * a_d[1], 0.0]), out.torque_W
 
+    def _z_dot(self, u, z):
+        return np.array(self._kernel.velocity_integrator_rate(u[0], u[4], float(u[5][2]), z))
+
     def derivative(self, t, u, x, s):
-        return self._compute(u, x).z_dot
+        return self._z_dot(u, x)
 
     def update(self, t, u, x, s):
         z = s.d["z"]
-        return {"z": z + self.p.period * self._compute(u, z).z_dot}
+        return {"z": z + self.p.period * self._z_dot(u, z)}
 
 
 def _as_gain(value: np.ndarray):

@@ -19,6 +19,7 @@ Nothing here knows how many legs there are.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 
@@ -98,8 +99,8 @@ class GaitController(Block):
                                     for leg in c.legs])
         self._reach_list = [leg.reach for leg in c.legs]
         self._offsets_list = self._offsets_B.tolist()
-        self._phases = np.array([g.phase for g in c.gaits])
-        self._duties = np.array([g.duty for g in c.gaits])
+        self._phases = [list(map(float, g.phase)) for g in c.gaits]
+        self._duties = [float(g.duty) for g in c.gaits]
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
         super().__init__(name, p)
@@ -111,13 +112,13 @@ class GaitController(Block):
         return SampleTime(self.p.period)
 
     # ---- gait table ---------------------------------------------------------------
-    def _blend(self, beta: float) -> tuple[float, np.ndarray]:
-        """Duty factor and phase offsets at a (fractional) gait index beta."""
+    def _blend(self, beta: float) -> tuple[float, list[float]]:
+        """Duty factor and phase offsets (one per leg) at a (fractional) gait index beta."""
         i = min(int(math.floor(beta)), len(self._duties) - 1)
         j = min(i + 1, len(self._duties) - 1)
         a = beta - i
         duty = (1 - a) * self._duties[i] + a * self._duties[j]
-        offsets = (self._phases[i] + a * _wrap_phase(self._phases[j] - self._phases[i])) % 1.0
+        offsets = [(pi + a * _wrap_phase(pj - pi)) % 1.0 for pi, pj in zip(self._phases[i], self._phases[j])]
         return duty, offsets
 
     def _frequency(self, beta: float, speed: float) -> float:
@@ -149,22 +150,24 @@ class GaitController(Block):
 
     # ---- state --------------------------------------------------------------------
     def initial_discrete_state(self):
+        """The clock, the gait blend and every leg's automaton, as plain Python values
+        (lists per leg): the update works on floats, and numpy arrays of four would
+        only be converted back and forth."""
         c = self.creature
         beta = float(self.p.start_gait)
         duty, offsets = self._blend(beta)
-        psi = (-offsets) % 1.0
-        feet = self._ground(self._neutral_W(np.array([0.0, 0.0, c.height]), 0.0))
-        state = np.where(psi < duty, STANCE, LIFT).astype(float)
-        return {"phi": np.array(0.0), "beta": np.array(beta), "target": np.array(beta),
-                "state": state, "foot": feet, "start": feet.copy(), "mid": feet.copy(),
-                "jam_left": np.zeros(c.n_legs), "jams": np.array(0.0), "freq": np.array(0.0),
-                "psi": psi, "v_body": np.zeros(2)}
+        psi = [(-o) % 1.0 for o in offsets]
+        feet = self._ground(self._neutral_W(np.array([0.0, 0.0, c.height]), 0.0)).tolist()
+        return {"phi": 0.0, "beta": beta, "target": beta,
+                "state": [STANCE if q < duty else LIFT for q in psi], "foot": feet,
+                "start": [list(q) for q in feet], "mid": [list(q) for q in feet],
+                "jam_left": [0.0] * c.n_legs, "jams": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0]}
 
     def output(self, t, u, x, s):
         d = s.d
-        state = d["state"].astype(np.int64)
-        return (state == STANCE, d["foot"], state, d["psi"], float(d["beta"]), float(d["freq"]), int(d["jams"]),
-                d["v_body"])
+        state = np.array(d["state"], dtype=np.int64)
+        return (state == STANCE, np.array(d["foot"]), state, np.array(d["psi"]), d["beta"], d["freq"],
+                int(d["jams"]), np.array(d["v_body"]))
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
@@ -179,30 +182,33 @@ class GaitController(Block):
         w0, w1, w2 = omega_B.tolist()
         speed = math.hypot(vx, vy)
         target = self._next_gait(int(d["target"]), speed, math.hypot(vdx, vdy))
-        beta = float(d["beta"])
+        beta = d["beta"]
         step = h / p.blend_time
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
         duty, offsets = self._blend(beta)
         freq = self._frequency(beta, speed)
-        phi = (float(d["phi"]) + freq * h) % 1.0
+        phi = (d["phi"] + freq * h) % 1.0
         t_stance = duty / freq
         cyaw, syaw = math.cos(yaw), math.sin(yaw)
         # world yaw rate: third row of R (Z-Y-X) times omega_B
         wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
         kv = p.k_velocity
         ex, ey = kv * (vx - vdx), kv * (vy - vdy)
-        slip_l = np.broadcast_to(np.asarray(slip, bool), (self.creature.n_legs,)).tolist()
+        n = self.creature.n_legs
+        if isinstance(slip, np.ndarray) and slip.shape == (n,):
+            slip_l = slip.tolist()
+        else:
+            slip_l = np.broadcast_to(np.asarray(slip, bool), (n,)).tolist()
         push = (-np.asarray(f_cmd, float)).reshape(-1, 3)[:, :2].tolist() if any(slip_l) else None
 
-        state = d["state"].astype(np.int64).tolist()
-        foot = d["foot"].tolist()
-        start = d["start"].tolist()
-        mid = d["mid"].tolist()
-        jam_left = (d["jam_left"] - h).tolist()
-        jams = float(d["jams"])
+        state = list(d["state"])
+        foot = [list(q) for q in d["foot"]]
+        start = list(d["start"])   # entries are replaced, never changed in place
+        mid = list(d["mid"])
+        jam_left = [j - h for j in d["jam_left"]]
+        jams = d["jams"]
         jammed_now = []
-        n = len(state)
-        psi = ((phi - offsets) % 1.0).tolist()
+        psi = [(phi - o) % 1.0 for o in offsets]
         neutral, set_down = [], []
         for i in range(n):
             ox, oy = self._offsets_list[i]
@@ -272,13 +278,11 @@ class GaitController(Block):
             self._place_swing_feet(foot, swing_queries)
         if jammed_now:
             s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
-        state_a = np.array(state, dtype=float)
-        foot_a = np.array(foot)
         v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy)
-        return {"phi": np.array(phi), "beta": np.array(beta), "target": np.array(float(target)),
-                "state": state_a, "foot": foot_a, "start": np.array(start), "mid": np.array(mid),
-                "jam_left": np.array([max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)]),
-                "jams": np.array(jams), "freq": np.array(freq), "psi": np.array(psi), "v_body": v_body}
+        return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
+                "start": start, "mid": mid,
+                "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
+                "jams": jams, "freq": freq, "psi": psi, "v_body": v_body}
 
     def _place_swing_feet(self, foot, queries):
         """Feet in the air between two ground points, lifted swing_height * shape above the
@@ -313,14 +317,14 @@ class GaitController(Block):
         weight = min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
         stance = [i for i, st in enumerate(state) if st == STANCE]
         if weight == 0.0 or not stance:
-            return np.array([vdx, vdy])
+            return [vdx, vdy]
         next_lift = max(stance, key=lambda i: psi[i])
         pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
                for i in range(len(state)) if i != next_lift]
         ox = sum(q[0] for q in pts) / len(pts) - cx
         oy = sum(q[1] for q in pts) / len(pts) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
-        return np.array([vdx - syaw * lateral, vdy + cyaw * lateral])
+        return [vdx - syaw * lateral, vdy + cyaw * lateral]
 
 
 def _smooth1(s: float) -> float:
@@ -357,27 +361,30 @@ class MotionCommand(Block):
             table = getattr(p, key)
             if table.ndim != 2 or table.shape[1] != 2 or np.any(np.diff(table[:, 0]) < 0):
                 raise ParamError(f"parameter {key!r}: expected rows of [time, value] with times increasing")
+        self._speed_table = (p.speed[:, 0].tolist(), p.speed[:, 1].tolist())
+        self._heading_table = (p.heading[:, 0].tolist(), p.heading[:, 1].tolist())
         super().__init__(name, p)
 
     def sample_time(self):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        sp, hd = self.p.speed, self.p.heading
-        v = float(np.interp(t, sp[:, 0], sp[:, 1]))
-        yaw = float(np.interp(t, hd[:, 0], hd[:, 1]))
-        dv, dyaw = _slope(sp, t), _slope(hd, t)
+        v, dv = _interp_and_slope(*self._speed_table, t)
+        yaw, dyaw = _interp_and_slope(*self._heading_table, t)
         dyaw = max(-self.p.max_turn_rate, min(self.p.max_turn_rate, dyaw))
         cy, sy = math.cos(yaw), math.sin(yaw)
         a = np.array([dv * cy - v * dyaw * sy, dv * sy + v * dyaw * cy])
         return np.array([v * cy, v * sy]), yaw, v, a, dyaw
 
 
-def _slope(table: np.ndarray, t: float) -> float:
-    """d/dt of the linear interpolation of a [time, value] table at t (0 outside it)."""
-    times = table[:, 0]
-    i = int(np.searchsorted(times, t, side="right"))
-    if i == 0 or i >= len(times):
-        return 0.0
+def _interp_and_slope(times: list, values: list, t: float) -> tuple[float, float]:
+    """The linear interpolation of a [time, value] table at t (held beyond its ends, as
+    numpy.interp) and its slope (0 outside the table)."""
+    i = bisect_right(times, t)
+    if i == 0:
+        return values[0], 0.0
+    if i >= len(times):
+        return values[-1], 0.0
     dt = times[i] - times[i - 1]
-    return float((table[i, 1] - table[i - 1, 1]) / dt) if dt > 0 else 0.0
+    slope = (values[i] - values[i - 1]) / dt if dt > 0 else 0.0
+    return values[i - 1] + slope * (t - times[i - 1]), slope

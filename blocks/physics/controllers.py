@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 
@@ -242,6 +242,17 @@ class BodyController:
         self._I = I.reshape(9).tolist()
         self._g = self.gravity.tolist()
 
+    def velocity_integrator_rate(self, v_d_xy, c_dot, yaw, z_xy):
+        """dz/dt of the two single-integral controllers (eq. 1's C(s) = w^2 / (s + 2 u w)
+        on v_x, v_y, world axes): the ``z_dot`` of :meth:`compute`, without the rest."""
+        gu, gw = self.gains.u, self.gains.w
+        vdx, vdy = float(v_d_xy[0]), float(v_d_xy[1])
+        if self.velocity_frame == "heading":
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            vdx, vdy = cy * vdx - sy * vdy, sy * vdx + cy * vdy
+        return (-2.0 * gu[0] * gw[0] * float(z_xy[0]) + gw[0] * gw[0] * (vdx - float(c_dot[0])),
+                -2.0 * gu[1] * gw[1] * float(z_xy[1]) + gw[1] * gw[1] * (vdy - float(c_dot[1])))
+
     def compute(self, *, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_height, z_xy,
                 roll_d: float = 0.0, pitch_d: float = 0.0, ground_rate: float = 0.0,
                 rpy_rate_d=None, rpy_acc_d=None) -> BodyControlOutput:
@@ -259,22 +270,18 @@ class BodyController:
         """
         gu, gw = self.gains.u, self.gains.w
         m = self.mass
-        vdx, vdy = (float(a) for a in v_d_xy)
-        _cx, _cy, cz = (float(a) for a in c)
-        vx, vy, vz = (float(a) for a in c_dot)
-        r, p, y = (float(a) for a in rpy)
-        w0, w1, w2 = (float(a) for a in omega_B)
-        zx, zy = (float(a) for a in z_xy)
+        cz = float(c[2])
+        vx, vy, vz = _floats3(c_dot)
+        r, p, y = _floats3(rpy)
+        w0, w1, w2 = _floats3(omega_B)
+        zx, zy = float(z_xy[0]), float(z_xy[1])
 
         cr, sr = math.cos(r), math.sin(r)
         cp, sp = math.cos(p), math.sin(p)
         cy, sy = math.cos(y), math.sin(y)
 
         # --- horizontal velocities: single-integral controllers (world axes)
-        if self.velocity_frame == "heading":
-            vdx, vdy = cy * vdx - sy * vdy, sy * vdx + cy * vdy
-        zdx = -2.0 * gu[0] * gw[0] * zx + gw[0] * gw[0] * (vdx - vx)
-        zdy = -2.0 * gu[1] * gw[1] * zy + gw[1] * gw[1] * (vdy - vy)
+        zdx, zdy = self.velocity_integrator_rate(v_d_xy, c_dot, y, z_xy)
         ax, ay = zx, zy
 
         # --- height: double-integral controller
@@ -342,3 +349,8 @@ def body_control(*, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_heig
                        omega_B=omega_B, ground_height=ground_height, z_xy=z_xy, roll_d=roll_d,
                        pitch_d=pitch_d, ground_rate=ground_rate, rpy_rate_d=rpy_rate_d,
                        rpy_acc_d=rpy_acc_d)
+
+
+def _floats3(v):
+    """Three Python floats from a 3-vector (array or sequence)."""
+    return v.tolist() if isinstance(v, np.ndarray) else [float(a) for a in v]

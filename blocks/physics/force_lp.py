@@ -391,13 +391,12 @@ class ForceDistributor:
         """
         start = time.perf_counter()
         n = self.n_legs
-        required = np.empty(N_WRENCH)
-        required[:3] = np.asarray(F_req, dtype=float).reshape(3)
-        required[3:] = np.asarray(T_req, dtype=float).reshape(3)
+        required = np.concatenate((np.ravel(F_req), np.ravel(T_req))).astype(float)
+        if required.shape != (N_WRENCH,):
+            raise ValueError(f"F_req and T_req must have 3 components each, got {required.shape}")
         d_W = np.asarray(d_W, dtype=float).reshape(n, 3)
         contact = np.asarray(contact, dtype=bool).reshape(n)
-        d_list = d_W.tolist()
-        valid = math.isfinite(sum(required.tolist()) + sum(map(sum, d_list)))
+        valid = math.isfinite(sum(required.tolist()) + sum(map(sum, d_W.tolist())))
         if self._friction and valid and (mu is not None or normals is not None):
             valid = self._request_ground(mu, normals)
         if not valid:
@@ -452,6 +451,8 @@ class ForceDistributor:
         n = self.n_legs
         forces = np.array(x[:3 * n]).reshape(n, 3) * self._stance_mask
         e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
+        if isinstance(e, np.ndarray):
+            e = e.tolist()
         residual = sum(w * abs(e[k] - e[k + N_WRENCH]) for k, w in enumerate(self._weight_list))
         self._last_good_forces = forces
         return LPResult(forces.copy(), float(residual), "optimal", objective,
@@ -466,9 +467,14 @@ class ForceDistributor:
         n = self.n_legs
         new_mu = self._mu
         if mu is not None:
-            new_mu = np.broadcast_to(np.asarray(mu, dtype=float).reshape(-1), (n,)).tolist()
-            if new_mu != self._mu and not (math.isfinite(sum(new_mu)) and min(new_mu) >= 0):
-                return False
+            if isinstance(mu, np.ndarray) and mu.shape == (n,):
+                mu = mu.tolist()
+            else:
+                mu = np.broadcast_to(np.asarray(mu, dtype=float).reshape(-1), (n,)).tolist()
+            if mu != self._mu:
+                if not (math.isfinite(sum(mu)) and min(mu) >= 0):
+                    return False
+                new_mu = mu
         new_normals = self._normals
         if normals is not None:
             given = np.asarray(normals, dtype=float).reshape(n, 3).tolist()
@@ -559,7 +565,7 @@ class _BasisReuse:
         self.lo = np.concatenate([col_lo, row_lo])
         self.hi = np.concatenate([col_hi, row_hi])
         self.cost = np.concatenate([cost, np.zeros(n_rows)])
-        self.wrench = n_cols + np.arange(N_WRENCH)  # the fixed rows whose value changes
+        self.wrench = slice(n_cols, n_cols + N_WRENCH)  # the fixed rows whose value changes
         self.primal_tol, self.dual_tol = primal_tol, dual_tol
         self.basic = None
 
@@ -584,19 +590,20 @@ class _BasisReuse:
         # wrench rows' values are written at each check).
         self.value = np.where(at_upper, hi, np.where(at_lower, lo, value))
         self.value[basic] = 0.0
-        self.lo_basic = lo[basic] - self.primal_tol
-        self.hi_basic = hi[basic] + self.primal_tol
+        # The check solves B w = K v for w = -v_basic: bounds on w are the negated ones.
+        self.w_lo = -(hi[basic] + self.primal_tol)
+        self.w_hi = -(lo[basic] - self.primal_tol)
         # A wrench row can be basic (degenerate: e.g. no yaw torque asked, none given);
         # its bounds are the requirement, which moves: rewritten at each check.
-        self.basic_wrench = np.flatnonzero((basic >= self.wrench[0]) & (basic <= self.wrench[-1]))
+        self.basic_wrench = np.flatnonzero((basic >= self.wrench.start) & (basic < self.wrench.stop))
         self.basic_wrench_var = basic[self.basic_wrench]
         self.cost_basic = self.cost[basic]
-        # Dual feasibility: reduced cost >= 0 at a lower bound, <= 0 at an upper one,
-        # 0 when free; one signed index list makes it one comparison.
+        # Dual feasibility: reduced cost c_j - y.K_j >= 0 at a lower bound, <= 0 at an
+        # upper one, 0 when free; as one signed comparison s_j y.K_j <= s_j c_j + tol.
         lower, upper, free = np.flatnonzero(at_lower), np.flatnonzero(at_upper), np.flatnonzero(free)
         self.dual_index = np.concatenate([lower, free, upper, free])
         self.dual_sign = np.repeat([1.0, -1.0], [len(lower) + len(free), len(upper) + len(free)])
-        self.cost_dual = self.cost[self.dual_index] * self.dual_sign
+        self.dual_bound = self.cost[self.dual_index] * self.dual_sign + self.dual_tol
         self.basic = basic
 
     def check(self):
@@ -606,18 +613,16 @@ class _BasisReuse:
         v = self.value
         v[self.wrench] = self.lo[self.wrench]
         if len(self.basic_wrench):
-            self.lo_basic[self.basic_wrench] = self.lo[self.basic_wrench_var] - self.primal_tol
-            self.hi_basic[self.basic_wrench] = self.hi[self.basic_wrench_var] + self.primal_tol
-        lu, piv, v_basic, info = _dgesv(K.take(basic, axis=1), K @ v)
-        v_basic *= -1.0
-        if info != 0 or not ((v_basic >= self.lo_basic).all() and (v_basic <= self.hi_basic).all()):
+            self.w_lo[self.basic_wrench] = -self.hi[self.basic_wrench_var] - self.primal_tol
+            self.w_hi[self.basic_wrench] = -self.lo[self.basic_wrench_var] + self.primal_tol
+        lu, piv, w, info = _dgesv(K.take(basic, axis=1), K @ v)  # w = -v_basic
+        if info != 0 or not ((w >= self.w_lo).all() and (w <= self.w_hi).all()):
             return None
         y, info = _dgetrs(lu, piv, self.cost_basic, trans=1)
-        reduced = self.cost_dual - (K.take(self.dual_index, axis=1).T @ y) * self.dual_sign
-        if not (reduced >= -self.dual_tol).all():
+        if not ((y @ K).take(self.dual_index) * self.dual_sign <= self.dual_bound).all():
             return None
         v = v.copy()
-        v[basic] = v_basic
+        v[basic] = -w
         return v
 
 def _build_highs(cost, A, row_lo, row_hi, col_lo, col_hi, highs_options):
