@@ -92,11 +92,16 @@ class RigidBody(Block):
 
     def derivative(self, t, u, x, s):
         F, M = s.cache.about_origin(u[0], u[1])
-        c0, c1, c2 = x[0], x[1], x[2]
+        xs = x.tolist()
+        c0, c1, c2 = xs[0], xs[1], xs[2]
         T = (M[0] - (c1 * F[2] - c2 * F[1]), M[1] - (c2 * F[0] - c0 * F[2]), M[2] - (c0 * F[1] - c1 * F[0]))
-        fe, te = u[2], u[3]
-        return self._kernel.derivative(x, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]),
-                                       (T[0] + te[0], T[1] + te[1], T[2] + te[2]))
+        fe, te = _floats3(u[2]), _floats3(u[3])
+        return np.array(self._kernel.derivative_of_floats(xs, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]),
+                                                          (T[0] + te[0], T[1] + te[1], T[2] + te[2])))
+
+
+def _floats3(v):
+    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 class _WrenchMemo:

@@ -188,17 +188,20 @@ class BodyClearance(Block):
 
     def output(self, t, u, x, s):
         c, R = u
-        clearance = float(np.min(self._terrain.clearance(c + self._corners_B @ R.T)))
+        corners = c + self._corners_B @ R.T
+        cx, cy = float(c[0]), float(c[1])
+        hx = float(self.p.body_half_size[0])
+        fx, fy = float(R[0, 0]), float(R[1, 0])
+        norm = math.hypot(fx, fy) or 1.0
+        ax, ay = hx * fx / norm, hx * fy / norm
+        # One terrain query: the eight corners, the front and hind ends, the c.o.g.
+        ground = self._terrain.height(np.append(corners[:, 0], (cx + ax, cx - ax, cx)),
+                                      np.append(corners[:, 1], (cy + ay, cy - ay, cy))).tolist()
+        clearance = min((corners[:, 2] - ground[:8]).tolist())
         if clearance < 0.0 and self.p.stop_on_fall:
             raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
-                                  f"x = {c[0]:.2f}, y = {c[1]:.2f})", block=self.name, time=t)
-        hx = self.p.body_half_size[0]
-        fx, fy = R[0, 0], R[1, 0]
-        norm = math.hypot(fx, fy) or 1.0
-        fx, fy = fx / norm, fy / norm
-        rise = float(self._terrain.height(c[0] + hx * fx, c[1] + hx * fy)
-                     - self._terrain.height(c[0] - hx * fx, c[1] - hx * fy))
-        return float(self._terrain.height(c[0], c[1])), clearance, -math.atan2(rise, 2 * hx)
+                                  f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)
+        return ground[10], clearance, -math.atan2(ground[8] - ground[9], 2 * hx)
 
 
 @register("ground.Contact")

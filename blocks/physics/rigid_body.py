@@ -259,6 +259,10 @@ class RigidBody:
         return _derivative_list(_floats(x), _floats(force_W), _floats(torque_W_about_cog),
                                 self._inv_m, self._I, self._Ii, self._g)
 
+    def derivative_of_floats(self, x, force_W, torque_W_about_cog) -> list:
+        """:meth:`derivative_list` for arguments that are sequences of Python floats already."""
+        return _derivative_list(x, force_W, torque_W_about_cog, self._inv_m, self._I, self._Ii, self._g)
+
 
 def make_state(c=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0),
                omega_B=(0.0, 0.0, 0.0)) -> np.ndarray:
