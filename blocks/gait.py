@@ -221,8 +221,8 @@ class GaitController(Block):
             sy_ = ny + (vy + wz * ax) * tt + ey
             set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
         # ground under the points feet may go to
-        zs = self._terrain.height(np.array([q[0] for q in set_down + neutral]),
-                                  np.array([q[1] for q in set_down + neutral])).tolist()
+        zs = self._terrain.heights_at([q[0] for q in set_down + neutral],
+                                      [q[1] for q in set_down + neutral])
         z_set, z_neutral = zs[:n], zs[n:]
 
         prog = [0.0] * n
@@ -293,7 +293,7 @@ class GaitController(Block):
                 xy.append((foot[i][0], foot[i][1]))
             else:
                 xy.append((a_pt[0] + (b_pt[0] - a_pt[0]) * blend, a_pt[1] + (b_pt[1] - a_pt[1]) * blend))
-        ground = self._terrain.height(np.array([q[0] for q in xy]), np.array([q[1] for q in xy])).tolist()
+        ground = self._terrain.heights_at([q[0] for q in xy], [q[1] for q in xy])
         lift = self.creature.swing_height
         for (i, a_pt, b_pt, blend, shape), (x, y), g in zip(queries, xy, ground):
             if a_pt is None:

@@ -147,10 +147,30 @@ class Terrain(Block):
         n = _legs_shape(in_shapes[0], "p_feet")
         return [(n,), (n, 3), (n,)]
 
+    def make_cache(self):
+        """The outputs that do not depend on where the feet are: height and normal on flat
+        ground, mu when it is uniform (read-only arrays, computed once per run)."""
+        n = self.in_shapes[0][0]
+        flat = isinstance(self._terrain, _t.Flat)
+        uniform = isinstance(self._friction, _t.UniformFriction)
+        zeros = np.zeros(n)
+        constant = (self._terrain.height(zeros, zeros) if flat else None,
+                    self._terrain.normal(zeros, zeros) if flat else None,
+                    self._friction.mu(zeros, zeros) if uniform else None)
+        for value in constant:
+            if value is not None:
+                value.setflags(write=False)
+        return constant
+
     def output(self, t, u, x, s):
-        fx, fy = u[0][:, 0], u[0][:, 1]
-        terrain = self._terrain
-        return terrain.height(fx, fy), terrain.normal(fx, fy), self._friction.mu(fx, fy)
+        height, normal, mu = s.cache
+        if height is None or mu is None:
+            fx, fy = u[0][:, 0], u[0][:, 1]
+            if height is None:
+                height, normal = self._terrain.height(fx, fy), self._terrain.normal(fx, fy)
+            if mu is None:
+                mu = self._friction.mu(fx, fy)
+        return height, normal, mu
 
 
 @register("ground.BodyClearance")

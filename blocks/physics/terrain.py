@@ -85,6 +85,10 @@ class Terrain(ABC):
         p = np.asarray(points_W, dtype=float)
         return p[..., 2] - self.height(p[..., 0], p[..., 1])
 
+    def heights_at(self, xs: list, ys: list) -> list:
+        """G at a few points given as lists of floats, as a list (for callers on plain floats)."""
+        return self.height(np.array(xs, dtype=float), np.array(ys, dtype=float)).tolist()
+
     def __add__(self, other):
         if not isinstance(other, Terrain):
             return NotImplemented
@@ -103,6 +107,9 @@ class Flat(Terrain):
     def gradient(self, x, y):
         zeros = _broadcast_zeros(x, y)
         return zeros, zeros
+
+    def heights_at(self, xs, ys):
+        return [float(self.z0)] * len(xs)
 
 
 class _LinearProfile:

@@ -509,3 +509,24 @@ def test_the_generic_library_is_registered():
     assert want <= names, want - names
     for name in want:
         assert all_blocks()[name].type_name == name
+
+
+@pytest.mark.parametrize("terrain, friction", [
+    ({"kind": "flat", "z0": 0.2}, {"kind": "uniform", "mu": 0.6}),
+    ({"kind": "flat"}, {"kind": "patch", "mu_inside": 0.1, "mu_outside": 0.8, "x_min": 0.0, "x_max": 1.0}),
+    ({"kind": "bump", "height": 0.12, "width": 0.6, "center_x": 0.5}, {"kind": "uniform", "mu": 0.6})])
+def test_terrain_block_gives_the_ground_under_each_foot(terrain, friction):
+    """Flat ground and uniform friction are computed once per run; the answers must be
+    the same as the terrain's own, foot by foot, wherever the feet go."""
+    from gaitflow.blocks.ground import make_friction, make_terrain
+    blk = make("ground.Terrain", [(4, 3)], terrain=terrain, friction=friction)
+    s = state(blk)
+    ground, mu_field = make_terrain(terrain), make_friction(friction)
+    for feet in ([[0.3, 0.1, 0.0], [0.3, -0.1, 0.0], [-0.3, 0.1, 0.0], [-0.3, -0.1, 0.0]],
+                 [[1.5, 0.1, 0.1], [0.5, -0.1, 0.0], [0.45, 0.2, 0.0], [-2.0, 0.0, 0.3]]):
+        feet = np.array(feet)
+        height, normal, mu = blk.output(0.0, (feet,), None, s)
+        np.testing.assert_allclose(height, ground.height(feet[:, 0], feet[:, 1]))
+        np.testing.assert_allclose(normal, ground.normal(feet[:, 0], feet[:, 1]))
+        np.testing.assert_allclose(mu, mu_field.mu(feet[:, 0], feet[:, 1]))
+        assert height.shape == (4,) and normal.shape == (4, 3) and mu.shape == (4,)

@@ -108,6 +108,11 @@ def test_scalar_and_broadcast_queries(name):
     assert row.shape == (5,)
     np.testing.assert_allclose(row, [terrain.height(x, 0.1) for x in xs])
     assert terrain.height(xs[:, None], np.array([0.0, 0.1, 0.2])).shape == (5, 3)
+    # the plain-float query the gait controller uses agrees with height()
+    ys = [0.1, -0.3, 0.0, 0.25, 0.1]
+    heights = terrain.heights_at(xs.tolist(), ys)
+    assert isinstance(heights, list) and all(isinstance(h, float) for h in heights)
+    np.testing.assert_allclose(heights, terrain.height(xs, np.array(ys)), rtol=0, atol=1e-15)
 
 
 def test_flat_is_level():
