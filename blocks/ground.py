@@ -247,9 +247,12 @@ class Contact(Block):
 
     def output(self, t, u, x, s):
         f_cmd, normal, mu, contact = u
-        f, slip = _t.ground_reaction(f_cmd, normal, mu)
-        f = np.where(contact[:, None], f, 0.0)
-        return f, slip & contact
+        n = len(contact)
+        f, slip = _t.ground_reaction_legs(f_cmd.tolist(), normal.tolist(),
+                                          np.broadcast_to(mu, (n,)).tolist())
+        down = contact.tolist()
+        return (np.array([f_l if c else [0.0, 0.0, 0.0] for f_l, c in zip(f, down)]),
+                np.array([s and c for s, c in zip(slip, down)]))
 
 
 @register("ground.PlantedFeet")

@@ -362,6 +362,7 @@ class ForceDistributor:
         self._set_contact_cache([False] * n)
         self._mu = [mu] * n
         self._normals_given = None  # the normals array of the last call, as a list
+        self._mu_given_object = self._normals_given_object = None  # ... and the objects
         self._normals = [[0.0, 0.0, 1.0]] * n
         program = _program(self.mode, np.zeros(3), np.zeros(3), np.zeros((n, 3)),
                            np.zeros(n, bool), self.weights, f_max, self._mu, self._normals,
@@ -391,7 +392,7 @@ class ForceDistributor:
         """
         start = time.perf_counter()
         n = self.n_legs
-        required = np.concatenate((np.ravel(F_req), np.ravel(T_req))).astype(float)
+        required = np.concatenate((F_req, T_req), dtype=float)
         if required.shape != (N_WRENCH,):
             raise ValueError(f"F_req and T_req must have 3 components each, got {required.shape}")
         d_W = np.asarray(d_W, dtype=float).reshape(n, 3)
@@ -421,7 +422,7 @@ class ForceDistributor:
             if v is not None:
                 self.basis_reuses += 1
                 x = v[:reuse.n_cols]
-                return self._optimal(x, float(reuse.cost[:reuse.n_cols] @ x), 0, start)
+                return self._optimal(x, float(reuse.column_cost @ x), 0, start)
 
         highs = self._highs
         change_coeff = highs.changeCoeff
@@ -449,10 +450,12 @@ class ForceDistributor:
     def _optimal(self, x, objective, iterations, start) -> LPResult:
         """The result for an optimal column vector x (a list or an array)."""
         n = self.n_legs
-        forces = np.array(x[:3 * n]).reshape(n, 3) * self._stance_mask
-        e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
-        if isinstance(e, np.ndarray):
-            e = e.tolist()
+        if isinstance(x, np.ndarray):
+            forces = x[:3 * n].reshape(n, 3) * self._stance_mask
+            e = x[self._e_plus:self._e_plus + 2 * N_WRENCH].tolist()
+        else:
+            forces = np.array(x[:3 * n]).reshape(n, 3) * self._stance_mask
+            e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
         residual = sum(w * abs(e[k] - e[k + N_WRENCH]) for k, w in enumerate(self._weight_list))
         self._last_good_forces = forces
         return LPResult(forces.copy(), float(residual), "optimal", objective,
@@ -464,6 +467,10 @@ class ForceDistributor:
         Inputs equal to the previous call's are recognised cheaply, as a simulation
         passes the same ground data step after step.
         """
+        if (mu is self._mu_given_object and normals is self._normals_given_object
+                and _read_only(mu) and _read_only(normals)):
+            return True  # the same read-only arrays as last time (e.g. flat ground)
+        self._mu_given_object, self._normals_given_object = mu, normals
         n = self.n_legs
         new_mu = self._mu
         if mu is not None:
@@ -543,6 +550,10 @@ class ForceDistributor:
                         time.perf_counter() - start, iterations)
 
 
+def _read_only(a) -> bool:
+    return a is None or (isinstance(a, np.ndarray) and not a.flags.writeable)
+
+
 class _BasisReuse:
     """The last optimal basis, checked against new data before HiGHS is asked.
 
@@ -565,6 +576,7 @@ class _BasisReuse:
         self.lo = np.concatenate([col_lo, row_lo])
         self.hi = np.concatenate([col_hi, row_hi])
         self.cost = np.concatenate([cost, np.zeros(n_rows)])
+        self.column_cost = np.array(cost)
         self.wrench = slice(n_cols, n_cols + N_WRENCH)  # the fixed rows whose value changes
         self.primal_tol, self.dual_tol = primal_tol, dual_tol
         self.basic = None

@@ -39,6 +39,7 @@ __all__ = [
     "Patch",
     "Ground",
     "ground_reaction",
+    "ground_reaction_legs",
 ]
 
 
@@ -529,6 +530,26 @@ def ground_reaction(f_leg_W, normal_W, mu) -> tuple[np.ndarray, np.ndarray]:
     scale = cone_limit / np.maximum(np.maximum(tangential_norm, cone_limit), _TINY)
     f_ground = pushing_normal[..., None] * n + scale[..., None] * f_tangential
     return f_ground, slipping
+
+
+def ground_reaction_legs(f_legs, normals, mus) -> tuple[list, list]:
+    """:func:`ground_reaction` leg by leg on plain floats: ``f_legs`` and ``normals`` are
+    lists of (x, y, z), ``mus`` a list of mu. Returns (delivered forces as lists, slipping
+    flags). The same arithmetic as the array form; a block with four legs calls this at
+    every control step, where numpy's per-call cost would dominate."""
+    delivered, slipping = [], []
+    for (fx, fy, fz), (nx, ny, nz), mu in zip(f_legs, normals, mus):
+        inv = 1.0 / math.sqrt(nx * nx + ny * ny + nz * nz)
+        nx, ny, nz = nx * inv, ny * inv, nz * inv
+        f_normal = fx * nx + fy * ny + fz * nz
+        tx, ty, tz = fx - f_normal * nx, fy - f_normal * ny, fz - f_normal * nz
+        tangential_norm = math.sqrt(tx * tx + ty * ty + tz * tz)
+        pushing = max(f_normal, 0.0)
+        cone = mu * pushing
+        slipping.append(tangential_norm > cone)
+        scale = cone / max(tangential_norm, cone, _TINY)
+        delivered.append([pushing * nx + scale * tx, pushing * ny + scale * ty, pushing * nz + scale * tz])
+    return delivered, slipping
 
 
 @dataclass(frozen=True)

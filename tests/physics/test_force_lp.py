@@ -436,3 +436,24 @@ def test_works_beside_an_existing_multithread_scheduler():
                          timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["optimal", "0.0"]
+
+
+def test_ground_given_as_the_same_read_only_arrays_is_taken_once_and_stays_valid():
+    """A simulation on flat ground passes the very same read-only mu and normal arrays at
+    every step; they are recognised by identity, and a new array is read again."""
+    rng = np.random.default_rng(70)
+    distributor = make("friction")
+    contact = np.ones(N_LEGS, bool)
+    normals, mu = random_ground(rng)
+    normals.setflags(write=False)
+    mu.setflags(write=False)
+    d_W = random_d(rng)
+    F_req, T_req = np.array([30.0, -10.0, 280.0]), np.array([1.0, -2.0, 0.5])
+    for _ in range(3):
+        warm = distributor.solve(F_req, T_req, d_W, contact, mu, normals)
+        assert_same_answer("friction", warm, make("friction").solve(F_req, T_req, d_W, contact, mu, normals),
+                           contact, normals, mu)
+    slippery = np.full(N_LEGS, 0.05)
+    warm = distributor.solve(F_req, T_req, d_W, contact, slippery, normals)
+    assert_same_answer("friction", warm, make("friction").solve(F_req, T_req, d_W, contact, slippery, normals),
+                       contact, normals, slippery)

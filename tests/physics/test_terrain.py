@@ -19,6 +19,7 @@ from gaitflow.blocks.physics.terrain import (
     TerrainSum,
     UniformFriction,
     ground_reaction,
+    ground_reaction_legs,
 )
 
 GRID_HEIGHTS = np.random.default_rng(7).normal(0.0, 0.05, (12, 9))
@@ -364,6 +365,21 @@ def test_ground_reaction_is_per_leg():
     np.testing.assert_array_equal(slipping, [False, True, False, False])
     expected = [[20.0, 0.0, 100.0], [10.0, 0.0, 100.0], [0.0, 0.0, 0.0], f[3]]
     np.testing.assert_allclose(delivered, expected)
+
+
+def test_ground_reaction_on_plain_floats_is_the_array_form():
+    rng = np.random.default_rng(9)
+    f = rng.normal(0.0, 50.0, (200, 3)) + [0.0, 0.0, 30.0]
+    f[:20] = [[0.0, 0.0, 0.0]] * 20                        # nothing asked
+    f[20:40, :2] = 0.0                                     # straight down the normal on flat ground
+    normals = rng.normal(0.0, 0.3, (200, 3)) + [0.0, 0.0, 1.0]
+    normals[20:40] = [0.0, 0.0, 2.0]
+    mu = rng.uniform(0.0, 1.2, 200)
+    delivered, slipping = ground_reaction(f, normals, mu)
+    legs, slips = ground_reaction_legs(f.tolist(), normals.tolist(), mu.tolist())
+    np.testing.assert_allclose(legs, delivered, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(slips, slipping)
+    assert 20 < slipping.sum() < 180  # both branches are exercised
 
 
 def test_ground_uses_terrain_normal_and_friction_under_each_tip():
