@@ -117,6 +117,8 @@ class GaitController(Block):
         i = min(int(math.floor(beta)), len(self._duties) - 1)
         j = min(i + 1, len(self._duties) - 1)
         a = beta - i
+        if a == 0.0:                    # in one gait, not blending (the list is not changed)
+            return self._duties[i], self._phases[i]
         duty = (1 - a) * self._duties[i] + a * self._duties[j]
         offsets = [(pi + a * _wrap_phase(pj - pi)) % 1.0 for pi, pj in zip(self._phases[i], self._phases[j])]
         return duty, offsets
@@ -126,6 +128,8 @@ class GaitController(Block):
         i = min(int(math.floor(beta)), len(c.gaits) - 1)
         j = min(i + 1, len(c.gaits) - 1)
         a = beta - i
+        if a == 0.0:
+            return c.gaits[i].stride_frequency(speed)
         return (1 - a) * c.gaits[i].stride_frequency(speed) + a * c.gaits[j].stride_frequency(speed)
 
     def _next_gait(self, target: int, speed: float, speed_cmd: float) -> int:
