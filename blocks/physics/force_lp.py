@@ -38,6 +38,7 @@ variables), so that C = sum_k c^k (e+_k + e-_k) is eq. (6) at an optimum.
 from __future__ import annotations
 
 import math
+import operator
 import time
 from typing import NamedTuple
 
@@ -415,7 +416,7 @@ class ForceDistributor:
         # mirrors the HiGHS model exactly: a swing leg's columns may be basic (at zero),
         # and their coefficients then enter the duals.
         torque = d_W[self._stance_d_index] * _TORQUE_SIGN
-        reuse.K[self._stance_K_index] = torque.ravel()
+        reuse.KT[self._stance_KT_index] = torque.ravel()
         reuse.set_required(required)
         if same_basis_may_hold:
             v = reuse.check()
@@ -456,7 +457,9 @@ class ForceDistributor:
         else:
             forces = np.array(x[:3 * n]).reshape(n, 3) * self._stance_mask
             e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
-        residual = sum(w * abs(e[k] - e[k + N_WRENCH]) for k, w in enumerate(self._weight_list))
+        # C = sum_k c^k |e+_k - e-_k| (eq. 6), on floats
+        residual = sum(map(operator.mul, self._weight_list,
+                           map(abs, map(operator.sub, e[:N_WRENCH], e[N_WRENCH:]))))
         self._last_good_forces = forces
         return LPResult(forces.copy(), float(residual), "optimal", objective,
                         time.perf_counter() - start, iterations)
@@ -506,8 +509,7 @@ class ForceDistributor:
         lo = np.where(in_stance, self._stance_lo, 0.0).ravel()
         hi = np.where(in_stance, self._stance_hi, 0.0).ravel()
         self._highs.changeColsBounds(cols.size, cols, lo, hi)
-        self._reuse.lo[cols] = lo
-        self._reuse.hi[cols] = hi
+        self._reuse.set_column_bounds(cols, lo, hi)
         self._set_contact_cache(contact)
 
     def _set_contact_cache(self, contact):
@@ -517,8 +519,8 @@ class ForceDistributor:
         self._stance_d_index = (np.array(self._stance_legs, dtype=int)[:, None],
                                 np.array(_TORQUE_D)[None, :])
         entries = [entry for leg in self._stance_legs for entry in self._torque_entries[leg]]
-        self._stance_K_index = (np.array([row for row, _ in entries], dtype=int),
-                                np.array([col for _, col in entries], dtype=int))
+        self._stance_KT_index = (np.array([col for _, col in entries], dtype=int),
+                                 np.array([row for row, _ in entries], dtype=int))
 
     def _sync_ground(self) -> bool:
         """Write the ground coefficients of stance legs whose mu or normal changed.
@@ -527,7 +529,7 @@ class ForceDistributor:
         they are written when it touches down. Returns whether any were written.
         """
         change_coeff = self._highs.changeCoeff
-        K = self._reuse.K
+        KT = self._reuse.KT
         written = False
         for leg in self._stance_legs:
             if not self._ground_stale[leg]:
@@ -537,7 +539,7 @@ class ForceDistributor:
                                               self._ground_model[leg]):
                 if value != old:
                     change_coeff(row, col, value)
-                    K[row, col] = value
+                    KT[col, row] = value
                     written = True
             self._ground_model[leg] = values
             self._ground_stale[leg] = False
@@ -566,20 +568,43 @@ class _BasisReuse:
     of the cost of a HiGHS run with its per-call set-up.
 
     Standard form: K v = 0 with K = [A, -I], v = (columns x, row activities r), and
-    bounds lo <= v <= hi. The distributor keeps ``K``, ``lo`` and ``hi`` current.
+    bounds lo <= v <= hi. K is kept transposed (``KT``, C order): a basis matrix taken
+    from it is in the Fortran order LAPACK wants, with no copy. The distributor keeps
+    ``KT``, ``lo`` and ``hi`` current.
     """
 
     def __init__(self, cost, A, row_lo, row_hi, col_lo, col_hi, primal_tol, dual_tol):
         n_rows, n_cols = A.shape
         self.n_cols = n_cols
-        self.K = np.hstack([A, -np.eye(n_rows)])
+        self.KT = np.ascontiguousarray(np.hstack([A, -np.eye(n_rows)]).T)
         self.lo = np.concatenate([col_lo, row_lo])
         self.hi = np.concatenate([col_hi, row_hi])
         self.cost = np.concatenate([cost, np.zeros(n_rows)])
         self.column_cost = np.array(cost)
         self.wrench = slice(n_cols, n_cols + N_WRENCH)  # the fixed rows whose value changes
+        self._classify_bounds()
         self.primal_tol, self.dual_tol = primal_tol, dual_tol
         self.basic = None
+
+    def set_column_bounds(self, cols, lo, hi):
+        self.lo[cols] = lo
+        self.hi[cols] = hi
+        self._classify_bounds()
+
+    def _classify_bounds(self):
+        """Which bound a nonbasic variable can sit on, from the bounds alone (they change
+        with the contact set, not between solves). The wrench rows are fixed whatever
+        value the requirement takes."""
+        lo, hi = self.lo, self.hi
+        fixed = lo == hi
+        fixed[self.wrench] = True
+        self.free = (lo == -_INF) & (hi == _INF)
+        self.upper_only = (lo == -_INF) & (hi < _INF) & ~fixed
+        self.lower_only = (lo > -_INF) & (hi == _INF) & ~fixed
+        boxed = (lo > -_INF) & (hi < _INF) & ~fixed
+        self.boxed_mid = np.full(len(lo), _INF)  # above it: at the upper bound
+        self.boxed_mid[boxed] = 0.5 * (lo[boxed] + hi[boxed])
+        self.boxed = boxed
 
     def set_required(self, required):
         self.lo[self.wrench] = required
@@ -594,10 +619,10 @@ class _BasisReuse:
         lo, hi = self.lo, self.hi
         nonbasic = np.ones(len(value), dtype=bool)
         nonbasic[basic] = False
-        bounded = nonbasic & (lo != hi) & ((lo > -_INF) | (hi < _INF))
-        at_upper = bounded & (np.abs(value - hi) < np.abs(value - lo))
-        at_lower = bounded & ~at_upper
-        free = nonbasic & (lo == -_INF) & (hi == _INF)
+        above_mid = value > self.boxed_mid
+        at_upper = nonbasic & (self.upper_only | above_mid)
+        at_lower = nonbasic & (self.lower_only | (self.boxed & ~above_mid))
+        free = nonbasic & self.free
         # Nonbasic variables sit on their bound (a free one where HiGHS left it; the
         # wrench rows' values are written at each check).
         self.value = np.where(at_upper, hi, np.where(at_lower, lo, value))
@@ -621,17 +646,17 @@ class _BasisReuse:
     def check(self):
         """v of the last basis for the current data if it is still optimal, else None."""
         basic = self.basic
-        K = self.K
+        KT = self.KT
         v = self.value
         v[self.wrench] = self.lo[self.wrench]
         if len(self.basic_wrench):
             self.w_lo[self.basic_wrench] = -self.hi[self.basic_wrench_var] - self.primal_tol
             self.w_hi[self.basic_wrench] = -self.lo[self.basic_wrench_var] + self.primal_tol
-        lu, piv, w, info = _dgesv(K.take(basic, axis=1), K @ v)  # w = -v_basic
+        lu, piv, w, info = _dgesv(KT.take(basic, axis=0).T, v @ KT, overwrite_a=1)  # w = -v_basic
         if info != 0 or not ((w >= self.w_lo).all() and (w <= self.w_hi).all()):
             return None
         y, info = _dgetrs(lu, piv, self.cost_basic, trans=1)
-        if not ((y @ K).take(self.dual_index) * self.dual_sign <= self.dual_bound).all():
+        if not ((KT @ y).take(self.dual_index) * self.dual_sign <= self.dual_bound).all():
             return None
         v = v.copy()
         v[basic] = -w
