@@ -142,17 +142,15 @@ class BodyController(Block):
     def initial_discrete_state(self):
         return {"z": np.zeros(2)} if self.p.period > 0 else None
 
-    def _compute(self, u, x):
-        yaw_rate_d = u[11]
-        return self._kernel.compute(v_d_xy=u[0], yaw_d=u[1], height_d=u[2], c=u[3], c_dot=u[4], rpy=u[5],
-                                    omega_B=u[6], ground_height=u[7], z_xy=x, roll_d=u[8], pitch_d=u[9],
-                                    rpy_rate_d=None if yaw_rate_d == 0.0 else (0.0, 0.0, yaw_rate_d))
-
     def output(self, t, u, x, s):
-        out = self._compute(u, s.d["z"] if x is None else x)
+        yaw_rate_d = u[11]
+        force, torque = self._kernel.wrench(
+            v_d_xy=u[0], yaw_d=u[1], height_d=u[2], c=u[3], c_dot=u[4], rpy=u[5], omega_B=u[6],
+            ground_height=u[7], z_xy=s.d["z"] if x is None else x, roll_d=u[8], pitch_d=u[9],
+            rpy_rate_d=None if yaw_rate_d == 0.0 else (0.0, 0.0, yaw_rate_d))
         a_d = u[10]
-        m = self.p.mass
-        return out.force_W + np.array([m * a_d[0], m * a_d[1], 0.0]), out.torque_W
+        m = self._kernel.mass
+        return np.array((force[0] + m * a_d[0], force[1] + m * a_d[1], force[2])), np.array(torque)
 
     def _z_dot(self, u, z):
         return np.array(self._kernel.velocity_integrator_rate(u[0], u[4], float(u[5][2]), z))

@@ -253,10 +253,23 @@ class BodyController:
         return (-2.0 * gu[0] * gw[0] * float(z_xy[0]) + gw[0] * gw[0] * (vdx - float(c_dot[0])),
                 -2.0 * gu[1] * gw[1] * float(z_xy[1]) + gw[1] * gw[1] * (vdy - float(c_dot[1])))
 
-    def compute(self, *, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_height, z_xy,
-                roll_d: float = 0.0, pitch_d: float = 0.0, ground_rate: float = 0.0,
-                rpy_rate_d=None, rpy_acc_d=None) -> BodyControlOutput:
-        """Required force and torque for the current body state.
+    def compute(self, **inputs) -> BodyControlOutput:
+        """Required force and torque for the current body state, and the intermediate
+        quantities, as arrays (the inputs are those of :meth:`evaluate`)."""
+        force, torque, z_dot, accel, omega_dot = self.evaluate(**inputs)
+        return BodyControlOutput(force_W=np.array(force), torque_W=np.array(torque), z_dot=np.array(z_dot),
+                                 accel=np.array(accel), omega_dot_B=np.array(omega_dot))
+
+    def wrench(self, **inputs) -> tuple[tuple, tuple]:
+        """(F^r, T^r) as tuples of floats: :meth:`compute`'s force_W and torque_W without
+        the arrays (the block samples it at every control step)."""
+        return self.evaluate(**inputs)[:2]
+
+    def evaluate(self, *, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_height, z_xy,
+                 roll_d: float = 0.0, pitch_d: float = 0.0, ground_rate: float = 0.0,
+                 rpy_rate_d=None, rpy_acc_d=None):
+        """Required force and torque for the current body state, as tuples of floats:
+        (force_W, torque_W, z_dot, accel, omega_dot_B) of :class:`BodyControlOutput`.
 
         v_d_xy : (2,) desired horizontal velocity [m/s] (frame: ``velocity_frame``).
         yaw_d : desired heading [rad]; roll_d, pitch_d : desired roll and pitch [rad] (0 = level; pass
@@ -326,13 +339,8 @@ class BodyController:
         T2 = -sp * t0 + cp * sr * t1 + cp * cr * t2
 
         g0, g1, g2 = self._g
-        return BodyControlOutput(
-            force_W=np.array((m * (ax - g0), m * (ay - g1), m * (az - g2))),
-            torque_W=np.array((T0, T1, T2)),
-            z_dot=np.array((zdx, zdy)),
-            accel=np.array((ax, ay, az, rdd, pdd, ydd)),
-            omega_dot_B=np.array((a0, a1, a2)),
-        )
+        return ((m * (ax - g0), m * (ay - g1), m * (az - g2)), (T0, T1, T2), (zdx, zdy),
+                (ax, ay, az, rdd, pdd, ydd), (a0, a1, a2))
 
 
 def body_control(*, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_height, mass,
