@@ -35,7 +35,7 @@ from gaitflow.blocks import forces
 from gaitflow.blocks.physics.force_lp import (ForceDistributor, friction_program_matrices,
                                               paper_program_matrices)
 from gaitflow.diagrams.loader import load_diagram
-from gaitflow.solvers.simulate import simulate
+from gaitflow.solvers.simulate import one_blas_thread, simulate
 
 MASS_KG, G = 30.0, 9.81
 F_MAX_N = 2.0 * MASS_KG * G
@@ -171,12 +171,17 @@ def table(title, sequences, rounds):
 
 
 def main():
+    with one_blas_thread():
+        run()
+
+
+def run():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--problems", choices=("recorded", "random", "both"), default="both")
     args = parser.parse_args()
-    print(f"{args.rounds} rounds x {args.steps} solves")
+    print(f"{args.rounds} rounds x {args.steps} solves, BLAS on one thread as in a simulation")
     if args.problems in ("recorded", "both"):
         recorded = {n: recorded_sequence(name, args.steps) for n, name in RECORDED_FROM.items()}
         table("recorded from simulations (" + ", ".join(

@@ -2,7 +2,6 @@
 legs in contact by linear programming, with a persistent HiGHS model."""
 from __future__ import annotations
 
-import numpy as np
 
 from .core import Block, Port, SampleTime
 from .params import Param, ParamError

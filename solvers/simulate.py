@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from gaitflow.blocks.errors import GaitflowError, SimulationError
 from gaitflow.diagrams.diagram import Diagram
@@ -120,14 +121,25 @@ def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | N
     check_solver(diagram, solver, system)
     settings = {"duration": duration, "step": step, "solver": solver, "seed": seed, "log_every": s.log_every}
     wall0 = _time.perf_counter()
-    if solver in ADAPTIVE:
-        result = _run_adaptive(system, duration, solver, seed, settings)
-    else:
-        result = _run_fixed(system, duration, solver, seed, settings, progress)
+    with one_blas_thread():
+        if solver in ADAPTIVE:
+            result = _run_adaptive(system, duration, solver, seed, settings)
+        else:
+            result = _run_fixed(system, duration, solver, seed, settings, progress)
     result.wall_time_s = _time.perf_counter() - wall0
     from .metrics import compute_metrics
     result.metrics = compute_metrics(result)
     return result
+
+
+def one_blas_thread():
+    """A context in which BLAS and LAPACK run on one thread (restored after).
+
+    A block diagram's matrices are tiny (the force distributor's 30 x 30 basis at most):
+    handing such a call to OpenBLAS's thread pool costs more than the work (dgesv on
+    30 x 30: 12.6 us with two threads, 6.2 us with one, on the 2-core machine), and the
+    pool's spinning threads take the other core from a parallel sweep's worker."""
+    return threadpool_limits(1, user_api="blas")
 
 
 def check_solver(diagram: Diagram, solver: str | None = None, system: CompiledSystem | None = None) -> None:

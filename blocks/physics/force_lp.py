@@ -582,6 +582,7 @@ class _BasisReuse:
         self.cost = np.concatenate([cost, np.zeros(n_rows)])
         self.column_cost = np.array(cost)
         self.wrench = slice(n_cols, n_cols + N_WRENCH)  # the fixed rows whose value changes
+        self._all_true = np.ones(n_cols + n_rows, dtype=bool)
         self._classify_bounds()
         self.primal_tol, self.dual_tol = primal_tol, dual_tol
         self.basic = None
@@ -617,7 +618,7 @@ class _BasisReuse:
                          self.n_cols - 1 - basic_variables)
         value = np.array(col_value + row_value)
         lo, hi = self.lo, self.hi
-        nonbasic = np.ones(len(value), dtype=bool)
+        nonbasic = self._all_true.copy()
         nonbasic[basic] = False
         above_mid = value > self.boxed_mid
         at_upper = nonbasic & (self.upper_only | above_mid)
@@ -632,14 +633,16 @@ class _BasisReuse:
         self.w_hi = -(lo[basic] - self.primal_tol)
         # A wrench row can be basic (degenerate: e.g. no yaw torque asked, none given);
         # its bounds are the requirement, which moves: rewritten at each check.
-        self.basic_wrench = np.flatnonzero((basic >= self.wrench.start) & (basic < self.wrench.stop))
+        self.basic_wrench = ((basic >= self.wrench.start) & (basic < self.wrench.stop)).nonzero()[0]
         self.basic_wrench_var = basic[self.basic_wrench]
         self.cost_basic = self.cost[basic]
         # Dual feasibility: reduced cost c_j - y.K_j >= 0 at a lower bound, <= 0 at an
         # upper one, 0 when free; as one signed comparison s_j y.K_j <= s_j c_j + tol.
-        lower, upper, free = np.flatnonzero(at_lower), np.flatnonzero(at_upper), np.flatnonzero(free)
-        self.dual_index = np.concatenate([lower, free, upper, free])
-        self.dual_sign = np.repeat([1.0, -1.0], [len(lower) + len(free), len(upper) + len(free)])
+        lower, upper, free = at_lower.nonzero()[0], at_upper.nonzero()[0], free.nonzero()[0]
+        self.dual_index = np.concatenate((lower, free, upper, free))
+        self.dual_sign = np.empty(len(self.dual_index))
+        self.dual_sign[:len(lower) + len(free)] = 1.0
+        self.dual_sign[len(lower) + len(free):] = -1.0
         self.dual_bound = self.cost[self.dual_index] * self.dual_sign + self.dual_tol
         self.basic = basic
 
