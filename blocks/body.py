@@ -91,33 +91,32 @@ class RigidBody(Block):
         return _WrenchMemo()
 
     def derivative(self, t, u, x, s):
-        F, M = s.cache.about_origin(u[0], u[1])
+        F, M, F_total, t_ext = s.cache.wrench(*u)
         xs = x.tolist()
         c0, c1, c2 = xs[0], xs[1], xs[2]
-        T = (M[0] - (c1 * F[2] - c2 * F[1]), M[1] - (c2 * F[0] - c0 * F[2]), M[2] - (c0 * F[1] - c1 * F[0]))
-        fe, te = _floats3(u[2]), _floats3(u[3])
-        return np.array(self._kernel.derivative_of_floats(xs, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]),
-                                                          (T[0] + te[0], T[1] + te[1], T[2] + te[2])))
-
-
-def _floats3(v):
-    return v.tolist() if isinstance(v, np.ndarray) else v
+        T = (M[0] - (c1 * F[2] - c2 * F[1]) + t_ext[0], M[1] - (c2 * F[0] - c0 * F[2]) + t_ext[1],
+             M[2] - (c0 * F[1] - c1 * F[0]) + t_ext[2])
+        return np.array(self._kernel.derivative_of_floats(xs, F_total, T))
 
 
 class _WrenchMemo:
-    """F = sum f_l and M = sum p_l x f_l (about the world origin), remembered for the
-    arrays last given: between force-distributor samples the feet's forces and positions
-    are held, so the torque about the moving c.o.g. is T = M - c x F, cheap per stage.
-    A memo of a pure function, not simulation state."""
+    """The feet's F = sum f_l and M = sum p_l x f_l (about the world origin), F plus the
+    external force, and the external torque, as floats, remembered for the arrays last
+    given: between force-distributor samples they are held, so the torque about the moving
+    c.o.g. is T = M - c x F + t_ext, cheap per stage. A memo of a pure function, not
+    simulation state."""
 
-    __slots__ = ("f", "p", "F", "M")
+    __slots__ = ("inputs", "value")
 
     def __init__(self):
-        self.f = self.p = None
+        self.inputs = (None,) * 4
 
-    def about_origin(self, f, p):
-        if f is not self.f or p is not self.p:
-            self.F, self.M = wrench_from_feet(f, p, _ZERO3)
-            self.F, self.M = self.F.tolist(), self.M.tolist()
-            self.f, self.p = f, p
-        return self.F, self.M
+    def wrench(self, f, p, f_ext, t_ext):
+        last = self.inputs
+        if f is not last[0] or p is not last[1] or f_ext is not last[2] or t_ext is not last[3]:
+            F, M = wrench_from_feet(f, p, _ZERO3)
+            F, M = F.tolist(), M.tolist()
+            fe, te = np.asarray(f_ext, dtype=float).tolist(), np.asarray(t_ext, dtype=float).tolist()
+            self.value = (F, M, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]), te)
+            self.inputs = (f, p, f_ext, t_ext)
+        return self.value

@@ -291,8 +291,8 @@ class CompiledSystem:
         self.line_block: dict[tuple[str, int], str] = {}
         sources = {}
         for variant, checked in (("major", False), ("major_checked", True)):
-            sources[variant] = "\n".join(self._major_source(e, variant, checked)) + "\n"
-        sources["deriv"] = "\n".join(self._deriv_source(e)) + "\n"
+            sources[variant] = "\n".join(_without_unread_scalars(self._major_source(e, variant, checked))) + "\n"
+        sources["deriv"] = "\n".join(_without_unread_scalars(self._deriv_source(e))) + "\n"
         self.source = "\n\n".join(sources.values())
         self.namespace = ns
         for name, text in sources.items():
@@ -404,6 +404,14 @@ def locate_exception(system: CompiledSystem, exc: BaseException) -> str | None:
             found = name
         tb = tb.tb_next
     return found
+
+
+def _without_unread_scalars(lines: list[str]) -> list[str]:
+    """Drop the ``xs = X.tolist()`` of a generated function whose body reads no scalar
+    state (a comment keeps the line numbers that errors are located by)."""
+    if lines[1].strip() == "xs = X.tolist()" and not any("xs[" in line for line in lines[2:]):
+        lines[1] = "    # no scalar state is read"
+    return lines
 
 
 __all__ = ["CompiledSystem", "Context", "NonFinite", "locate_exception", "SimulationError"]
