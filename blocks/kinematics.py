@@ -58,9 +58,9 @@ def load_creature(value) -> Creature:
         raise ParamError(f"parameter 'creature': {exc}") from None
 
 
-def _wrap(a):
-    """Angles into [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+def _unit(x: float) -> float:
+    """x clamped to [-1, 1] (an acos argument)."""
+    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
 @register("gait.LegKinematics")
@@ -118,30 +118,25 @@ class LegKinematics(Block):
         legs = self.creature.legs
         n = len(legs)
         self.n = n
-        self._hip = np.array([leg.hip_B for leg in legs], float)
-        seg = np.zeros((n, 3))
-        for i, leg in enumerate(legs):
-            seg[i, :len(leg.segments)] = leg.segments
-        self._L1, self._L2, self._L3 = seg[:, 0].copy(), seg[:, 1].copy(), seg[:, 2].copy()
-        self._three = np.array([len(leg.segments) == 3 for leg in legs])
-        self._L3safe = np.where(self._three, self._L3, 1.0)
-        self._side = np.array([1.0 if leg.hip_B[1] >= 0.0 else -1.0 for leg in legs])
-        self._bend = np.array([1.0 if leg.bend == "back" else -1.0 for leg in legs])
-        lim = np.array([[leg.joint_limits[k] for k in ("hip_pitch", "hip_roll", "knee", "paw")] for leg in legs])
-        lim[~self._three, 3, :] = 0.0          # no paw joint on a 2-segment leg
-        self._lo, self._hi = lim[:, :, 0].copy(), lim[:, :, 1].copy()
-        self._lo_roll, self._hi_roll = self._lo[:, 1].copy(), self._hi[:, 1].copy()
-        L1, L2, L3 = self._L1, self._L2, self._L3
-        # law-of-cosines constants: cos = (D^2 + L3^2 - (L1 +- L2)^2) / (2 D L3), ...
-        self._far_near = np.array([(L1 + L2) ** 2 - L3 ** 2, (L1 - L2) ** 2 - L3 ** 2])    # (2, n)
-        self._two_L3 = 2.0 * self._L3safe
-        self._c12 = np.array([L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2])
-        self._two_L12 = np.array([2.0 * L1, 2.0 * L2])
-        self._three_f = self._three.astype(float)
-        self._m1, self._p1 = -np.ones((2, n)), np.ones((2, n))
-        self._seg = seg
-        self._pitch_cols = np.array([0, 2, 3])
         self._k = float(p.paw_tilt)
+        # Per leg, as floats: hip (3), side, bend, 3-segment (1/0), L1, L2, L3 (0 on a
+        # 2-segment leg), the joint limits lo, hi (4 each; no paw joint on 2 segments), and
+        # the law-of-cosines constants: cos = (D^2 - (L1 +- L2)^2 + L3^2) / (2 D L3) for
+        # the paw's reach, (DP^2 +- (L1^2 - L2^2)) / (2 L1|L2 DP) for the upper segments.
+        self._leg_constants = []
+        for leg in legs:
+            three = len(leg.segments) == 3
+            L1, L2 = (float(v) for v in leg.segments[:2])
+            L3 = float(leg.segments[2]) if three else 0.0
+            limits = [tuple(float(v) for v in leg.joint_limits[k]) for k in ("hip_pitch", "hip_roll", "knee", "paw")]
+            if not three:
+                limits[3] = (0.0, 0.0)
+            self._leg_constants.append((
+                *(float(v) for v in leg.hip_B), 1.0 if leg.hip_B[1] >= 0.0 else -1.0,
+                1.0 if leg.bend == "back" else -1.0, 1.0 if three else 0.0, L1, L2, L3,
+                tuple(lo for lo, _ in limits), tuple(hi for _, hi in limits),
+                (L1 + L2) ** 2 - L3 ** 2, (L1 - L2) ** 2 - L3 ** 2, 2.0 * (L3 if three else 1.0),
+                L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2, 2.0 * L1, 2.0 * L2))
         super().__init__(name, p)
 
     def output_shapes(self, in_shapes):
@@ -166,90 +161,86 @@ class LegKinematics(Block):
     def solve(self, p_W: np.ndarray, c: np.ndarray, R: np.ndarray):
         """joints (n, 4), points (n, 4, 3), reach_error (n) for feet p_W (see the class).
 
-        Written for few legs: each numpy call costs about a microsecond whatever its
-        size, so the calls are few (no np.clip, np.where, %: slow on small arrays)."""
-        mn, mx, arctan2, arccos, hypot = np.minimum, np.maximum, np.arctan2, np.arccos, np.hypot
-        lo, hi = self._lo, self._hi
-        d = np.dot(p_W - c, R)
-        d -= self._hip                                      # body frame, from the hip
-        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-        side = self._side
-        roll = mn(mx(side * arctan2(dy, 0.0 - dz), self._lo_roll), self._hi_roll)   # (0.0 - dz: no -0.0)
-        phi = side * roll
-        sp, cp = np.sin(phi), np.cos(phi)
-        Z = sp * dy - cp * dz                               # along the leg plane's down axis
-        D = hypot(dx, Z)
-        beta = arctan2(dx, Z)
+        Leg by leg on plain floats: for four to six legs that is several times faster
+        than numpy, each of whose calls costs about a microsecond whatever its size."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        cx, cy, cz = c.tolist()
+        k1 = self._k - 1.0
+        joints, points, errors = [], [], []
+        for (px, py, pz), leg in zip(p_W.tolist(), self._leg_constants):
+            (hx, hy, hz, side, bend, three, L1, L2, L3, lo, hi, far, near, two_L3, c12, c21,
+             two_L1, two_L2) = leg
+            ex, ey, ez = px - cx, py - cy, pz - cz           # body frame, from the hip
+            dx = ex * r00 + ey * r10 + ez * r20 - hx
+            dy = ex * r01 + ey * r11 + ez * r21 - hy
+            dz = ex * r02 + ey * r12 + ez * r22 - hz
+            roll = min(max(side * math.atan2(dy, 0.0 - dz), lo[1]), hi[1])   # (0.0 - dz: no -0.0)
+            phi = side * roll
+            sp, cp = math.sin(phi), math.cos(phi)
+            Z = sp * dy - cp * dz                            # along the leg plane's down axis
+            D = math.hypot(dx, Z)
+            beta = math.atan2(dx, Z)
 
-        # paw segment (3-segment legs): the rule, then turned toward beta if out of reach
-        g = R[2]                                            # minus the world's down, body frame
-        a_down = arctan2(-g[0], cp * g[2] - sp * g[1])
-        dev = (self._k - 1.0) * (beta - a_down)
-        # cos of the largest and smallest paw-segment deviation that keeps P in reach (2, n)
-        cos_dev = (D * D - self._far_near) / (mx(D, _TINY) * self._two_L3)
-        dev_lim = arccos(mn(mx(cos_dev, self._m1), self._p1))
-        dev_max = dev_lim[0]
-        dev_min = mn(dev_lim[1], dev_max)
-        a3 = beta + np.copysign(mn(mx(np.abs(dev), dev_min), dev_max), dev)
-        L3 = self._L3                                       # 0 on 2-segment legs: P is the tip
-        PX = dx - L3 * np.sin(a3)
-        PZ = Z - L3 * np.cos(a3)
+            # paw segment (3-segment legs): the rule, then turned toward beta if out of reach
+            a_down = math.atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
+            dev = k1 * (beta - a_down)
+            Dt = max(D, _TINY) * two_L3
+            dev_max = math.acos(_unit((D * D - far) / Dt))
+            dev_min = min(math.acos(_unit((D * D - near) / Dt)), dev_max)
+            a3 = beta + math.copysign(min(max(abs(dev), dev_min), dev_max), dev)
+            PX = dx - L3 * math.sin(a3)                      # L3 = 0 on 2-segment legs
+            PZ = Z - L3 * math.cos(a3)
 
-        # two upper segments, hip -> P
-        DP = mx(hypot(PX, PZ), _TINY)
-        bP = arctan2(PX, PZ)
-        # angles at the hip (gam) and at the middle joint's far side (dlt), law of cosines (2, n)
-        gd = arccos(mn(mx((DP * DP + self._c12) / (self._two_L12 * DP), self._m1), self._p1))
-        gam = gd[0]
-        bend = self._bend
-        joints = np.empty((self.n, 4))
-        joints[:, 0] = bP - bend * gam
-        joints[:, 1] = roll
-        joints[:, 2] = bend * (gam + gd[1])
-        joints[:, 3] = (a3 - joints[:, 0] - joints[:, 2]) * self._three_f
-        over = (joints[:, 0] < lo[:, 0]) | (joints[:, 0] > hi[:, 0])
-        if over.any():
-            self._hip_at_limit(joints, over, dx, Z)
-        mn(mx(joints, lo, out=joints), hi, out=joints)
+            # two upper segments, hip -> P, law of cosines
+            DP = max(math.hypot(PX, PZ), _TINY)
+            bP = math.atan2(PX, PZ)
+            gam = math.acos(_unit((DP * DP + c12) / (two_L1 * DP)))
+            dlt = math.acos(_unit((DP * DP + c21) / (two_L2 * DP)))
+            j0 = bP - bend * gam
+            j2 = bend * (gam + dlt)
+            j3 = (a3 - j0 - j2) * three
+            if j0 < lo[0] or j0 > hi[0]:
+                j0, j2, j3 = self._hip_at_limit(j0, dx, Z, leg)
+            j = (min(max(j0, lo[0]), hi[0]), min(max(roll, lo[1]), hi[1]),
+                 min(max(j2, lo[2]), hi[2]), min(max(j3, lo[3]), hi[3]))
+            joints.append(j)
 
-        # forward kinematics of the clamped angles
-        a = np.add.accumulate(joints[:, self._pitch_cols], axis=1)   # absolute segment angles (n, 3)
-        seg = self._seg
-        sa = np.sin(a) * seg
-        ca = np.cos(a) * seg
-        pts = np.empty((self.n, 4, 3))
-        pts[:, 0] = self._hip
-        pts[:, 1:, 0] = sa
-        pts[:, 1:, 1] = ca * sp[:, None]
-        pts[:, 1:, 2] = ca * -cp[:, None]
-        np.add.accumulate(pts, axis=1, out=pts)
-        points = np.dot(pts.reshape(-1, 3), R.T).reshape(self.n, 4, 3)
-        points += c
-        e = points[:, 3] - p_W
-        err = hypot(hypot(e[:, 0], e[:, 1]), e[:, 2])
-        err[err < REACH_TOLERANCE] = 0.0
-        return joints, points, err
+            # forward kinematics of the clamped angles (body frame, then world)
+            a1 = j[0]
+            a2 = a1 + j[2]
+            a3 = a2 + j[3]
+            pts = [(hx, hy, hz)]
+            bx, by, bz = hx, hy, hz
+            for a, L in ((a1, L1), (a2, L2), (a3, L3)):
+                sa, ca = math.sin(a) * L, math.cos(a) * L
+                bx, by, bz = bx + sa, by + ca * sp, bz - ca * cp
+                pts.append((bx, by, bz))
+            world = [(r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
+                      r20 * x + r21 * y + r22 * z + cz) for x, y, z in pts]
+            points.append(world)
+            tx, ty, tz = world[3]
+            err = math.sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
+            errors.append(0.0 if err < REACH_TOLERANCE else err)
+        return np.array(joints), np.array(points), np.array(errors)
 
-    def _hip_at_limit(self, joints, legs, X, Z) -> None:
-        """Legs whose hip would leave its range: the hip stays at its limit and the segments
-        below it reach for the foot on their own. On a 3-segment leg the paw joint bends
-        against the middle joint (the zig-zag of a hind leg) and the foot is often still
-        reached; a 2-segment leg aims its lower segment at the foot. In place, on
-        joints[legs]."""
-        i = np.flatnonzero(legs)
-        a1 = np.minimum(np.maximum(joints[i, 0], self._lo[i, 0]), self._hi[i, 0])
-        L1, L2, L3 = self._L1[i], self._L2[i], self._L3[i]
-        KX = X[i] - L1 * np.sin(a1)                 # knee -> foot, in the leg plane
-        KZ = Z[i] - L1 * np.cos(a1)
-        DK = np.maximum(np.hypot(KX, KZ), _TINY)
-        bK = np.arctan2(KX, KZ)
-        g2 = np.arccos(np.minimum(np.maximum((L2 * L2 + DK * DK - L3 * L3) / (2.0 * L2 * DK), -1.0), 1.0))
-        d2 = np.arccos(np.minimum(np.maximum((L3 * L3 + DK * DK - L2 * L2) / (self._two_L3[i] * DK), -1.0), 1.0))
-        s = -self._bend[i]
+    @staticmethod
+    def _hip_at_limit(j0, X, Z, leg):
+        """A leg whose hip would leave its range: the hip stays at its limit and the
+        segments below it reach for the foot on their own. On a 3-segment leg the paw
+        joint bends against the middle joint (the zig-zag of a hind leg) and the foot is
+        often still reached; a 2-segment leg aims its lower segment at the foot.
+        Returns (hip_pitch, ankle, paw) before the clamping to the limits."""
+        (_, _, _, _, bend, three, L1, L2, L3, lo, hi, _, _, two_L3, _, _, _, _) = leg
+        a1 = min(max(j0, lo[0]), hi[0])
+        KX = X - L1 * math.sin(a1)                  # knee -> foot, in the leg plane
+        KZ = Z - L1 * math.cos(a1)
+        DK = max(math.hypot(KX, KZ), _TINY)
+        bK = math.atan2(KX, KZ)
+        g2 = math.acos(_unit((L2 * L2 + DK * DK - L3 * L3) / (2.0 * L2 * DK)))
+        d2 = math.acos(_unit((L3 * L3 + DK * DK - L2 * L2) / (two_L3 * DK)))
+        s = -bend
         a2 = bK - s * g2
-        joints[i, 0] = a1
-        joints[i, 2] = _wrap(a2 - a1)
-        joints[i, 3] = s * (g2 + d2) * self._three_f[i]     # (2 segments: g2 = 0, a2 aims at the foot)
+        return a1, (a2 - a1 + math.pi) % (2.0 * math.pi) - math.pi, s * (g2 + d2) * three
 
 
 # ---- head, neck and tail ---------------------------------------------------------------
