@@ -185,10 +185,15 @@ def _jsonable(value: Any) -> Any:
 class ParamSet(Mapping):
     """A block's parameter values: read-only, by name or attribute (``p.k``)."""
 
-    __slots__ = ("_values",)
+    __slots__ = ("_values", "__dict__")
 
     def __init__(self, values: dict[str, Any]):
         object.__setattr__(self, "_values", dict(values))
+        # Plain instance attributes as well, so that ``p.k`` in a block's step is an
+        # ordinary lookup (not a failed one, then __getattr__); names the class itself
+        # has (keys, items, get, ...) stay reachable by name only, as before.
+        cls = type(self)
+        self.__dict__.update({k: v for k, v in self._values.items() if not hasattr(cls, k)})
 
     def __getattr__(self, name: str) -> Any:
         try:
@@ -198,6 +203,9 @@ class ParamSet(Mapping):
 
     def __setattr__(self, name, value):
         raise AttributeError("parameters are read-only once a block is built")
+
+    def __reduce__(self):  # copy, deepcopy and pickle rebuild it from its values
+        return (type(self), (self._values,))
 
     def __getitem__(self, key: str) -> Any:
         return self._values[key]

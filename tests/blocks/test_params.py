@@ -161,3 +161,16 @@ def test_json_schema_of_a_parameter():
     assert number == {"type": "number", "minimum": 0.0}
     assert s["description"] == "time constant [s]" and s["default"] == 1.0
     assert "default" not in Param("A", "array").json_schema()   # required
+
+
+def test_param_set_attributes_items_copies_and_read_only():
+    import copy
+    import pickle
+    p = ParamSet({"period": 0.005, "keys": 2, "gain": [1.0, 2.0]})
+    assert p.period == 0.005 and p["keys"] == 2 and list(p.keys()) == ["period", "keys", "gain"]
+    for twin in (copy.copy(p), copy.deepcopy(p), pickle.loads(pickle.dumps(p))):
+        assert dict(twin) == dict(p) and twin.period == 0.005
+    with pytest.raises(AttributeError):
+        p.period = 1.0
+    with pytest.raises(AttributeError):
+        p.missing
