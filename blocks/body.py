@@ -80,9 +80,9 @@ class RigidBody(Block):
 
     def output(self, t, u, x, s):
         R = quat_to_rotmat(x[3:7])
-        r20 = float(R[2, 0])
+        (r00, _, _), (r10, _, _), (r20, r21, r22) = R.tolist()
         if abs(r20) < 1.0 - 1e-12:
-            rpy = np.array((math.atan2(R[2, 1], R[2, 2]), math.asin(-r20), math.atan2(R[1, 0], R[0, 0])))
+            rpy = np.array((math.atan2(r21, r22), math.asin(-r20), math.atan2(r10, r00)))
         else:
             rpy = np.array(rotmat_to_rpy(R))   # gimbal lock: the kernel's convention
         return x[0:3], x[7:10], rpy, x[10:13], R

@@ -199,8 +199,9 @@ class BodyClearance(Block):
 
     def __init__(self, name, p):
         self._terrain = make_terrain(dict(p.terrain))
-        hx, hy, hz = p.body_half_size
-        self._corners_B = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        hx, hy, hz = (float(v) for v in p.body_half_size)
+        self._corners_list = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        self._half_length = float(hx)
         super().__init__(name, p)
 
     def sample_time(self):
@@ -208,16 +209,17 @@ class BodyClearance(Block):
 
     def output(self, t, u, x, s):
         c, R = u
-        corners = c + self._corners_B @ R.T
-        cx, cy = float(c[0]), float(c[1])
-        hx = float(self.p.body_half_size[0])
-        fx, fy = float(R[0, 0]), float(R[1, 0])
-        norm = math.hypot(fx, fy) or 1.0
-        ax, ay = hx * fx / norm, hx * fy / norm
+        cx, cy, cz = c.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        corners = [(cx + r00 * bx + r01 * by + r02 * bz, cy + r10 * bx + r11 * by + r12 * bz,
+                    cz + r20 * bx + r21 * by + r22 * bz) for bx, by, bz in self._corners_list]
+        hx = self._half_length
+        norm = math.hypot(r00, r10) or 1.0
+        ax, ay = hx * r00 / norm, hx * r10 / norm
         # One terrain query: the eight corners, the front and hind ends, the c.o.g.
-        ground = self._terrain.height(np.append(corners[:, 0], (cx + ax, cx - ax, cx)),
-                                      np.append(corners[:, 1], (cy + ay, cy - ay, cy))).tolist()
-        clearance = min((corners[:, 2] - ground[:8]).tolist())
+        ground = self._terrain.heights_at([q[0] for q in corners] + [cx + ax, cx - ax, cx],
+                                          [q[1] for q in corners] + [cy + ay, cy - ay, cy])
+        clearance = min(q[2] - g for q, g in zip(corners, ground))
         if clearance < 0.0 and self.p.stop_on_fall:
             raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
                                   f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)

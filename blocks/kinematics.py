@@ -356,6 +356,8 @@ class HeadNeckTail(Block):
         self._neck_base = geo["neck_base"]
         self._pivot = geo["neck_base"] + geo["neck_length"] * np.array([math.cos(npitch), 0.0, math.sin(npitch)])
         self._tail_base = geo["tail_base"]
+        self._neck_list, self._pivot_list = self._neck_base.tolist(), self._pivot.tolist()
+        self._tail_list = self._tail_base.tolist()
         self._a_noise = math.exp(-p.period / p.head_noise_time)
         self._s_noise = p.head_noise * math.sqrt(max(0.0, 1.0 - self._a_noise ** 2))
         self._b_look = 1.0 if p.look_time == 0 else 1.0 - math.exp(-p.period / p.look_time)
@@ -384,7 +386,10 @@ class HeadNeckTail(Block):
         return {"noise": np.array(noise), "look": prev + self._b_look * (want - prev)}
 
     def output(self, t, u, x, s):
-        c, R = np.asarray(u[0], float), np.asarray(u[1], float)
+        """Angles, eyes, gaze and points on plain floats (a few 3-vectors: numpy's
+        per-call cost would dominate)."""
+        c = np.asarray(u[0], float).tolist()
+        R = np.asarray(u[1], float).tolist()
         p, geo = self.p, self._geo
         look = s.d["look"]
         hy = min(max(float(look[0]) + float(s.d["noise"]), -p.head_yaw_limit), p.head_yaw_limit)
@@ -392,15 +397,27 @@ class HeadNeckTail(Block):
         ty = p.tail_amplitude * math.sin(2.0 * math.pi * p.tail_frequency * t)
         tp = geo["tail_pitch"]
         chp = math.cos(hp)
-        g_B = np.array([chp * math.cos(hy), chp * math.sin(hy), math.sin(hp)])
+        g_B = (chp * math.cos(hy), chp * math.sin(hy), math.sin(hp))
         ctp = math.cos(tp)
-        t_B = np.array([-ctp * math.cos(ty), -ctp * math.sin(ty), math.sin(tp)])
-        pts_B = np.array([self._neck_base, self._pivot, self._pivot + geo["head_length"] * g_B,
-                          self._tail_base, self._tail_base + geo["tail_length"] * t_B])
-        points = pts_B @ R.T + c
-        eyes = c + R @ (self._pivot + p.eye_fraction * geo["head_length"] * g_B)
-        angles = np.array([geo["neck_pitch"], hy, hp, ty, tp])
-        return angles, eyes, R @ g_B, points
+        t_B = (-ctp * math.cos(ty), -ctp * math.sin(ty), math.sin(tp))
+        pivot, tail, head_l = self._pivot_list, self._tail_list, geo["head_length"]
+        pts_B = (self._neck_list, pivot, _along(pivot, head_l, g_B), tail, _along(tail, geo["tail_length"], t_B))
+        points = [_to_world(R, c, q) for q in pts_B]
+        eyes = _to_world(R, c, _along(pivot, p.eye_fraction * head_l, g_B))
+        gaze = _to_world(R, (0.0, 0.0, 0.0), g_B)
+        return (np.array([geo["neck_pitch"], hy, hp, ty, tp]), np.array(eyes), np.array(gaze), np.array(points))
+
+
+def _along(a, length, direction):
+    return (a[0] + length * direction[0], a[1] + length * direction[1], a[2] + length * direction[2])
+
+
+def _to_world(R, c, q):
+    """c + R q on 3-tuples (R as nested lists)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    x, y, z = q
+    return (c[0] + r00 * x + r01 * y + r02 * z, c[1] + r10 * x + r11 * y + r12 * z,
+            c[2] + r20 * x + r21 * y + r22 * z)
 
 
 __all__ = ["LegKinematics", "HeadNeckTail", "load_creature"]

@@ -530,3 +530,27 @@ def test_terrain_block_gives_the_ground_under_each_foot(terrain, friction):
         np.testing.assert_allclose(normal, ground.normal(feet[:, 0], feet[:, 1]))
         np.testing.assert_allclose(mu, mu_field.mu(feet[:, 0], feet[:, 1]))
         assert height.shape == (4,) and normal.shape == (4, 3) and mu.shape == (4,)
+
+
+@pytest.mark.parametrize("terrain", [{"kind": "flat", "z0": 0.1},
+                                     {"kind": "ramp", "angle_deg": 15.0, "x_start": 0.0, "x_end": 10.0},
+                                     {"kind": "bump", "height": 0.12, "width": 0.6, "center_x": 0.5}])
+def test_body_clearance_is_the_lowest_corner_above_the_ground(terrain):
+    from gaitflow.blocks.ground import make_terrain
+    from gaitflow.blocks.physics.rigid_body import quat_to_rotmat, rpy_to_quat
+    half = np.array([0.4, 0.12, 0.12])
+    blk = make("ground.BodyClearance", [(3,), (3, 3)], terrain=terrain, body_half_size=half.tolist(),
+               stop_on_fall=False)
+    ground = make_terrain(terrain)
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        c = np.array([rng.uniform(-1.0, 3.0), rng.uniform(-0.5, 0.5), rng.uniform(0.3, 0.9)])
+        R = quat_to_rotmat(rpy_to_quat(*rng.normal(0.0, 0.2, 3)))
+        below, clearance, pitch = blk.output(0.0, (c, R), None, state(blk))
+        corners = c + np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half @ R.T
+        assert clearance == pytest.approx(np.min(corners[:, 2] - ground.height(corners[:, 0], corners[:, 1])),
+                                          abs=1e-12)
+        assert below == pytest.approx(float(ground.height(c[0], c[1])), abs=1e-12)
+        heading = R[:2, 0] / np.hypot(*R[:2, 0])
+        rise = ground.height(*(c[:2] + half[0] * heading)) - ground.height(*(c[:2] - half[0] * heading))
+        assert pitch == pytest.approx(-math.atan2(rise, 2 * half[0]), abs=1e-12)
