@@ -23,6 +23,7 @@ from .physics.rigid_body import (
 from .registry import register
 
 _ZERO3 = (0.0, 0.0, 0.0)
+_ORIGIN = np.zeros(3)
 
 
 @register("body.RigidBody")
@@ -114,7 +115,7 @@ class _WrenchMemo:
     def wrench(self, f, p, f_ext, t_ext):
         last = self.inputs
         if f is not last[0] or p is not last[1] or f_ext is not last[2] or t_ext is not last[3]:
-            F, M = wrench_from_feet(f, p, _ZERO3)
+            F, M = wrench_from_feet(f, p, _ORIGIN)
             F, M = F.tolist(), M.tolist()
             fe, te = np.asarray(f_ext, dtype=float).tolist(), np.asarray(t_ext, dtype=float).tolist()
             self.value = (F, M, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]), te)

@@ -250,8 +250,8 @@ class Contact(Block):
     def output(self, t, u, x, s):
         f_cmd, normal, mu, contact = u
         n = len(contact)
-        f, slip = _t.ground_reaction_legs(f_cmd.tolist(), normal.tolist(),
-                                          np.broadcast_to(mu, (n,)).tolist())
+        mus = mu.tolist() if isinstance(mu, np.ndarray) and mu.shape == (n,) else np.broadcast_to(mu, (n,)).tolist()
+        f, slip = _t.ground_reaction_legs(f_cmd.tolist(), normal.tolist(), mus)
         down = contact.tolist()
         return (np.array([f_l if c else [0.0, 0.0, 0.0] for f_l, c in zip(f, down)]),
                 np.array([s and c for s, c in zip(slip, down)]))
