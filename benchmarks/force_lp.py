@@ -16,7 +16,8 @@ scipy.optimize.linprog(method="highs") built from the *_program_matrices functio
 Between contact events a simulation's programs change little, and the distributor then
 answers most of them from its last basis (re-checked, no HiGHS run); the random set
 defeats that much more often. Prints per-solve median and 95th percentile in
-microseconds; ratio is the median of linprog with the matrices built over ours; reused
+microseconds; ratio is the median of linprog with the matrices built over ours (mean ratio: the
+same with means, the total time of the sequence); reused
 is the share of solves answered from the last basis; max rel gap is the largest
 |our objective - linprog's| / (1 + |linprog's|) (linprog's default tolerances can leave
 it ~1e-6 above the optimum).
@@ -150,7 +151,7 @@ def table(title, sequences, rounds):
 
     print(f"\n{title}; microseconds per solve, median / p95")
     print(f"{'mode':9s}{'stance':>7s}{'ours':>17s}{'linprog+build':>19s}{'linprog only':>19s}"
-          f"{'ratio':>8s}{'reused':>8s}{'max rel gap':>13s}")
+          f"{'ratio':>8s}{'mean ratio':>12s}{'reused':>8s}{'max rel gap':>13s}")
     for mode in ("friction", "paper"):
         for n_stance in (2, 3, 4):
             distributor = ForceDistributor(4, mode, f_max=F_MAX_N, weights=WEIGHTS, mu=MU,
@@ -166,7 +167,8 @@ def table(title, sequences, rounds):
                 reused += distributor.basis_reuses
             (om, op), (bm, bp), (sm, sp) = us(ours), us(built), us(solved)
             print(f"{mode:9s}{n_stance:7d}{om:9.1f} /{op:6.1f}{bm:11.1f} /{bp:6.1f}"
-                  f"{sm:11.1f} /{sp:6.1f}{bm / om:8.1f}{100 * reused / len(ours):7.0f}%"
+                  f"{sm:11.1f} /{sp:6.1f}{bm / om:8.1f}{np.mean(built) / np.mean(ours):12.1f}"
+                  f"{100 * reused / len(ours):7.0f}%"
                   f"{max(gaps):13.1e}")
 
 
