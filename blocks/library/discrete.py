@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import Block, Port, SampleTime
-from ..params import Param
+from ..params import Param, ParamError
 from ..registry import register
 
 _PERIOD = Param("period", "float", 0.01, "sample period", "s", bounds=(1e-9, None))
@@ -17,21 +17,45 @@ _OFFSET = Param("offset", "float", 0.0, "time of the first sample", "s", bounds=
 
 @register("discrete.ZeroOrderHold")
 class ZeroOrderHold(Block):
-    """y = u sampled at each hit and held until the next."""
+    """y = u sampled at each hit and held until the next; y_start before the first hit
+    (t < offset).
 
-    params = (_PERIOD, _OFFSET)
+    The executor evaluates a sampled block's output at its hits and once at t = 0, to
+    initialise what it holds; with an offset, that t = 0 evaluation is before the first
+    hit and gives y_start (the test is t < offset / 2: the first hit, t = offset up to
+    rounding, is never mistaken for it)."""
+
+    params = (_PERIOD, _OFFSET, Param("y_start", "array", 0.0, "output before the first hit (t < offset)"))
     inputs = (Port("u", None, doc="input"),)
     outputs = (Port("y", None, doc="held sample of u"),)
+
+    def output_shapes(self, in_shapes):
+        shape = in_shapes[0]
+        if shape is not None:
+            try:
+                np.broadcast_to(self.p.y_start, shape)
+            except ValueError:
+                raise ParamError(f"y_start of shape {self.p.y_start.shape} does not fit an input of shape "
+                                 f"{shape}") from None
+        return [shape]
 
     def sample_time(self):
         return SampleTime(self.p.period, self.p.offset)
 
+    def _start(self):
+        shape = self.in_shapes[0]
+        return float(self.p.y_start) if shape == () else np.broadcast_to(self.p.y_start, shape).copy()
+
     def output(self, t, u, x, s):
+        if t < 0.5 * self.p.offset:
+            return (self._start(),)
         v = u[0]
         return (v.copy() if isinstance(v, np.ndarray) else v,)
 
     def emit_output(self, e, t, u, x, y):
-        return [f"{y[0]} = {u[0]}"]
+        if self.p.offset == 0.0:
+            return [f"{y[0]} = {u[0]}"]
+        return [f"{y[0]} = {u[0]} if {t} >= {e.const(0.5 * self.p.offset)} else {e.const(self._start())}"]
 
 
 @register("discrete.UnitDelay")

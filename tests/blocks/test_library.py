@@ -323,10 +323,24 @@ def test_zero_order_hold_passes_a_copy_at_its_hits():
     st = blk.sample_time()
     assert (st.period, st.offset) == (0.02, 0.01)
     u = np.array([1.0, 2.0])
-    (y,) = out(blk, u=[u])
+    (y,) = out(blk, 0.01, u=[u])
     np.testing.assert_array_equal(y, u)
     assert y is not u   # held between hits: must not alias the input buffer
     assert out(make("discrete.ZeroOrderHold", [()]), u=[2.5]) == (2.5,)
+    np.testing.assert_array_equal(out(blk, 0.0, u=[u])[0], [0.0, 0.0])   # before its first hit
+
+
+def test_zero_order_hold_with_an_offset_holds_y_start_until_its_first_hit():
+    b = DiagramBuilder("zoh_offset")
+    b.add("clock", "sources.Ramp", height=1.0, duration=1.0)
+    b.add("zoh", "discrete.ZeroOrderHold", period=0.01, offset=0.003, y_start=-1.0)
+    b.connect("clock.y", "zoh.u")
+    b.log("zoh.y")
+    b.settings = b.settings.replace(duration=0.03, step=0.001)
+    r = simulate(b.build(), progress=False)
+    y, t = r.signals["zoh.y"], r.t
+    expected = np.where(t < 0.003 - 1e-9, -1.0, 0.003 + 0.01 * np.floor((t - 0.003 + 1e-9) / 0.01))
+    np.testing.assert_allclose(y, expected, atol=1e-12)
 
 
 def test_unit_delay_state_and_update():
