@@ -134,3 +134,18 @@ def test_no_block_knows_how_many_legs_there_are():
             code = "\n".join(line for line in path.read_text().splitlines() if not line.lstrip().startswith("#"))
             doc_free = re.sub(r'"""(.|\n)*?"""', "", code)
             assert not pattern.search(doc_free), f"{path.name} mentions a leg count or a leg name"
+
+
+@pytest.mark.parametrize("name", ["dog_trot", "dog_walk"])
+def test_the_default_step_is_converged(name):
+    """The locomotion diagrams integrate the body with rk4 at the 5 ms control period
+    (the forces are held over each period). A step four times smaller must give the same
+    motion: the default step is not what the results depend on."""
+    diagram = load_diagram(name)
+    coarse = simulate(diagram, duration=3.0, progress=False)
+    fine = simulate(diagram, duration=3.0, step=diagram.settings.step / 4, progress=False)
+    assert coarse.status == fine.status == "ok"
+    for signal, tolerance in (("body.c", 1e-6), ("body.rpy", 1e-6), ("body.c_dot", 1e-5)):
+        a, b = coarse.signals[signal], fine.signals[signal][::4]
+        assert len(a) == len(b)
+        assert np.abs(a - b).max() < tolerance, signal
