@@ -412,7 +412,7 @@ class ForceDistributor:
             same_basis_may_hold = False
         if self._friction and True in self._ground_stale and self._sync_ground():
             same_basis_may_hold = False
-        # The stance legs' torque coefficients (n_stance, 6), as _TORQUE_ENTRIES. K
+        # The stance legs' torque coefficients (n_stance, 6), as _TORQUE_ENTRIES. KT
         # mirrors the HiGHS model exactly: a swing leg's columns may be basic (at zero),
         # and their coefficients then enter the duals.
         torque = d_W[self._stance_d_index] * _TORQUE_SIGN
@@ -651,8 +651,9 @@ class _BasisReuse:
         basic = self.basic
         KT = self.KT
         v = self.value
-        v[self.wrench] = self.lo[self.wrench]
+        v[self.wrench] = self.lo[self.wrench]   # the nonbasic wrench rows sit at the requirement
         if len(self.basic_wrench):
+            v[self.basic_wrench_var] = 0.0      # a basic one is solved for, not given
             self.w_lo[self.basic_wrench] = -self.hi[self.basic_wrench_var] - self.primal_tol
             self.w_hi[self.basic_wrench] = -self.lo[self.basic_wrench_var] + self.primal_tol
         lu, piv, w, info = _dgesv(KT.take(basic, axis=0).T, v @ KT, overwrite_a=1)  # w = -v_basic
