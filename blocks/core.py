@@ -133,7 +133,9 @@ class Block:
         """Which continuous states are positions (updated second by semi-implicit Euler)."""
         return None
 
-    def initial_discrete_state(self) -> dict[str, np.ndarray] | None:
+    def initial_discrete_state(self) -> dict[str, Any] | None:
+        """The discrete state before the first update: arrays, or plain Python values
+        where the block's update works on floats; the executor copies it for each run."""
         return None
 
     def sample_time(self) -> SampleTime | None:

@@ -201,7 +201,7 @@ class BodyClearance(Block):
         self._terrain = make_terrain(dict(p.terrain))
         hx, hy, hz = (float(v) for v in p.body_half_size)
         self._corners_list = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
-        self._half_length = float(hx)
+        self._half_length = hx
         super().__init__(name, p)
 
     def sample_time(self):

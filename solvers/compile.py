@@ -21,6 +21,7 @@ about blocks.
 """
 from __future__ import annotations
 
+import copy
 import math
 import zlib
 from dataclasses import dataclass
@@ -377,7 +378,7 @@ class CompiledSystem:
         for blk in self.blocks:
             rng = np.random.default_rng([seed, zlib.crc32(blk.name.encode())])
             d = blk.initial_discrete_state()
-            states.append(BlockState(None if d is None else {k: np.array(v) for k, v in d.items()},
+            states.append(BlockState(None if d is None else copy.deepcopy(d),
                                      blk.make_cache(), rng, blk.name, events))
         return Context(0.0, self.x0.copy(), states, [None] * len(self.held_slot), events)
 

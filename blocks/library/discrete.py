@@ -36,7 +36,7 @@ class ZeroOrderHold(Block):
                 np.broadcast_to(self.p.y_start, shape)
             except ValueError:
                 raise ParamError(f"y_start of shape {self.p.y_start.shape} does not fit an input of shape "
-                                 f"{shape}") from None
+                                 f"{shape}", hint="give one value, or one of the input's shape") from None
         return [shape]
 
     def sample_time(self):

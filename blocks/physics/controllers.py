@@ -34,7 +34,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .rigid_body import GRAVITY, wrap_angle
+from .rigid_body import GRAVITY, _floats, wrap_angle
 
 __all__ = [
     "U_DEFAULT",
@@ -284,9 +284,9 @@ class BodyController:
         gu, gw = self.gains.u, self.gains.w
         m = self.mass
         cz = float(c[2])
-        vx, vy, vz = _floats3(c_dot)
-        r, p, y = _floats3(rpy)
-        w0, w1, w2 = _floats3(omega_B)
+        vx, vy, vz = _floats(c_dot)
+        r, p, y = _floats(rpy)
+        w0, w1, w2 = _floats(omega_B)
         zx, zy = float(z_xy[0]), float(z_xy[1])
 
         cr, sr = math.cos(r), math.sin(r)
@@ -358,7 +358,3 @@ def body_control(*, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_heig
                        pitch_d=pitch_d, ground_rate=ground_rate, rpy_rate_d=rpy_rate_d,
                        rpy_acc_d=rpy_acc_d)
 
-
-def _floats3(v):
-    """Three Python floats from a 3-vector (array or sequence)."""
-    return v.tolist() if isinstance(v, np.ndarray) else [float(a) for a in v]

@@ -102,10 +102,7 @@ _PI = math.pi
 
 def _floats(v) -> list:
     """A flat list of Python floats from a numpy array, list or tuple (fast path for ndarrays)."""
-    try:
-        return v.tolist()
-    except AttributeError:
-        return [float(a) for a in v]
+    return v.tolist() if isinstance(v, np.ndarray) else [float(a) for a in v]
 
 
 def _mat9(m) -> list:

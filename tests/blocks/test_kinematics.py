@@ -9,6 +9,7 @@ the tail for its period, the head noise for its std, correlation and determinism
 """
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
@@ -52,7 +53,7 @@ def head_block(cr=DOG, **params) -> HeadNeckTail:
 
 def new_state(blk, seed=0) -> BlockState:
     d = blk.initial_discrete_state()
-    return BlockState(None if d is None else {k: np.array(v) for k, v in d.items()}, None,
+    return BlockState(None if d is None else copy.deepcopy(d), None,
                       np.random.default_rng(seed))
 
 

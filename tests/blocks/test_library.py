@@ -7,6 +7,7 @@ The second half checks that what the compiler inlines (``emit_output`` /
 """
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -34,7 +35,7 @@ def make(type_name: str, in_shapes=(), **params):
 
 def state(blk, seed: int = 0) -> BlockState:
     d = blk.initial_discrete_state()
-    return BlockState(None if d is None else {k: np.array(v) for k, v in d.items()}, blk.make_cache(),
+    return BlockState(None if d is None else copy.deepcopy(d), blk.make_cache(),
                       np.random.default_rng(seed))
 
 
