@@ -15,7 +15,7 @@ import statistics
 import time
 from collections import defaultdict
 
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.compile import CompiledSystem
 from gaitflow.solvers.simulate import simulate
 

@@ -234,8 +234,8 @@ class Counter:
 # ---- gaitflow ------------------------------------------------------------------------------
 
 def gaitflow_diagram(case: Case, duration: float):
-    from gaitflow.diagrams.diagram import DiagramBuilder
-    from gaitflow.diagrams.loader import load_diagram
+    from gaitflow.diagrams.model.diagram import DiagramBuilder
+    from gaitflow.diagrams.model.loader import load_diagram
     if case.kind == "teaching":
         return load_diagram(str(TEACHING)), "position.y"
     b = DiagramBuilder(f"chain_{case.kind}_{case.n}_{case.source}")
@@ -525,7 +525,7 @@ def fmt_time(s: float) -> str:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from gaitflow.diagrams.loader import load_diagram
+    from gaitflow.diagrams.model.loader import load_diagram
     d = load_diagram(str(TEACHING))
     teaching = Teaching(float(d.blocks["kp"].p.k), float(d.blocks["kd"].p.k))
     _check_exact(teaching)

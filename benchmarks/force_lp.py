@@ -32,10 +32,9 @@ import time
 import numpy as np
 from scipy.optimize import linprog
 
-from gaitflow.blocks import forces
-from gaitflow.blocks.physics.force_lp import (ForceDistributor, friction_program_matrices,
-                                              paper_program_matrices)
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.blocks.locomotion import forces
+from gaitflow.blocks.kernels.force_lp import ForceDistributor, friction_program_matrices, paper_program_matrices
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import one_blas_thread, simulate
 
 MASS_KG, G = 30.0, 9.81

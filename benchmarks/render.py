@@ -25,7 +25,7 @@ os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
 
 import numpy as np  # noqa: E402
 
-from gaitflow.diagrams.loader import load_diagram  # noqa: E402
+from gaitflow.diagrams.model.loader import load_diagram  # noqa: E402
 from gaitflow.solvers.simulate import simulate  # noqa: E402
 from gaitflow.viz.recording import load_recording  # noqa: E402
 from gaitflow.viz.scene import Scene  # noqa: E402

@@ -32,8 +32,8 @@ import textwrap
 import time
 from pathlib import Path
 
-from gaitflow.solvers.sweep import load_experiment, run_sweep
-from gaitflow.solvers.sweep.backends import have_dask
+from gaitflow.sweeps import load_experiment, run_sweep
+from gaitflow.sweeps.backends import have_dask
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL = 1.7

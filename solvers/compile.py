@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitflow.blocks.core import Block, BlockState, SampleTime
-from gaitflow.blocks.errors import GaitflowError, SimulationError
-from gaitflow.diagrams.diagram import Diagram, Endpoint
+from gaitflow.blocks.framework.block import Block, BlockState, SampleTime
+from gaitflow.blocks.framework.errors import GaitflowError, SimulationError
+from gaitflow.diagrams.model.diagram import Diagram, Endpoint
 
 
 class NonFinite(Exception):
@@ -91,7 +91,7 @@ class Context:
     held: list                    # outputs of discrete blocks between their hits
     events: list                  # messages blocks noted during the run
 
-    def snapshot(self) -> "Context":
+    def snapshot(self) -> Context:
         """An independent copy: a run resumed from it draws the same random numbers
         (each stream is copied, not shared); solver caches are shared (not state)."""
         import copy
@@ -214,7 +214,7 @@ class CompiledSystem:
         self.held_slot: dict[str, int] = {}
         for i, blk in enumerate(self.blocks):
             if self.group_of[i] is not None:
-                for j, port in enumerate(blk.output_ports):
+                for port in blk.output_ports:
                     self.held_slot[self.var[Endpoint(blk.name, port.name)]] = len(self.held_slot)
         self.log_points: list[tuple[str, Endpoint, tuple]] = []
         for ep in d.log:

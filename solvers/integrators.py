@@ -7,7 +7,7 @@ scipy's ``solve_ivp``, used for diagrams without discrete blocks.
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -19,12 +19,11 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from gaitflow.blocks.errors import GaitflowError, SimulationError
-from gaitflow.diagrams.diagram import Diagram
-
-from .compile import CompiledSystem, Context, NonFinite, locate_exception
-from .metrics import jsonable
-from .integrators import ADAPTIVE, FIXED_STEP, SOLVERS
+from gaitflow.blocks.framework.errors import GaitflowError, SimulationError
+from gaitflow.blocks.framework.values import jsonable
+from gaitflow.diagrams.model.diagram import Diagram
+from gaitflow.solvers.compile import CompiledSystem, Context, NonFinite, locate_exception
+from gaitflow.solvers.integrators import ADAPTIVE, FIXED_STEP, SOLVERS
 
 CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
 
@@ -71,7 +70,7 @@ class Result:
 
     def save(self, out_dir: str | Path) -> Path:
         """Write signals.npz, summary.json and diagram.yaml, each atomically."""
-        from gaitflow.diagrams.loader import diagram_to_yaml
+        from gaitflow.diagrams.model.loader import diagram_to_yaml
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         arrays = {"t": self.t, **{k: v for k, v in self.signals.items()}}
@@ -127,7 +126,7 @@ def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | N
         else:
             result = _run_fixed(system, duration, solver, seed, settings, progress)
     result.wall_time_s = _time.perf_counter() - wall0
-    from .metrics import compute_metrics
+    from gaitflow.solvers.metrics import compute_metrics
     result.metrics = compute_metrics(result)
     return result
 

@@ -12,13 +12,14 @@ from pathlib import Path
 
 import pytest
 
-from gaitflow.diagrams.loader import load_diagram, read_spec
-from gaitflow.diagrams.yamlio import MDict, load_file
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.loader import load_diagram, read_spec
+from gaitflow.diagrams.model.yamlio import MDict, load_file
 from gaitflow.solvers.compile import CompiledSystem
 from gaitflow.solvers.metrics import check_metrics
 from gaitflow.solvers.simulate import check_solver, simulate
 
-DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
+DIAGRAMS = shipped.ROOT
 SKIP = ("creatures", "experiments")
 SMOKE_DURATION = 0.5   # seconds of simulated time
 

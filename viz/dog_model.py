@@ -158,7 +158,7 @@ class AnimalGeometry:
     """Proportions of the drawn animal, from the creature (a Creature or its mapping)."""
 
     def __init__(self, creature, head: dict | None = None, tail: dict | None = None):
-        from gaitflow.blocks.creature import parse_creature
+        from gaitflow.blocks.locomotion.creature import parse_creature
         c = parse_creature(creature)
         self.creature = c
         self.n_legs = c.n_legs

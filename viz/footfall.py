@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .recording import Recording
+from gaitflow.viz.recording import Recording
 
 STANCE, SWING, JAMMED = "#2b2b2b", "#e4e4e4", "#d62728"
 
@@ -60,7 +60,7 @@ def draw_footfall(ax, rec: Recording, start: float | None = None, end: float | N
 
 def plot_footfall(rec: Recording, start: float | None = None, end: float | None = None, figsize=None):
     """A figure with the footfall diagram (returns the matplotlib Figure)."""
-    from .plots import _pyplot
+    from gaitflow.viz.plots import _pyplot
     plt = _pyplot()
     n = len(rec.leg_names)
     fig, ax = plt.subplots(figsize=figsize or (8.0, 0.42 * n + 1.2))

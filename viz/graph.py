@@ -1,6 +1,6 @@
 """A picture of a block diagram, laid out left to right like the paper's Figure 2.
 
-    from gaitflow.diagrams.loader import load_diagram
+    from gaitflow.diagrams.model.loader import load_diagram
     draw_diagram(DiagramGraph.from_diagram(load_diagram("dog_walk")), "dog_walk.svg")
 
 Blocks are boxes with their name, type and port names (inputs on the left edge, outputs
@@ -58,7 +58,7 @@ class DiagramGraph:
     feedback: set = field(default_factory=set)          # indices into connections
 
     @classmethod
-    def from_diagram(cls, diagram) -> "DiagramGraph":
+    def from_diagram(cls, diagram) -> DiagramGraph:
         """From a built gaitflow.diagrams Diagram (load_diagram)."""
         boxes = {}
         for name, blk in diagram.blocks.items():
@@ -73,12 +73,12 @@ class DiagramGraph:
         return cls(diagram.name, boxes, conns)
 
     # ---- layout -------------------------------------------------------------------------
-    def layout(self, sweeps: int = 6) -> "DiagramGraph":
+    def layout(self, sweeps: int = 6) -> DiagramGraph:
         names = list(self.blocks)
         dag = nx.DiGraph()
         dag.add_nodes_from(names)
         optional = []
-        for i, (sb, sp, db, dp) in enumerate(self.connections):
+        for i, (sb, sp, db, _dp) in enumerate(self.connections):
             if sb == db:
                 self.feedback.add(i)
                 continue
@@ -163,7 +163,8 @@ def draw_diagram(graph: DiagramGraph, path: str | Path | None = None, title: str
     """Draw the diagram; write it to ``path`` (.svg, .png or .pdf) when given. Returns the Figure."""
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, PathPatch
     from matplotlib.path import Path as MPath
-    from .plots import _pyplot
+
+    from gaitflow.viz.plots import _pyplot
     plt = _pyplot()
     if not graph.column:
         graph.layout()
@@ -284,7 +285,7 @@ def save_figure(fig, path: str | Path, dpi: int = 150) -> Path:
 
 def write_graph(diagram, out_dir: str | Path, formats=("svg", "png"), stem: str = "diagram") -> list[Path]:
     """Lay out and draw a built Diagram to ``out_dir/<stem>.<fmt>`` for each format."""
-    from .plots import _pyplot
+    from gaitflow.viz.plots import _pyplot
     fig = draw_diagram(DiagramGraph.from_diagram(diagram).layout())
     out = [save_figure(fig, Path(out_dir) / f"{stem}.{fmt}") for fmt in formats]
     _pyplot().close(fig)

@@ -13,10 +13,9 @@ from __future__ import annotations
 import os
 import sys
 
-from gaitflow.blocks.errors import GaitflowError
-
-from .recording import Recording
-from .scene import OVERLAYS, Scene
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.viz.recording import Recording
+from gaitflow.viz.scene import OVERLAYS, Scene
 
 
 def has_display() -> bool:

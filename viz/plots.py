@@ -58,6 +58,7 @@ def plot_signals(run_dir: str | Path, out_dir: str | Path | None = None, max_sig
 # what the figure needs. plot_run writes them all.
 def _save_figure(fig, path: Path, dpi: int = 110) -> Path:
     import io
+
     from gaitflow.solvers.simulate import atomic_write
     buf = io.BytesIO()
     fig.savefig(buf, format=path.suffix.lstrip("."), dpi=dpi)
@@ -151,7 +152,7 @@ def fig_leg_forces(rec):
     contact = rec.get("gait.contact")
     slip = rec.get("contact.slip")
     top = float(np.max(f[:, :, 2])) * 1.08 if np.max(f[:, :, 2]) > 0 else 1.0
-    from .footfall import runs_of
+    from gaitflow.viz.footfall import runs_of
     for i, ax in enumerate(axes[:, 0]):
         if contact is not None:
             for a, b in runs_of(contact[:, i]):
@@ -252,7 +253,7 @@ def fig_pursuit(rec):
 def _fig_footfall(rec):
     if rec.get("gait.contact") is None:
         return None
-    from .footfall import plot_footfall
+    from gaitflow.viz.footfall import plot_footfall
     return plot_footfall(rec)
 
 
@@ -272,8 +273,8 @@ def plot_run(run, out_dir: str | Path | None = None, which=None, formats=("png",
              dpi: int = 110) -> list[Path]:
     """Write every figure of FIGURES the run has signals for (or those named in ``which``)
     to ``out_dir`` (default: ``<run>/plots``); returns the paths written."""
-    from gaitflow.blocks.errors import GaitflowError
-    from .recording import Recording, load_recording
+    from gaitflow.blocks.framework.errors import GaitflowError
+    from gaitflow.viz.recording import Recording, load_recording
     rec = run if isinstance(run, Recording) else load_recording(run)
     names = list(FIGURES) if which in (None, "all") else list(which)
     unknown = [n for n in names if n not in FIGURES]

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from gaitflow.blocks.errors import GaitflowError
+from gaitflow.blocks.framework.errors import GaitflowError
 
 #: Where a signal may be found, first match wins: a pursuit's planner replaces the
 #: motion command; other diagrams may name their blocks differently.
@@ -90,7 +90,7 @@ class Recording:
     @cached_property
     def creature(self):
         """The animal (blocks.creature.Creature), or None for a diagram without one."""
-        from gaitflow.blocks.creature import parse_creature
+        from gaitflow.blocks.locomotion.creature import parse_creature
         data = (self._param_of_type("gait.GaitController", "creature")
                 or self._param_of_type("gait.LegKinematics", "creature")
                 or (self.diagram.get("params") or {}).get("creature"))
@@ -115,12 +115,12 @@ class Recording:
 
     @cached_property
     def terrain(self):
-        from gaitflow.blocks.ground import make_terrain
+        from gaitflow.blocks.locomotion.ground import make_terrain
         return make_terrain(dict(self.terrain_spec))
 
     @cached_property
     def friction(self):
-        from gaitflow.blocks.ground import make_friction
+        from gaitflow.blocks.locomotion.ground import make_friction
         return make_friction(dict(self.friction_spec))
 
     @cached_property

@@ -30,8 +30,8 @@ import sys
 
 import numpy as np
 
-from .dog_model import AnimalActors, AnimalGeometry, Pose, rpy_to_R, segment_matrix, sphere_matrix
-from .recording import Recording
+from gaitflow.viz.dog_model import AnimalActors, AnimalGeometry, Pose, rpy_to_R, segment_matrix, sphere_matrix
+from gaitflow.viz.recording import Recording
 
 OVERLAYS = ("forces", "support", "footprints", "heading")
 #: view name: (azimuth from the heading [deg], elevation [deg], distance in body lengths)
@@ -140,7 +140,7 @@ class Track:
         self.R = rpy_to_R(self.rpy)
         creature = rec.creature
         if creature is None:
-            from gaitflow.blocks.errors import GaitflowError
+            from gaitflow.blocks.framework.errors import GaitflowError
             raise GaitflowError(f"{rec.path}: the run has no creature (no gait.GaitController in diagram.yaml)")
         self.geometry = AnimalGeometry(creature)
         n = creature.n_legs

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitflow.solvers.sweep.table import SweepTable, read_table
-from gaitflow.solvers.sweep.table import _hashable as _key
+from gaitflow.blocks.framework.values import hashable as _key
+from gaitflow.sweeps.table import SweepTable, read_table
 
 
 def _pyplot():
@@ -215,11 +215,11 @@ def plot(table: SweepTable, spec: dict, out: str | Path) -> Path:
     kind, metrics = spec["kind"], list(spec["metrics"])
     for name in [spec.get("x"), spec.get("y"), spec.get("by")]:
         if name and name not in table.columns and table.rows and name not in table.rows[0]:
-            from gaitflow.blocks.errors import GaitflowError
+            from gaitflow.blocks.framework.errors import GaitflowError
             raise GaitflowError(f"the table has no column {name!r}", hint=f"columns: {', '.join(table.columns)}")
     for m in metrics:
         if table.rows and m not in table.rows[0]:
-            from gaitflow.blocks.errors import GaitflowError
+            from gaitflow.blocks.framework.errors import GaitflowError
             raise GaitflowError(f"the table has no metric {m!r}", hint=f"metrics: {', '.join(table.metrics)}")
     if kind == "heatmap":
         return plot_heatmap(table, metrics[0], spec["x"], spec["y"], out, spec.get("variant"), spec.get("title"))

@@ -21,10 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitflow.blocks.errors import GaitflowError
-
-from .recording import Recording, load_recording
-from .scene import OVERLAYS, Scene
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.viz.recording import Recording, load_recording
+from gaitflow.viz.scene import OVERLAYS, Scene
 
 
 def _recording(run) -> Recording:
@@ -124,6 +123,7 @@ def _write_mp4(scene: Scene, times, path: Path, fps, size, bar, quality) -> None
 
 def _write_gif(scene: Scene, times, path: Path, fps, bar) -> None:
     from PIL import Image
+
     from gaitflow.solvers.simulate import atomic_write
     frames = []
     for t in times:
@@ -164,6 +164,7 @@ def write_filmstrip(run, path: str | Path, n: int = 5, t0: float | None = None, 
                     view: str = "side", overlays=("support", "forces"), antialias: bool = True) -> Path:
     """A PNG row of ``n`` snapshots evenly over one stride (see stride_window); returns the path."""
     from PIL import Image, ImageDraw, ImageFont
+
     from gaitflow.solvers.simulate import atomic_write
     rec = _recording(run)
     path = Path(path)

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core import Block, Port
-from ..params import Param, ParamError
-from ..registry import register
+from gaitflow.blocks.framework.block import Block, Port
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
 
 _U = Port("u", None, doc="input")
 _Y = Port("y", None, doc="output")

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core import Block, Port, SampleTime
-from ..params import Param, ParamError
-from ..registry import register
+from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
 
 _PERIOD = Param("period", "float", 0.01, "sample period", "s", bounds=(1e-9, None))
 _OFFSET = Param("offset", "float", 0.0, "time of the first sample", "s", bounds=(0.0, None))

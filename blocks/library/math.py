@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core import Block, Port
-from ..expr import ExpressionError, compile_expression
-from ..params import Param, ParamError
-from ..registry import register
+from gaitflow.blocks.framework.block import Block, Port
+from gaitflow.blocks.framework.expr import ExpressionError, compile_expression
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
 
 _U = Port("u", None, doc="input")
 _Y = Port("y", None, doc="output")

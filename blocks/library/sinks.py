@@ -1,8 +1,8 @@
 """Sinks: blocks that only record (Modelica's logging, Simulink's To Workspace)."""
 from __future__ import annotations
 
-from ..core import Block, Port
-from ..registry import register
+from gaitflow.blocks.framework.block import Block, Port
+from gaitflow.blocks.framework.registry import register
 
 
 @register("sinks.Recorder")

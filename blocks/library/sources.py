@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 
-from ..core import Block, Port
-from ..params import Param, ParamError
-from ..registry import register
+from gaitflow.blocks.framework.block import Block, Port
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
 
 _Y = Port("y", (), doc="the signal")
 _START = Param("start_time", "float", 0.0, "time the signal starts", "s")

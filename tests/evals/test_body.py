@@ -2,18 +2,16 @@
 body's invariants, the standing dog's recovery, and standing on a ramp."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from gaitflow.blocks.physics.rigid_body import quat_to_rotmat, rpy_to_quat
-from gaitflow.diagrams.diagram import DiagramBuilder
-from gaitflow.diagrams.loader import load_diagram
-from gaitflow.solvers.metrics import step_response_figures
+from gaitflow.blocks.kernels.step_response import step_response_figures
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.diagram import DiagramBuilder
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import simulate
 
-DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
+DIAGRAMS = shipped.ROOT
 
 
 def _builder(name, duration, step=1e-3, solver="rk4"):

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -128,8 +128,8 @@ def test_hexapod_walks_with_its_tripod_gait():
 def test_no_block_knows_how_many_legs_there_are():
     """The hexapod is a creature file and a diagram, not code: no leg names or counts."""
     pattern = re.compile(r"hexapod|\bsix\b|\bLF\b|\bRH\b|n_legs\s*==\s*\d|range\(\s*[46]\s*\)")
-    for path in [ROOT / "blocks" / "gait.py", ROOT / "blocks" / "forces.py", ROOT / "blocks" / "ground.py",
-                 ROOT / "blocks" / "body.py", ROOT / "blocks" / "kinematics.py"]:
+    for path in [ROOT / "blocks" / "locomotion" / "gait.py", ROOT / "blocks" / "locomotion" / "forces.py", ROOT / "blocks" / "locomotion" / "ground.py",
+                 ROOT / "blocks" / "locomotion" / "body.py", ROOT / "blocks" / "locomotion" / "kinematics.py"]:
         if path.exists():
             code = "\n".join(line for line in path.read_text().splitlines() if not line.lstrip().startswith("#"))
             doc_free = re.sub(r'"""(.|\n)*?"""', "", code)

@@ -2,18 +2,18 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaitflow.blocks.core import BlockState
-from gaitflow.blocks.params import bind_params
-from gaitflow.blocks.vision import CameraVision, GeometricVision
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.blocks.framework.block import BlockState
+from gaitflow.blocks.framework.params import bind_params
+from gaitflow.blocks.locomotion.vision import CameraVision, GeometricVision
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import simulate
 
-DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
+DIAGRAMS = shipped.ROOT
 
 
 @pytest.fixture(scope="module")

@@ -2,15 +2,15 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import simulate
 
-TEACHING = Path(__file__).resolve().parents[2] / "diagrams" / "teaching"
+TEACHING = shipped.path("teaching")
 U, W = 0.707, 3.14
 
 

@@ -7,12 +7,12 @@ import textwrap
 import numpy as np
 import pytest
 
-from gaitflow.blocks.core import Block, Port, SampleTime
-from gaitflow.blocks.errors import GaitflowError
-from gaitflow.blocks.params import Param
-from gaitflow.blocks.registry import all_blocks, register
-from gaitflow.diagrams.diagram import DiagramBuilder
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.blocks.framework.params import Param
+from gaitflow.blocks.framework.registry import all_blocks, register
+from gaitflow.diagrams.model.diagram import DiagramBuilder
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.compile import CompiledSystem
 from gaitflow.solvers.integrators import RK4
 from gaitflow.solvers.simulate import atomic_write, simulate

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from gaitflow.diagrams.diagram import DiagramBuilder
+from gaitflow.diagrams.model.diagram import DiagramBuilder
 from gaitflow.solvers.integrators import ADAPTIVE, FIXED_STEP, RK4, SOLVERS, Euler, SemiImplicitEuler
 from gaitflow.solvers.simulate import simulate
 

@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from gaitflow.blocks.errors import GaitflowError
-from gaitflow.diagrams.diagram import DiagramBuilder
-from gaitflow.solvers.metrics import check_metrics, metric_names, step_response_figures
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.blocks.kernels.step_response import step_response_figures
+from gaitflow.diagrams.model.diagram import DiagramBuilder
+from gaitflow.solvers.metrics import check_metrics, metric_names
 from gaitflow.solvers.simulate import simulate
 
 
@@ -57,7 +58,7 @@ def test_unknown_metric_is_refused_before_a_run():
     assert "step_response" in metric_names()
     with pytest.raises(GaitflowError, match="unknown metric 'step_responce'") as info:
         check_metrics(d)
-    assert "did you mean step_response" in info.value.hint
+    assert "did you mean 'step_response'?" in info.value.hint
 
 
 def test_a_metric_on_a_signal_not_logged_is_reported_not_raised():

@@ -20,7 +20,7 @@ RUNS = {
 @pytest.fixture(scope="session")
 def run_dirs(tmp_path_factory):
     """{name: folder} of saved runs (signals.npz, summary.json, diagram.yaml)."""
-    from gaitflow.diagrams.loader import load_diagram
+    from gaitflow.diagrams.model.loader import load_diagram
     from gaitflow.solvers.simulate import simulate
     root = tmp_path_factory.mktemp("runs")
     out = {}

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from gaitflow.diagrams.loader import load_diagram
+from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.viz.graph import DiagramGraph, write_graph
 
 PD = """
@@ -47,7 +47,7 @@ def test_layout_is_left_to_right_with_feedback_through_the_state():
     # Figure 2's forward path: command -> controller -> LP -> ground reaction -> body
     assert col["command"] < col["controller"] < col["lp"] < col["contact"] < col["body"]
     # every feedthrough connection points right; the loops close through the body's state
-    for i, (sb, sp, db, dp) in enumerate(g.connections):
+    for i, (sb, sp, db, _dp) in enumerate(g.connections):
         box = g.blocks[sb]
         if box.feeds_through[box.outputs.index(sp)]:
             assert i not in g.feedback and col[sb] < col[db], (sb, db)
@@ -90,7 +90,7 @@ def test_footfall_runs():
 
 
 def test_player_off_screen(run_dirs):
-    from gaitflow.blocks.errors import GaitflowError
+    from gaitflow.blocks.framework.errors import GaitflowError
     from gaitflow.viz.interactive import Player
     from gaitflow.viz.recording import load_recording
     player = Player(load_recording(run_dirs["dog_trot"]), size=(96, 72), fps=10, off_screen=True)

@@ -6,8 +6,7 @@ import pytest
 
 from gaitflow.viz.dog_model import AnimalGeometry, rpy_to_R, segment_matrix
 from gaitflow.viz.recording import load_recording
-from gaitflow.viz.scene import (OVERLAYS, Scene, Track, convex_hull_2d, friction_color, inside_polygon,
-                                smooth_zero_phase)
+from gaitflow.viz.scene import OVERLAYS, Scene, Track, convex_hull_2d, friction_color, inside_polygon, smooth_zero_phase
 
 
 def test_rotation_convention_matches_the_recorded_hips(run_dirs):
@@ -91,6 +90,7 @@ def test_footprints_and_overlays(run_dirs):
 def test_friction_patch_is_visible_in_the_terrain(run_dirs, tmp_path):
     """A recording whose terrain block has an icy patch gets a pale-blue stretch of ground."""
     import shutil
+
     import yaml
     src = run_dirs["dog_trot"]
     dst = tmp_path / "ice"

@@ -106,7 +106,7 @@ def test_frame_times_and_stride_window(run_dirs):
 
 
 def test_bad_requests_are_gaitflow_errors(run_dirs, tmp_path):
-    from gaitflow.blocks.errors import GaitflowError
+    from gaitflow.blocks.framework.errors import GaitflowError
     from gaitflow.viz.video import parse_size
     rec = load_recording(run_dirs["dog_trot"])
     with pytest.raises(GaitflowError):

@@ -1,0 +1,173 @@
+"""The dynamic controller of the paper (Section 4, Figure 3, eq. 2–3; DESIGN.md §3).
+
+Three blocks: the two ideal controllers alone (for teaching and for the step-response
+checks against their ideal plants), and the body controller that holds all six and
+turns the desired motion into the required force F^r and torque T^r.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels.controllers import BodyController as _BodyControllerKernel
+from gaitflow.blocks.kernels.controllers import ControllerGains
+from gaitflow.blocks.kernels.rigid_body import wrap_angle
+
+_U = Param("u", "float", 0.707, "damping ratio of the closed loop (eq. 3)", bounds=(0.0, None))
+_W = Param("w", "float", 3.14, "undamped natural frequency of the closed loop (eq. 3)", "rad/s", bounds=(1e-9, None))
+
+
+@register("control.DoubleIntegralController")
+class DoubleIntegralController(Block):
+    """Ideal controller of a double-integral plant (Figure 3a): a = w^2 (s_d - s) - 2 u w s_dot.
+
+    For angles (``angle: true``) the error s_d - s is wrapped to (-pi, pi].
+    Ports: s_d, s, s_dot -> a (units of s per s^2).
+    """
+
+    params = (_U, _W, Param("angle", "bool", False, "wrap the error to (-pi, pi] (yaw)"))
+    inputs = (Port("s_d", (), doc="desired value"), Port("s", (), doc="measured value"),
+              Port("s_dot", (), doc="measured rate"))
+    outputs = (Port("a", (), doc="required acceleration"),)
+
+    def output(self, t, u, x, s):
+        p = self.p
+        err = u[0] - u[1]
+        if p.angle:
+            err = wrap_angle(err)
+        return (p.w * p.w * err - 2.0 * p.u * p.w * u[2],)
+
+    def emit_output(self, e, t, u, x, y):
+        if self.p.angle:
+            return None
+        p = self.p
+        return [f"{y[0]} = {e.const(p.w * p.w)} * ({u[0]} - {u[1]}) - {e.const(2.0 * p.u * p.w)} * {u[2]}"]
+
+
+@register("control.SingleIntegralController")
+class SingleIntegralController(Block):
+    """Ideal controller of a single-integral plant (Figure 3b; DESIGN.md §3):
+    C(s) = w^2 / (s + 2 u w), i.e. z_dot = -2 u w z + w^2 (v_d - v), a = z.
+
+    Against an ideal integrator v_dot = a this gives exactly eq. 3.
+    Ports: v_d, v -> a.
+    """
+
+    params = (_U, _W, Param("z_start", "float", 0.0, "start value of the controller state"))
+    inputs = (Port("v_d", (), doc="desired velocity", unit="m/s"), Port("v", (), doc="measured velocity", unit="m/s"))
+    outputs = (Port("a", (), doc="required acceleration", unit="m/s^2"),)
+    feedthrough = False
+
+    def initial_continuous_state(self):
+        return np.array([self.p.z_start])
+
+    def output(self, t, u, x, s):
+        return (float(x[0]),)
+
+    def derivative(self, t, u, x, s):
+        p = self.p
+        return np.array([-2.0 * p.u * p.w * x[0] + p.w * p.w * (u[0] - u[1])])
+
+    def emit_output(self, e, t, u, x, y):
+        return [f"{y[0]} = {x}"]
+
+    def emit_derivative(self, e, t, u, x, dx):
+        p = self.p
+        return [f"{dx} = {e.const(-2.0 * p.u * p.w)} * {x} + {e.const(p.w * p.w)} * ({u[0]} - {u[1]})"]
+
+
+def _gain_param(name: str, default: float, doc: str, unit: str) -> Param:
+    return Param(name, "array", default, doc + " (one value, or six for vx, vy, height, roll, pitch, yaw)", unit)
+
+
+@register("control.BodyController")
+class BodyController(Block):
+    """The six decoupled ideal controllers of §4 and the required wrench of eq. 2.
+
+    v_x, v_y: single-integral controllers (state z, world axes); height above the
+    ground under the c.o.g., roll, pitch, yaw: double-integral controllers (yaw error
+    wrapped). F^r = m (a - g) (gravity compensated: F_z^r = m (a_z + 9.81));
+    T^r = R (I alpha + omega x I omega), world axes about the c.o.g.
+
+    Ports: v_d (2) [m/s], yaw_d [rad], height_d [m], c, c_dot (3) [m, m/s],
+    rpy (3) [rad], omega (3, body frame) [rad/s], ground_height [m],
+    optional roll_d, pitch_d [rad], a_d (2) [m/s^2] and yaw_rate_d [rad/s] (feed-forwards:
+    a speed ramp and a steady turn are tracked without lag) -> F_r (3) [N], T_r (3) [N m].
+    """
+
+    params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),
+              Param("inertia", "array", [[0.38, 0, 0], [0, 1.83, 0], [0, 0, 1.76]], "body-frame inertia tensor", "kg m^2", shape=(3, 3)),
+              _gain_param("u", 0.707, "damping ratio", "1"),
+              _gain_param("w", 3.14, "natural frequency", "rad/s"),
+              Param("velocity_frame", "str", "world", "frame of v_d: world, or heading (x along the body's heading)",
+                    choices=("world", "heading")),
+              Param("compensate_gyroscopic", "bool", True, "add omega x I omega to T^r (False: the paper's T = I alpha)"),
+              Param("period", "float", 0.0, "sample period (0: continuous; > 0: sampled, z by forward Euler)", "s",
+                    bounds=(0.0, None)))
+    inputs = (Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity"),
+              Port("yaw_d", (), unit="rad", doc="desired heading"),
+              Port("height_d", (), unit="m", doc="desired height of the c.o.g. above the ground"),
+              Port("c", (3,), unit="m", doc="c.o.g. position, world"),
+              Port("c_dot", (3,), unit="m/s", doc="c.o.g. velocity, world"),
+              Port("rpy", (3,), unit="rad", doc="roll, pitch, yaw"),
+              Port("omega", (3,), unit="rad/s", doc="angular velocity, body frame"),
+              Port("ground_height", (), unit="m", doc="ground elevation under the c.o.g."),
+              Port("roll_d", (), unit="rad", doc="desired roll", default=0.0),
+              Port("pitch_d", (), unit="rad", doc="desired pitch (e.g. the slope)", default=0.0),
+              Port("a_d", (2,), unit="m/s^2", doc="desired horizontal acceleration (feed-forward)",
+                   default=(0.0, 0.0)),
+              Port("yaw_rate_d", (), unit="rad/s", doc="desired turn rate (feed-forward)", default=0.0))
+    outputs = (Port("F_r", (3,), unit="N", doc="required force, world"),
+               Port("T_r", (3,), unit="N m", doc="required torque about the c.o.g., world"))
+    feedthrough = True
+
+    def __init__(self, name, p):
+        try:
+            gains = ControllerGains.make(_as_gain(p.u), _as_gain(p.w))
+            self._kernel = _BodyControllerKernel(p.mass, p.inertia, gains, velocity_frame=p.velocity_frame,
+                                                 compensate_gyroscopic=p.compensate_gyroscopic)
+        except ValueError as exc:
+            raise ParamError(str(exc)) from None
+        super().__init__(name, p)
+
+    def sample_time(self):
+        return SampleTime(self.p.period) if self.p.period > 0 else None
+
+    def initial_continuous_state(self):
+        return None if self.p.period > 0 else np.zeros(2)
+
+    def initial_discrete_state(self):
+        return {"z": np.zeros(2)} if self.p.period > 0 else None
+
+    def output(self, t, u, x, s):
+        yaw_rate_d = u[11]
+        force, torque = self._kernel.wrench(
+            v_d_xy=u[0], yaw_d=u[1], height_d=u[2], c=u[3], c_dot=u[4], rpy=u[5], omega_B=u[6],
+            ground_height=u[7], z_xy=s.d["z"] if x is None else x, roll_d=u[8], pitch_d=u[9],
+            rpy_rate_d=None if yaw_rate_d == 0.0 else (0.0, 0.0, yaw_rate_d))
+        a_d = u[10]
+        m = self._kernel.mass
+        return np.array((force[0] + m * a_d[0], force[1] + m * a_d[1], force[2])), np.array(torque)
+
+    def _z_dot(self, u, z):
+        return np.array(self._kernel.velocity_integrator_rate(u[0], u[4], float(u[5][2]), z))
+
+    def derivative(self, t, u, x, s):
+        return self._z_dot(u, x)
+
+    def update(self, t, u, x, s):
+        z = s.d["z"]
+        return {"z": z + self.p.period * self._z_dot(u, z)}
+
+
+def _as_gain(value: np.ndarray):
+    if value.shape == ():
+        return float(value)
+    if value.shape != (6,):
+        raise ValueError(f"expected one gain or six, got shape {value.shape}")
+    return tuple(float(v) for v in value)
+
+
+__all__ = ["DoubleIntegralController", "SingleIntegralController", "BodyController"]

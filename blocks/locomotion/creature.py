@@ -1,0 +1,242 @@
+"""Creatures are data (DESIGN.md §6): body, legs and gaits from a YAML file.
+
+A creature file::
+
+    name: german_shepherd
+    body:
+      mass: 30.0                          # kg
+      inertia: [0.38, 1.83, 1.76]         # principal moments, or a 3x3 tensor, kg m^2
+      size: [0.80, 0.24, 0.24]            # body box length, width, height, m
+      height: 0.50                        # standing height of the c.o.g., m
+    legs:                                 # in the order every per-leg signal uses
+      - name: LF
+        hip: [0.24, 0.09, -0.05]          # hip in the body frame (at the c.o.g.), m
+        segments: [0.26, 0.26]            # upper to lower; 2 for a front leg, 3 for a hind leg
+        bend: back                        # which way the middle joint points: back or forward
+        joint_limits: {hip_pitch: [-1.2, 1.0], hip_roll: [-0.5, 0.5], knee: [0.0, 2.6], paw: [-1.5, 1.5]}
+        reach: {forward: 0.30, backward: 0.30, lateral: 0.14}   # operational range of the foot, m
+        stance_offset: [0.0, 0.02]        # neutral foot (x, y) relative to the hip, m
+    head: {neck_base: [0.36, 0.0, 0.10], neck_length: 0.22, head_length: 0.24}
+    tail: {base: [-0.42, 0.0, 0.06], length: 0.40}
+    gaits:                                # duty factor, phase offset per leg, speed band
+      walk: {duty: 0.75, phase: {LF: 0.0, RH: 0.25, RF: 0.5, LH: 0.75}, speed: [0.0, 1.25],
+             frequency: [0.75, 0.45]}     # stride frequency = a + b * speed, Hz
+      trot: {duty: 0.5, phase: {LF: 0.0, RH: 0.0, RF: 0.5, LH: 0.5}, speed: [1.05, 4.0],
+             frequency: [1.45, 0.40]}
+    swing_height: 0.08                    # foot lift, m
+
+Gaits are listed slow to fast; the controller moves up a gait above the lower gait's
+band end and down below the faster gait's band start (the overlap is the hysteresis).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gaitflow.blocks.framework.errors import GaitflowError, Loc
+from gaitflow.blocks.framework.values import plain
+
+BODY_KEYS = ("mass", "inertia", "size", "height")
+LEG_KEYS = ("name", "hip", "segments", "bend", "joint_limits", "reach", "stance_offset")
+GAIT_KEYS = ("duty", "phase", "speed", "frequency")
+TOP_KEYS = ("name", "description", "body", "legs", "head", "tail", "gaits", "swing_height")
+JOINTS = ("hip_pitch", "hip_roll", "knee", "paw")
+
+
+@dataclass(frozen=True)
+class Leg:
+    name: str
+    hip_B: np.ndarray           # (3,)
+    segments: tuple[float, ...]
+    bend: str                   # "back" or "forward"
+    joint_limits: dict[str, tuple[float, float]]
+    reach: tuple[float, float, float]   # forward, backward, lateral
+    stance_offset: np.ndarray   # (2,)
+
+    @property
+    def length(self) -> float:
+        return float(sum(self.segments))
+
+
+@dataclass(frozen=True)
+class Gait:
+    name: str
+    duty: float
+    phase: np.ndarray           # (n_legs,) in leg order
+    speed: tuple[float, float]
+    frequency: tuple[float, float]
+
+    def stride_frequency(self, speed: float) -> float:
+        a, b = self.frequency
+        return a + b * speed
+
+
+@dataclass(frozen=True)
+class Creature:
+    name: str
+    mass: float
+    inertia: np.ndarray         # (3, 3)
+    size: np.ndarray            # (3,)
+    height: float
+    legs: tuple[Leg, ...]
+    gaits: tuple[Gait, ...]
+    swing_height: float
+    head: dict[str, Any]
+    tail: dict[str, Any]
+
+    @property
+    def n_legs(self) -> int:
+        return len(self.legs)
+
+    @property
+    def leg_names(self) -> tuple[str, ...]:
+        return tuple(leg.name for leg in self.legs)
+
+    @property
+    def hips_B(self) -> np.ndarray:
+        return np.array([leg.hip_B for leg in self.legs])
+
+    def gait(self, name: str) -> Gait:
+        for g in self.gaits:
+            if g.name == name:
+                return g
+        raise KeyError(name)
+
+
+def _loc(node, key=None) -> Loc | None:
+    if node is None:
+        return None
+    if key is not None and hasattr(node, "loc"):
+        return node.loc(key)
+    return getattr(node, "here", None)
+
+
+def _fail(message: str, node=None, key=None, hint: str | None = None):
+    raise GaitflowError(f"creature: {message}", _loc(node, key), hint)
+
+
+def _number(node, key, positive=False, what=None) -> float:
+    value = node[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        _fail(f"{what or key} must be a number, got {value!r}", node, key)
+    if positive and not value > 0:
+        _fail(f"{what or key} must be positive, got {value!r}", node, key)
+    return float(value)
+
+
+def _vector(node, key, size, what=None) -> np.ndarray:
+    value = node[key]
+    if (not isinstance(value, list) or len(value) != size
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        _fail(f"{what or key} must be a list of {size} numbers, got {value!r}", node, key)
+    return np.array(value, dtype=float)
+
+
+def _keys(node, allowed, required, what):
+    if not isinstance(node, dict):
+        _fail(f"{what} must be a mapping", node)
+    for key in node:
+        if key not in allowed:
+            import difflib
+            near = difflib.get_close_matches(str(key), allowed, n=1)
+            _fail(f"unknown key {key!r} in {what}", node, key,
+                  hint=f"did you mean {near[0]!r}?" if near else f"keys: {', '.join(allowed)}")
+    for key in required:
+        if key not in node:
+            _fail(f"{what} needs {key!r}", node)
+
+
+def parse_creature(data) -> Creature:
+    """Validate a creature mapping (from YAML, ideally with locations) into a Creature."""
+    if isinstance(data, Creature):
+        return data
+    _keys(data, TOP_KEYS, ("name", "body", "legs", "gaits"), "the creature")
+    body = data["body"]
+    _keys(body, BODY_KEYS, BODY_KEYS, "body")
+    mass = _number(body, "mass", positive=True)
+    raw_inertia = body["inertia"]
+    if isinstance(raw_inertia, list) and len(raw_inertia) == 3 and all(isinstance(r, list) for r in raw_inertia):
+        inertia = np.array(raw_inertia, dtype=float)
+        if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T):
+            _fail("inertia must be a symmetric 3x3 tensor", body, "inertia")
+    else:
+        inertia = np.diag(_vector(body, "inertia", 3, "inertia (principal moments)"))
+    if np.any(np.linalg.eigvalsh(inertia) <= 0):
+        _fail("inertia must be positive definite", body, "inertia")
+    size = _vector(body, "size", 3)
+    height = _number(body, "height", positive=True)
+
+    legs_node = data["legs"]
+    if not isinstance(legs_node, list) or not legs_node:
+        _fail("legs must be a non-empty list", data, "legs")
+    legs = []
+    for i, leg in enumerate(legs_node):
+        _keys(leg, LEG_KEYS, ("name", "hip", "segments", "reach"), f"leg {i + 1}")
+        name = leg["name"]
+        if not isinstance(name, str) or name in [l.name for l in legs]:
+            _fail(f"leg names must be distinct strings, got {name!r}", leg, "name")
+        segs = leg["segments"]
+        if (not isinstance(segs, list) or not 2 <= len(segs) <= 3
+                or not all(isinstance(s, (int, float)) and s > 0 for s in segs)):
+            _fail(f"leg {name}: segments must be 2 or 3 positive lengths, got {segs!r}", leg, "segments")
+        bend = leg.get("bend", "back")
+        if bend not in ("back", "forward"):
+            _fail(f"leg {name}: bend must be back or forward, got {bend!r}", leg, "bend")
+        limits = {}
+        jl = leg.get("joint_limits", {}) or {}
+        _keys(jl, JOINTS, (), f"leg {name} joint_limits")
+        for joint in JOINTS:
+            lo_hi = jl.get(joint, [-np.pi, np.pi])
+            if not (isinstance(lo_hi, list) and len(lo_hi) == 2 and lo_hi[0] <= lo_hi[1]):
+                _fail(f"leg {name}: joint limit {joint} must be [low, high]", jl, joint)
+            limits[joint] = (float(lo_hi[0]), float(lo_hi[1]))
+        reach = leg["reach"]
+        _keys(reach, ("forward", "backward", "lateral"), ("forward", "backward", "lateral"), f"leg {name} reach")
+        reach_t = tuple(_number(reach, k, positive=True) for k in ("forward", "backward", "lateral"))
+        offset = _vector(leg, "stance_offset", 2) if "stance_offset" in leg else np.zeros(2)
+        legs.append(Leg(name, _vector(leg, "hip", 3), tuple(float(s) for s in segs), bend, limits,
+                        reach_t, offset))
+    names = [l.name for l in legs]
+
+    gaits_node = data["gaits"]
+    if not isinstance(gaits_node, dict) or not gaits_node:
+        _fail("gaits must be a mapping of gait names", data, "gaits")
+    gaits = []
+    for gname, g in gaits_node.items():
+        _keys(g, GAIT_KEYS, GAIT_KEYS, f"gait {gname}")
+        duty = _number(g, "duty", positive=True)
+        if not 0 < duty < 1:
+            _fail(f"gait {gname}: duty must be between 0 and 1, got {duty}", g, "duty")
+        phase_node = g["phase"]
+        if not isinstance(phase_node, dict) or set(phase_node) != set(names):
+            _fail(f"gait {gname}: phase needs one offset per leg ({', '.join(names)})", g, "phase")
+        phase = np.array([float(phase_node[n]) % 1.0 for n in names])
+        speed = _vector(g, "speed", 2)
+        if speed[0] > speed[1]:
+            _fail(f"gait {gname}: speed band must be [low, high]", g, "speed")
+        freq = _vector(g, "frequency", 2)
+        if freq[0] <= 0 or freq[0] + freq[1] * speed[1] <= 0:
+            _fail(f"gait {gname}: stride frequency a + b*speed must stay positive", g, "frequency")
+        gaits.append(Gait(str(gname), duty, phase, (float(speed[0]), float(speed[1])),
+                          (float(freq[0]), float(freq[1]))))
+    swing = float(data.get("swing_height", 0.08))
+    return Creature(str(data["name"]), mass, inertia, size, height, tuple(legs), tuple(gaits), swing,
+                    plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}))
+
+
+def creature_to_dict(c: Creature) -> dict:
+    """The plain mapping of a creature (for diagram.yaml and viz)."""
+    return {
+        "name": c.name,
+        "body": {"mass": c.mass, "inertia": c.inertia.tolist(), "size": c.size.tolist(), "height": c.height},
+        "legs": [{"name": l.name, "hip": l.hip_B.tolist(), "segments": list(l.segments), "bend": l.bend,
+                  "joint_limits": {k: list(v) for k, v in l.joint_limits.items()},
+                  "reach": dict(zip(("forward", "backward", "lateral"), l.reach)),
+                  "stance_offset": l.stance_offset.tolist()} for l in c.legs],
+        "head": c.head, "tail": c.tail,
+        "gaits": {g.name: {"duty": g.duty, "phase": dict(zip(c.leg_names, g.phase.tolist())),
+                           "speed": list(g.speed), "frequency": list(g.frequency)} for g in c.gaits},
+        "swing_height": c.swing_height,
+    }

@@ -1,0 +1,394 @@
+"""The gait controller of the paper (§7, Figure 4; DESIGN.md §5) and the motion command.
+
+Every leg runs the automaton of Figure 4:
+
+    4 stance (pushing) --duty over--> 1 lift, toward the centre of swing
+    1 --centre reached--> 2 move to the set-down point --duty begins--> 4
+    4 --hip leaves its operational range--> 3 jammed: lifted, back toward the centre
+    3 --safe again--> 4
+
+A phase clock runs at the stride frequency, which grows with speed (so does the stride
+length); each leg's phase is the clock minus its offset from the gait table. The gait
+(walk, trot, ... from the creature file) is chosen by speed with hysteresis, and the
+duty factor and phase offsets are blended from one gait to the next over
+``blend_time`` so the change is smooth. The set-down point comes from the body's linear
+and angular velocity (Raibert's placement: half a stance ahead of the hip's position at
+touchdown, plus a correction for velocity error), so turning places feet sideways.
+Nothing here knows how many legs there are.
+"""
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+
+import numpy as np
+
+from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.locomotion.creature import Creature, parse_creature
+from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
+
+STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
+_CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
+
+
+def creature_param(p) -> Creature:
+    try:
+        return parse_creature(p.creature)
+    except GaitflowError as exc:
+        raise ParamError(exc.message, exc.hint) from None
+
+
+def _wrap_phase(d):
+    return (d + 0.5) % 1.0 - 0.5
+
+
+@register("gait.GaitController")
+class GaitController(Block):
+    """Per-leg automaton of Figure 4 with a phase clock, gait choice by speed with
+    hysteresis and blending, Raibert set-down points and jam detection (§7).
+
+    Ports: c (3) [m], c_dot (3) [m/s], rpy (3) [rad], omega (3, body) [rad/s],
+    v_d (2) [m/s] desired velocity, optional slip (n, bool) and f_cmd (n, 3) [N] (a
+    slipping stance foot slides along its push) -> contact (n, bool), p_feet (n, 3) [m],
+    leg_state (n, int: 4 stance, 1 lift, 2 place, 3 jammed), leg_phase (n), gait
+    (continuous gait index: 0 first gait of the creature file, 1 the next, blends between),
+    stride_frequency [Hz], jams (count), v_body_d (2) [m/s].
+
+    In a static gait (duty > 0.5) the body sways sideways toward the centroid of the feet
+    that will carry it when the next leg lifts, so the c.o.g. stays over the support
+    triangle (§7's static stability) even when the weight is not centred between the
+    feet (a dog carries about 60 % on its fore legs).
+    """
+
+    params = (_CREATURE, TERRAIN,
+              Param("period", "float", 0.005, "sample period", "s", bounds=(1e-6, None)),
+              Param("blend_time", "float", 1.0, "time to blend from one gait to the next", "s", bounds=(1e-6, None)),
+              Param("k_velocity", "float", 0.08, "set-down correction per velocity error (Raibert)", "s", bounds=(0.0, None)),
+              Param("jam_recovery_time", "float", 0.15, "time a jammed leg is lifted to recover", "s", bounds=(1e-3, None)),
+              Param("slide_speed", "float", 0.6, "speed of a slipping stance foot along its push", "m/s", bounds=(0.0, None)),
+              Param("start_gait", "int", 0, "index of the gait to start in", bounds=(0, None)),
+              Param("k_sway", "float", 2.0, "lateral sway toward the next support triangle, per second "
+                    "(static gaits, duty > 0.5; 0: none)", "1/s", bounds=(0.0, None)))
+    inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
+              Port("c_dot", (3,), unit="m/s", doc="c.o.g. velocity, world"),
+              Port("rpy", (3,), unit="rad", doc="roll, pitch, yaw"),
+              Port("omega", (3,), unit="rad/s", doc="angular velocity, body frame"),
+              Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity, world"),
+              Port("slip", ("n_legs",), "bool", doc="legs whose ground force was clipped", default=False),
+              Port("f_cmd", ("n_legs", 3), unit="N", doc="forces asked of the ground", default=0.0))
+    outputs = (Port("contact", ("n_legs",), "bool", doc="legs in stance"),
+               Port("p_feet", ("n_legs", 3), unit="m", doc="foot positions, world"),
+               Port("leg_state", ("n_legs",), "int", doc="automaton state of each leg (Figure 4)"),
+               Port("leg_phase", ("n_legs",), doc="phase of each leg in its stride, 0..1"),
+               Port("gait", (), doc="gait index (0: first gait of the creature), fractional while blending"),
+               Port("stride_frequency", (), unit="Hz", doc="stride frequency"),
+               Port("jams", (), "int", doc="jams so far"),
+               Port("v_body_d", (2,), unit="m/s", doc="desired body velocity: v_d plus the sway that keeps "
+                    "the c.o.g. over the next support triangle"))
+    feedthrough = False
+
+    def __init__(self, name, p):
+        self.creature = creature_param(p)
+        self._terrain = make_terrain(dict(p.terrain))
+        c = self.creature
+        self._hips_B = c.hips_B
+        self._offsets_B = np.array([[leg.hip_B[0] + leg.stance_offset[0], leg.hip_B[1] + leg.stance_offset[1]]
+                                    for leg in c.legs])
+        self._reach_list = [leg.reach for leg in c.legs]
+        self._offsets_list = self._offsets_B.tolist()
+        self._phases = [list(map(float, g.phase)) for g in c.gaits]
+        self._duties = [float(g.duty) for g in c.gaits]
+        if p.start_gait >= len(c.gaits):
+            raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
+        super().__init__(name, p)
+
+    def dim(self, name):
+        return self.creature.n_legs if name == "n_legs" else super().dim(name)
+
+    def sample_time(self):
+        return SampleTime(self.p.period)
+
+    # ---- gait table ---------------------------------------------------------------
+    def _blend(self, beta: float) -> tuple[float, list[float]]:
+        """Duty factor and phase offsets (one per leg) at a (fractional) gait index beta."""
+        i = min(int(math.floor(beta)), len(self._duties) - 1)
+        j = min(i + 1, len(self._duties) - 1)
+        a = beta - i
+        if a == 0.0:                    # in one gait, not blending (the list is not changed)
+            return self._duties[i], self._phases[i]
+        duty = (1 - a) * self._duties[i] + a * self._duties[j]
+        offsets = [(pi + a * _wrap_phase(pj - pi)) % 1.0 for pi, pj in zip(self._phases[i], self._phases[j])]
+        return duty, offsets
+
+    def _frequency(self, beta: float, speed: float) -> float:
+        c = self.creature
+        i = min(int(math.floor(beta)), len(c.gaits) - 1)
+        j = min(i + 1, len(c.gaits) - 1)
+        a = beta - i
+        if a == 0.0:
+            return c.gaits[i].stride_frequency(speed)
+        return (1 - a) * c.gaits[i].stride_frequency(speed) + a * c.gaits[j].stride_frequency(speed)
+
+    def _next_gait(self, target: int, speed: float, speed_cmd: float) -> int:
+        """Up a gait when the body is faster than this gait's band; down when both the body
+        and the command are slower than it (the bands overlap: that is the hysteresis)."""
+        gaits = self.creature.gaits
+        if target + 1 < len(gaits) and speed > gaits[target].speed[1]:
+            return target + 1
+        if target > 0 and max(speed, speed_cmd) < gaits[target].speed[0]:
+            return target - 1
+        return target
+
+    # ---- geometry -----------------------------------------------------------------
+    def _neutral_W(self, c, yaw):
+        """Where each foot rests under its hip (stance offset), turned with the heading."""
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        ox, oy = self._offsets_B[:, 0], self._offsets_B[:, 1]
+        return np.column_stack([c[0] + cy * ox - sy * oy, c[1] + sy * ox + cy * oy])
+
+    def _ground(self, xy):
+        return np.column_stack([xy, self._terrain.height(xy[:, 0], xy[:, 1])])
+
+    # ---- state --------------------------------------------------------------------
+    def initial_discrete_state(self):
+        """The clock, the gait blend and every leg's automaton, as plain Python values
+        (lists per leg): the update works on floats, and numpy arrays of four would
+        only be converted back and forth."""
+        c = self.creature
+        beta = float(self.p.start_gait)
+        duty, offsets = self._blend(beta)
+        psi = [(-o) % 1.0 for o in offsets]
+        feet = self._ground(self._neutral_W(np.array([0.0, 0.0, c.height]), 0.0)).tolist()
+        return {"phi": 0.0, "beta": beta, "target": beta,
+                "state": [STANCE if q < duty else LIFT for q in psi], "foot": feet,
+                "start": [list(q) for q in feet], "mid": [list(q) for q in feet],
+                "jam_left": [0.0] * c.n_legs, "jams": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0]}
+
+    def output(self, t, u, x, s):
+        d = s.d
+        state = np.array(d["state"], dtype=np.int64)
+        return (state == STANCE, np.array(d["foot"]), state, np.array(d["psi"]), d["beta"], d["freq"],
+                int(d["jams"]), np.array(d["v_body"]))
+
+    def update(self, t, u, x, s):
+        """One step of the phase clock and of every leg's automaton (plain floats per leg:
+        with four to six legs that is several times faster than numpy on tiny arrays)."""
+        c, c_dot, rpy, omega_B, v_d, slip, f_cmd = u
+        p, d = self.p, s.d
+        h = p.period
+        cx, cy, _ = c.tolist()
+        vx, vy, _ = c_dot.tolist()
+        vdx, vdy = float(v_d[0]), float(v_d[1])
+        roll, pitch, yaw = rpy.tolist()
+        w0, w1, w2 = omega_B.tolist()
+        speed = math.hypot(vx, vy)
+        target = self._next_gait(int(d["target"]), speed, math.hypot(vdx, vdy))
+        beta = d["beta"]
+        step = h / p.blend_time
+        beta = min(beta + step, target) if target > beta else max(beta - step, target)
+        duty, offsets = self._blend(beta)
+        freq = self._frequency(beta, speed)
+        phi = (d["phi"] + freq * h) % 1.0
+        t_stance = duty / freq
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        # world yaw rate: third row of R (Z-Y-X) times omega_B
+        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
+        kv = p.k_velocity
+        ex, ey = kv * (vx - vdx), kv * (vy - vdy)
+        n = self.creature.n_legs
+        if isinstance(slip, np.ndarray) and slip.shape == (n,):
+            slip_l = slip.tolist()
+        else:
+            slip_l = np.broadcast_to(np.asarray(slip, bool), (n,)).tolist()
+        push = (-np.asarray(f_cmd, float)).reshape(-1, 3)[:, :2].tolist() if any(slip_l) else None
+
+        state = list(d["state"])
+        foot = [list(q) for q in d["foot"]]
+        start = list(d["start"])   # entries are replaced, never changed in place
+        mid = list(d["mid"])
+        jam_left = [j - h for j in d["jam_left"]]
+        jams = d["jams"]
+        jammed_now = []
+        psi = [(phi - o) % 1.0 for o in offsets]
+        neutral, set_down = [], []
+        for i in range(n):
+            ox, oy = self._offsets_list[i]
+            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+            nx, ny = cx + ax, cy + ay
+            neutral.append((nx, ny))
+            # feet go half a stance ahead of where the hip will be at touchdown (Raibert)
+            tt = (0.0 if psi[i] < duty else (1.0 - psi[i]) / freq) + 0.5 * t_stance
+            sx = nx + (vx - wz * ay) * tt + ex
+            sy_ = ny + (vy + wz * ax) * tt + ey
+            set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
+        # ground under the points feet may go to
+        zs = self._terrain.heights_at([q[0] for q in set_down + neutral],
+                                      [q[1] for q in set_down + neutral])
+        z_set, z_neutral = zs[:n], zs[n:]
+
+        prog = [0.0] * n
+        denom = max(1.0 - duty, 1e-6)
+        swing_queries = []   # (leg, from point, to point, blend, lift shape)
+        for i in range(n):
+            st = state[i]
+            nx, ny = neutral[i]
+            in_stance = psi[i] < duty
+            if st == STANCE:
+                if slip_l[i] and push is not None:      # a slipping foot slides along its push
+                    px, py = push[i]
+                    norm = math.hypot(px, py)
+                    if norm > 1e-9:
+                        step_len = p.slide_speed * h / norm
+                        foot[i][0] += px * step_len
+                        foot[i][1] += py * step_len
+                        swing_queries.append((i, None, None, 0.0, 0.0))   # re-ground it
+                fx, fy = foot[i][0] - nx, foot[i][1] - ny
+                fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
+                reach = self._reach_list[i]
+                if fwd > reach[0] or fwd < -reach[1] or abs(lat) > reach[2]:
+                    state[i] = st = JAMMED             # 4 -> 3: out of the operational range
+                    start[i] = list(foot[i])
+                    jam_left[i] = p.jam_recovery_time
+                    jams += 1
+                    jammed_now.append(i)
+                elif not in_stance:
+                    state[i] = st = LIFT               # 4 -> 1: the duty interval is over
+                    start[i] = list(foot[i])
+            prog[i] = min(max((psi[i] - duty) / denom, 0.0), 1.0)
+            if st == LIFT and prog[i] >= 0.5:          # 1 -> 2: the centre of the swing
+                state[i] = st = PLACE
+                mid[i] = [nx, ny, z_neutral[i]]
+            if st in (LIFT, PLACE) and in_stance:      # 2 -> 4: set the foot down
+                state[i] = st = STANCE
+                foot[i] = [set_down[i][0], set_down[i][1], z_set[i]]
+            if st == JAMMED and jam_left[i] <= 0.0:    # 3 -> 4: safe again, near the centre
+                state[i] = st = STANCE
+                foot[i] = [nx, ny, z_neutral[i]]
+            if st == LIFT:
+                a = _smooth1(2.0 * prog[i])
+                swing_queries.append((i, start[i], (nx, ny, z_neutral[i]), a,
+                                      0.5 * (1.0 - math.cos(math.pi * prog[i]))))
+            elif st == PLACE:
+                a = _smooth1(2.0 * prog[i] - 1.0)
+                swing_queries.append((i, mid[i], (set_down[i][0], set_down[i][1], z_set[i]), a,
+                                      0.5 * (1.0 + math.cos(math.pi * (2.0 * prog[i] - 1.0)))))
+            elif st == JAMMED:
+                q = min(max(1.0 - jam_left[i] / p.jam_recovery_time, 0.0), 1.0)
+                swing_queries.append((i, start[i], (nx, ny, z_neutral[i]), _smooth1(q), math.sin(math.pi * q)))
+        if swing_queries:
+            self._place_swing_feet(foot, swing_queries)
+        if jammed_now:
+            s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
+        v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy)
+        return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
+                "start": start, "mid": mid,
+                "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
+                "jams": jams, "freq": freq, "psi": psi, "v_body": v_body}
+
+    def _place_swing_feet(self, foot, queries):
+        """Feet in the air between two ground points, lifted swing_height * shape above the
+        ground under them; a sliding stance foot is put back on the ground."""
+        xy = []
+        for i, a_pt, b_pt, blend, _ in queries:
+            if a_pt is None:
+                xy.append((foot[i][0], foot[i][1]))
+            else:
+                xy.append((a_pt[0] + (b_pt[0] - a_pt[0]) * blend, a_pt[1] + (b_pt[1] - a_pt[1]) * blend))
+        ground = self._terrain.heights_at([q[0] for q in xy], [q[1] for q in xy])
+        lift = self.creature.swing_height
+        for (i, a_pt, b_pt, blend, shape), (x, y), g in zip(queries, xy, ground):
+            if a_pt is None:
+                foot[i] = [x, y, g]
+            else:
+                base = max(g, a_pt[2] + (b_pt[2] - a_pt[2]) * blend)
+                foot[i] = [x, y, base + lift * shape]
+
+    def _clamp(self, dx, dy, nx, ny, cyaw, syaw, i, share):
+        """A point nx + dx, ny + dy kept inside share of leg i's operational range."""
+        reach = self._reach_list[i]
+        fwd, lat = cyaw * dx + syaw * dy, -syaw * dx + cyaw * dy
+        fwd = min(max(fwd, -share * reach[1]), share * reach[0])
+        lat = min(max(lat, -share * reach[2]), share * reach[2])
+        return (nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat)
+
+    def _sway(self, cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy):
+        """v_d plus a lateral velocity toward the centroid of the next support (all feet
+        but the next to lift, swing feet at their set-down points), scaled from 1 at duty
+        >= 0.75 to 0 at duty 0.5 (a trot balances dynamically)."""
+        weight = min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
+        stance = [i for i, st in enumerate(state) if st == STANCE]
+        if weight == 0.0 or not stance:
+            return [vdx, vdy]
+        next_lift = max(stance, key=lambda i: psi[i])
+        pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
+               for i in range(len(state)) if i != next_lift]
+        ox = sum(q[0] for q in pts) / len(pts) - cx
+        oy = sum(q[1] for q in pts) / len(pts) - cy
+        lateral = weight * (-syaw * ox + cyaw * oy)
+        return [vdx - syaw * lateral, vdy + cyaw * lateral]
+
+
+def _smooth1(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+@register("gait.MotionCommand")
+class MotionCommand(Block):
+    """The desired motion (§3: "the desired values for the body's velocity and the heading"):
+    speed and heading as tables of time, linearly interpolated, and the acceleration they
+    imply (a feed-forward: with it the velocity loop tracks a speed ramp without lag).
+
+    Ports: -> v_d (2) [m/s] desired velocity, world; yaw_d [rad]; speed [m/s];
+    a_d (2) [m/s^2] desired acceleration; yaw_rate_d [rad/s] desired turn rate (both
+    feed-forwards use the turn rate limited to max_turn_rate).
+    """
+
+    params = (Param("speed", "array", [[0.0, 0.6]], "rows of [time, speed]", "s, m/s"),
+              Param("heading", "array", [[0.0, 0.0]], "rows of [time, heading]", "s, rad"),
+              Param("max_turn_rate", "float", 1.5, "turn rate used in the feed-forward at most", "rad/s",
+                    bounds=(0.0, None)),
+              Param("period", "float", 0.0, "sample period (0: every step)", "s", bounds=(0.0, None)))
+    outputs = (Port("v_d", (2,), unit="m/s", doc="desired horizontal velocity, world"),
+               Port("yaw_d", (), unit="rad", doc="desired heading"),
+               Port("speed", (), unit="m/s", doc="desired speed"),
+               Port("a_d", (2,), unit="m/s^2", doc="desired acceleration, world"),
+               Port("yaw_rate_d", (), unit="rad/s", doc="desired turn rate"))
+    feedthrough = False
+    uses_time = True
+
+    def __init__(self, name, p):
+        for key in ("speed", "heading"):
+            table = getattr(p, key)
+            if table.ndim != 2 or table.shape[1] != 2 or np.any(np.diff(table[:, 0]) < 0):
+                raise ParamError(f"parameter {key!r}: expected rows of [time, value] with times increasing")
+        self._speed_table = (p.speed[:, 0].tolist(), p.speed[:, 1].tolist())
+        self._heading_table = (p.heading[:, 0].tolist(), p.heading[:, 1].tolist())
+        super().__init__(name, p)
+
+    def sample_time(self):
+        return SampleTime(self.p.period) if self.p.period > 0 else None
+
+    def output(self, t, u, x, s):
+        v, dv = _interp_and_slope(*self._speed_table, t)
+        yaw, dyaw = _interp_and_slope(*self._heading_table, t)
+        dyaw = max(-self.p.max_turn_rate, min(self.p.max_turn_rate, dyaw))
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        a = np.array([dv * cy - v * dyaw * sy, dv * sy + v * dyaw * cy])
+        return np.array([v * cy, v * sy]), yaw, v, a, dyaw
+
+
+def _interp_and_slope(times: list, values: list, t: float) -> tuple[float, float]:
+    """The linear interpolation of a [time, value] table at t (held beyond its ends, as
+    numpy.interp) and its slope (0 outside the table)."""
+    i = bisect_right(times, t)
+    if i == 0:
+        return values[0], 0.0
+    if i >= len(times):
+        return values[-1], 0.0
+    dt = times[i] - times[i - 1]
+    slope = (values[i] - values[i - 1]) / dt if dt > 0 else 0.0
+    return values[i - 1] + slope * (t - times[i - 1]), slope

@@ -1,0 +1,423 @@
+"""The kinematic parts of the animal (paper §2, §7, §8): legs, head, neck and tail.
+
+The body is the only dynamic part. A leg's joint angles are set kinematically from
+where its foot is (§7: "the gait controller is responsible for kinematically setting
+the angles of its ankle and paw joints so that their motion looks as natural as
+possible"), and the head, neck and tail move kinematically too (§8: "a periodic
+kinematic motion of the animal's tail and a random lateral motion of the head";
+"a motion of the head so that the dog is always looking in the direction of the ball").
+
+Leg model (§2, Figure 1). Each leg hangs from its hip (``hip`` of the creature file, in
+the body frame). The hip has two rotations: first ``hip_roll`` about the body x axis,
+which tilts the leg's plane sideways, then ``hip_pitch`` about the leg plane's lateral
+axis. The leg's segments (2 for a front leg, 3 for a hind leg) all lie in that plane,
+joined by the middle joint (``ankle``; the creature file calls its limits ``knee``) and,
+on 3-segment legs, the ``paw`` joint. Sign conventions, all in radians:
+
+* ``hip_roll`` > 0 abducts: it moves the foot away from the body's midline (to +y for a
+  left leg, hip y >= 0; to -y for a right leg). So one pair of limits fits both sides.
+* ``hip_pitch``, ``ankle``, ``paw``: every pitch-plane joint turns the same way, so the
+  absolute angle of segment k (from the leg plane's "straight down", positive when the
+  segment points forward, +x) is the sum of the joint angles up to it:
+  ``a1 = hip_pitch``, ``a2 = a1 + ankle``, ``a3 = a2 + paw``. ``hip_pitch`` > 0 swings
+  the leg forward; 0 is the leg hanging straight down in its plane. ``ankle`` > 0 turns
+  the lower segment forward relative to the upper one, i.e. the joint points backward:
+  a leg with ``bend: back`` (the dog's front legs) has ankle >= 0, a leg with
+  ``bend: forward`` (the hind legs' stifle) ankle <= 0 — the creature file's knee limits
+  ([0, 2.6] and [-2.6, 0] for the dog) say the same.
+
+Leg plane frame (body coordinates), for phi = hip_roll (left leg) or -hip_roll (right):
+down axis w = (0, sin phi, -cos phi); a segment at absolute angle a points along
+sin(a) e_x + cos(a) w.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.blocks.framework.params import Param, ParamError
+from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.locomotion.creature import Creature, parse_creature
+
+_CREATURE = Param("creature", "any", doc="the creature: the plain mapping of a creature file (see blocks.creature)")
+_TINY = 1e-12
+#: Below this distance [m] from the foot, the tip counts as on it (reach_error 0).
+REACH_TOLERANCE = 1e-9
+
+
+def load_creature(value) -> Creature:
+    """parse_creature for a block parameter: its errors become ParamErrors."""
+    try:
+        return parse_creature(value)
+    except GaitflowError as exc:
+        raise ParamError(f"parameter 'creature': {exc.message}", exc.hint) from None
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:
+        raise ParamError(f"parameter 'creature': {exc}") from None
+
+
+def _unit(x: float) -> float:
+    """x clamped to [-1, 1] (an acos argument)."""
+    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+
+
+@register("gait.LegKinematics")
+class LegKinematics(Block):
+    """Inverse kinematics of every leg (§2, §7): joint angles and joint positions.
+
+    The angles put each leg's tip on its foot point, within the joint limits.
+
+    Per leg, in the body frame with d = R^T (p_foot - c) - hip:
+
+    1. hip_roll from the foot's sideways angle, phi = atan2(d_y, -d_z) (clamped): the
+       leg's plane is the one through the body x axis with the foot below the hip;
+    2. the foot in the leg plane: X = d_x, Z = d . w; its distance D and angle
+       beta = atan2(X, Z) from straight down;
+    3. 3-segment legs: the paw segment's angle follows the rule
+       ``a3 = a_down + paw_tilt (beta - a_down)``, a_down being the world's vertical seen
+       in the leg plane: paw_tilt = 0 keeps the paw segment vertical, 1 lines it up with
+       the hip-foot line; 0.5 (default) tilts it half as far as the leg swings, the way a
+       dog's hind metatarsus leans back at push-off and forward at set-down. When that
+       would leave the paw joint out of reach of the two upper segments, a3 turns toward
+       beta just enough to reach it (so every foot a straightened leg reaches is reached);
+    4. the two upper segments from the hip to the paw joint (the tip itself on 2-segment
+       legs): the law of cosines, the middle joint on the side ``bend`` says;
+    5. a hip_pitch out of its limits stays at the limit, and the segments below the hip
+       reach for the foot on their own (a 3-segment leg often still gets there: the paw
+       joint gives way; a 2-segment leg aims its lower segment at the foot);
+    6. every angle is clamped to its joint limits, and forward kinematics of the clamped
+       angles gives ``points``. A foot out of reach gets the leg stretched straight toward
+       it (then clamped), and ``reach_error`` = |tip - p_foot| (0 within 1e-9 m): whatever
+       the cause (too far, too close, a joint limit), it says how far the tip missed.
+
+    Angle conventions: see the module docstring (hip_roll > 0 abducts; hip_pitch > 0
+    swings the leg forward; ankle > 0 means the joint points backward, as on a front leg).
+
+    Ports: p_feet (n, 3) [m] foot (tip) positions, world; c (3) [m] c.o.g., world;
+    R (3, 3) body -> world -> joints (n, 4) [rad] hip_pitch, hip_roll, ankle, paw (0 on
+    2-segment legs); points (n, 4, 3) [m] hip, middle joint, paw joint (= tip on
+    2-segment legs), tip, world; reach_error (n) [m].
+    """
+
+    params = (_CREATURE,
+              Param("paw_tilt", "float", 0.5, "fraction of the leg's swing angle the paw segment tilts by "
+                    "(0: paw segment vertical, 1: along the hip-foot line)", "1", bounds=(0.0, 1.0)),
+              Param("period", "float", 0.0, "sample period (0: no rate of its own, it runs at the rate of its "
+                    "inputs; > 0: sampled)", "s", bounds=(0.0, None)))
+    inputs = (Port("p_feet", None, unit="m", doc="foot (leg tip) positions, world (n, 3)"),
+              Port("c", (3,), unit="m", doc="c.o.g. position, world"),
+              Port("R", (3, 3), doc="rotation body -> world"))
+    outputs = (Port("joints", None, unit="rad", doc="hip_pitch, hip_roll, ankle, paw per leg (n, 4)"),
+               Port("points", None, unit="m", doc="hip, middle joint, paw joint, tip per leg, world (n, 4, 3)"),
+               Port("reach_error", None, unit="m", doc="distance from the reached tip to the foot (n)"))
+
+    def __init__(self, name, p):
+        self.creature = load_creature(p.creature)
+        legs = self.creature.legs
+        n = len(legs)
+        self.n = n
+        self._k = float(p.paw_tilt)
+        # Per leg, as floats: hip (3), side, bend, 3-segment (1/0), L1, L2, L3 (0 on a
+        # 2-segment leg), the joint limits lo, hi (4 each; no paw joint on 2 segments), and
+        # the law-of-cosines constants: cos = (D^2 - (L1 +- L2)^2 + L3^2) / (2 D L3) for
+        # the paw's reach, (DP^2 +- (L1^2 - L2^2)) / (2 L1|L2 DP) for the upper segments.
+        self._leg_constants = []
+        for leg in legs:
+            three = len(leg.segments) == 3
+            L1, L2 = (float(v) for v in leg.segments[:2])
+            L3 = float(leg.segments[2]) if three else 0.0
+            limits = [tuple(float(v) for v in leg.joint_limits[k]) for k in ("hip_pitch", "hip_roll", "knee", "paw")]
+            if not three:
+                limits[3] = (0.0, 0.0)
+            self._leg_constants.append((
+                *(float(v) for v in leg.hip_B), 1.0 if leg.hip_B[1] >= 0.0 else -1.0,
+                1.0 if leg.bend == "back" else -1.0, 1.0 if three else 0.0, L1, L2, L3,
+                tuple(lo for lo, _ in limits), tuple(hi for _, hi in limits),
+                (L1 + L2) ** 2 - L3 ** 2, (L1 - L2) ** 2 - L3 ** 2, 2.0 * (L3 if three else 1.0),
+                L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2, 2.0 * L1, 2.0 * L2))
+        super().__init__(name, p)
+
+    def output_shapes(self, in_shapes):
+        n = self.n
+        shape = in_shapes[0] if in_shapes else None
+        if shape is not None and tuple(shape) != (n, 3):
+            raise ParamError(f"p_feet must have shape ({n}, 3) for the {n} legs of {self.creature.name}, "
+                             f"got {tuple(shape)}")
+        return [(n, 4), (n, 4, 3), (n,)]
+
+    def bind_shapes(self, in_shapes, out_shapes):
+        self.output_shapes(in_shapes)
+        super().bind_shapes(in_shapes, out_shapes)
+
+    def sample_time(self):
+        return SampleTime(self.p.period) if self.p.period > 0 else None
+
+    def output(self, t, u, x, s):
+        p, c, R = u
+        return self.solve(np.asarray(p, float), np.asarray(c, float), np.asarray(R, float))
+
+    def solve(self, p_W: np.ndarray, c: np.ndarray, R: np.ndarray):
+        """joints (n, 4), points (n, 4, 3), reach_error (n) for feet p_W (see the class).
+
+        Leg by leg on plain floats: for four to six legs that is several times faster
+        than numpy, each of whose calls costs about a microsecond whatever its size."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        cx, cy, cz = c.tolist()
+        k1 = self._k - 1.0
+        joints, points, errors = [], [], []
+        for (px, py, pz), leg in zip(p_W.tolist(), self._leg_constants):
+            (hx, hy, hz, side, bend, three, L1, L2, L3, lo, hi, far, near, two_L3, c12, c21,
+             two_L1, two_L2) = leg
+            ex, ey, ez = px - cx, py - cy, pz - cz           # body frame, from the hip
+            dx = ex * r00 + ey * r10 + ez * r20 - hx
+            dy = ex * r01 + ey * r11 + ez * r21 - hy
+            dz = ex * r02 + ey * r12 + ez * r22 - hz
+            roll = min(max(side * math.atan2(dy, 0.0 - dz), lo[1]), hi[1])   # (0.0 - dz: no -0.0)
+            phi = side * roll
+            sp, cp = math.sin(phi), math.cos(phi)
+            Z = sp * dy - cp * dz                            # along the leg plane's down axis
+            D = math.hypot(dx, Z)
+            beta = math.atan2(dx, Z)
+
+            # paw segment (3-segment legs): the rule, then turned toward beta if out of reach
+            a_down = math.atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
+            dev = k1 * (beta - a_down)
+            Dt = max(D, _TINY) * two_L3
+            dev_max = math.acos(_unit((D * D - far) / Dt))
+            dev_min = min(math.acos(_unit((D * D - near) / Dt)), dev_max)
+            a3 = beta + math.copysign(min(max(abs(dev), dev_min), dev_max), dev)
+            PX = dx - L3 * math.sin(a3)                      # L3 = 0 on 2-segment legs
+            PZ = Z - L3 * math.cos(a3)
+
+            # two upper segments, hip -> P, law of cosines
+            DP = max(math.hypot(PX, PZ), _TINY)
+            bP = math.atan2(PX, PZ)
+            gam = math.acos(_unit((DP * DP + c12) / (two_L1 * DP)))
+            dlt = math.acos(_unit((DP * DP + c21) / (two_L2 * DP)))
+            j0 = bP - bend * gam
+            j2 = bend * (gam + dlt)
+            j3 = (a3 - j0 - j2) * three
+            if j0 < lo[0] or j0 > hi[0]:
+                j0, j2, j3 = self._hip_at_limit(j0, dx, Z, leg)
+            j = (min(max(j0, lo[0]), hi[0]), min(max(roll, lo[1]), hi[1]),
+                 min(max(j2, lo[2]), hi[2]), min(max(j3, lo[3]), hi[3]))
+            joints.append(j)
+
+            # forward kinematics of the clamped angles (body frame, then world)
+            a1 = j[0]
+            a2 = a1 + j[2]
+            a3 = a2 + j[3]
+            pts = [(hx, hy, hz)]
+            bx, by, bz = hx, hy, hz
+            for a, L in ((a1, L1), (a2, L2), (a3, L3)):
+                sa, ca = math.sin(a) * L, math.cos(a) * L
+                bx, by, bz = bx + sa, by + ca * sp, bz - ca * cp
+                pts.append((bx, by, bz))
+            world = [(r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
+                      r20 * x + r21 * y + r22 * z + cz) for x, y, z in pts]
+            points.append(world)
+            tx, ty, tz = world[3]
+            err = math.sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
+            errors.append(0.0 if err < REACH_TOLERANCE else err)
+        return np.array(joints), np.array(points), np.array(errors)
+
+    @staticmethod
+    def _hip_at_limit(j0, X, Z, leg):
+        """A leg whose hip would leave its range: the hip stays at its limit and the
+        segments below it reach for the foot on their own. On a 3-segment leg the paw
+        joint bends against the middle joint (the zig-zag of a hind leg) and the foot is
+        often still reached; a 2-segment leg aims its lower segment at the foot.
+        Returns (hip_pitch, ankle, paw) before the clamping to the limits."""
+        (_, _, _, _, bend, three, L1, L2, L3, lo, hi, _, _, two_L3, _, _, _, _) = leg
+        a1 = min(max(j0, lo[0]), hi[0])
+        KX = X - L1 * math.sin(a1)                  # knee -> foot, in the leg plane
+        KZ = Z - L1 * math.cos(a1)
+        DK = max(math.hypot(KX, KZ), _TINY)
+        bK = math.atan2(KX, KZ)
+        g2 = math.acos(_unit((L2 * L2 + DK * DK - L3 * L3) / (2.0 * L2 * DK)))
+        d2 = math.acos(_unit((L3 * L3 + DK * DK - L2 * L2) / (two_L3 * DK)))
+        s = -bend
+        a2 = bK - s * g2
+        return a1, (a2 - a1 + math.pi) % (2.0 * math.pi) - math.pi, s * (g2 + d2) * three
+
+
+# ---- head, neck and tail ---------------------------------------------------------------
+def _geometry(creature: Creature) -> dict:
+    """Neck, head and tail geometry from creature.head and creature.tail (defaults where
+    a key is missing; keys this block does not use are left for others, e.g. viz)."""
+    head, tail = creature.head or {}, creature.tail or {}
+    if not isinstance(head, dict) or not isinstance(tail, dict):
+        raise ParamError("parameter 'creature': head and tail must be mappings")
+    sx, _, sz = creature.size
+
+    def num(node, key, default, what, positive=False):
+        v = node.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (positive and v < 0):
+            raise ParamError(f"parameter 'creature': {what}.{key} must be a{' non-negative' if positive else ''} "
+                             f"number, got {v!r}")
+        return float(v)
+
+    def vec(node, key, default, what):
+        v = node.get(key, default)
+        if (not isinstance(v, (list, tuple)) or len(v) != 3
+                or not all(isinstance(e, (int, float)) and not isinstance(e, bool) for e in v)):
+            raise ParamError(f"parameter 'creature': {what}.{key} must be a list of 3 numbers, got {v!r}")
+        return np.array(v, float)
+
+    return {
+        "neck_base": vec(head, "neck_base", [0.5 * sx, 0.0, 0.25 * sz], "head"),
+        "neck_length": num(head, "neck_length", 0.0, "head", positive=True),
+        "head_length": num(head, "head_length", 0.25 * sx, "head", positive=True),
+        "neck_pitch": num(head, "neck_pitch", 0.0, "head"),
+        "tail_base": vec(tail, "base", [-0.5 * sx, 0.0, 0.25 * sz], "tail"),
+        "tail_length": num(tail, "length", 0.0, "tail", positive=True),
+        "tail_pitch": num(tail, "pitch", 0.0, "tail"),
+    }
+
+
+@register("gait.HeadNeckTail")
+class HeadNeckTail(Block):
+    """Kinematic neck, head and tail (§2, §8): tail wag, random head motion, looking at a target.
+
+    The tail wags, the head wanders a little at random and, when asked, looks at a target.
+
+    Geometry (creature.head, creature.tail, body frame): the neck starts at ``neck_base``
+    and rises at the elevation ``neck_pitch`` for ``neck_length``; there the head joint
+    (2 DOF) points the head, ``head_length`` long, along
+
+        g_B = (cos hp cos hy, cos hp sin hy, sin hp)
+
+    (hy = head_yaw, about the body z axis, > 0 to the left; hp = head_pitch, the
+    elevation above the body's x-y plane, > 0 up; the neck joint's own angle is
+    hp - neck_pitch). The eyes sit ``eye_fraction`` of the way along the head. The tail
+    leaves ``base`` backward at the elevation ``pitch`` and yaws about body z:
+    t_B = (-cos tp cos ty, -cos tp sin ty, sin tp). Pitches here are elevations (> 0 up),
+    as in the creature file, not the body's rpy pitch (> 0 nose down).
+
+    Motion, at each sample hit k (period dt):
+
+    * tail: tail_yaw = tail_amplitude sin(2 pi tail_frequency t), tail_pitch = tail.pitch;
+    * head noise: an Ornstein-Uhlenbeck yaw n, exactly discretised,
+      n' = a n + head_noise sqrt(1 - a^2) xi, a = exp(-dt / head_noise_time), xi ~ N(0, 1)
+      from the block's random stream (stationary std = head_noise);
+    * look: with look true, the yaw and elevation of (target - head joint) seen in the
+      body frame, clamped to +-head_yaw_limit, +-head_pitch_limit; with look false,
+      (0, 0). The head's look angles approach these with the time constant look_time
+      (0: at once);
+    * head_yaw = clip(look_yaw + n, +-head_yaw_limit), head_pitch = look_pitch.
+
+    The look angles and the noise are discrete state advanced in update() from the inputs
+    at hit k and shown from hit k + 1: ``look`` and ``target`` do not feed through (a
+    vision sensor may read the gaze and drive the target with no algebraic loop), while
+    ``head_position``, ``gaze`` and ``points`` are placed on the body as it is now (they
+    feed through from c and R).
+
+    Ports: c (3) [m], R (3, 3) body -> world, look (bool, default false), target (3) [m]
+    world (default origin) -> angles (5) [rad] neck_pitch, head_yaw, head_pitch,
+    tail_yaw, tail_pitch; head_position (3) [m] the eyes, world; gaze (3) unit look
+    direction, world; points (5, 3) [m] neck base, head joint, nose, tail base, tail
+    tip, world.
+    """
+
+    params = (_CREATURE,
+              Param("period", "float", 0.02, "sample period", "s", bounds=(1e-9, None)),
+              Param("tail_frequency", "float", 1.5, "tail wag frequency", "Hz", bounds=(0.0, None)),
+              Param("tail_amplitude", "float", 0.35, "tail wag amplitude (yaw)", "rad", bounds=(0.0, None)),
+              Param("head_noise", "float", 0.06, "std of the random lateral (yaw) head motion", "rad",
+                    bounds=(0.0, None)),
+              Param("head_noise_time", "float", 0.8, "correlation time of the head's random motion", "s",
+                    bounds=(1e-9, None)),
+              Param("look_time", "float", 0.1, "time constant of the head turning to its look angles (0: at once)",
+                    "s", bounds=(0.0, None)),
+              Param("head_yaw_limit", "float", 1.2, "largest head yaw relative to the body", "rad",
+                    bounds=(0.0, math.pi)),
+              Param("head_pitch_limit", "float", 0.6, "largest head elevation (up or down) relative to the body",
+                    "rad", bounds=(0.0, 0.5 * math.pi)),
+              Param("eye_fraction", "float", 0.4, "where the eyes are along the head, from the head joint", "1",
+                    bounds=(0.0, 1.0)))
+    inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
+              Port("R", (3, 3), doc="rotation body -> world"),
+              Port("look", (), "bool", doc="look at the target", default=False),
+              Port("target", (3,), unit="m", doc="point to look at, world", default=(0.0, 0.0, 0.0)))
+    outputs = (Port("angles", (5,), unit="rad", doc="neck_pitch, head_yaw, head_pitch, tail_yaw, tail_pitch"),
+               Port("head_position", (3,), unit="m", doc="the eyes, world"),
+               Port("gaze", (3,), doc="unit vector the head looks along, world"),
+               Port("points", (5, 3), unit="m", doc="neck base, head joint, nose, tail base, tail tip, world"))
+    feedthrough = {"angles": (), "head_position": ("c", "R"), "gaze": ("c", "R"), "points": ("c", "R")}
+    uses_time = True
+
+    def __init__(self, name, p):
+        self.creature = load_creature(p.creature)
+        geo = _geometry(self.creature)
+        self._geo = geo
+        npitch = geo["neck_pitch"]
+        self._neck_base = geo["neck_base"]
+        self._pivot = geo["neck_base"] + geo["neck_length"] * np.array([math.cos(npitch), 0.0, math.sin(npitch)])
+        self._tail_base = geo["tail_base"]
+        self._neck_list, self._pivot_list = self._neck_base.tolist(), self._pivot.tolist()
+        self._tail_list = self._tail_base.tolist()
+        self._a_noise = math.exp(-p.period / p.head_noise_time)
+        self._s_noise = p.head_noise * math.sqrt(max(0.0, 1.0 - self._a_noise ** 2))
+        self._b_look = 1.0 if p.look_time == 0 else 1.0 - math.exp(-p.period / p.look_time)
+        super().__init__(name, p)
+
+    def sample_time(self):
+        return SampleTime(self.p.period)
+
+    def initial_discrete_state(self):
+        return {"noise": np.zeros(()), "look": np.zeros(2)}
+
+    def look_angles(self, c, R, target) -> np.ndarray:
+        """Yaw and elevation of target seen from the head joint, body frame, clamped."""
+        d = (np.asarray(target, float) - c - R @ self._pivot) @ R
+        yaw = math.atan2(d[1], d[0])
+        pitch = math.atan2(d[2], math.hypot(d[0], d[1]))
+        p = self.p
+        return np.array([min(max(yaw, -p.head_yaw_limit), p.head_yaw_limit),
+                         min(max(pitch, -p.head_pitch_limit), p.head_pitch_limit)])
+
+    def update(self, t, u, x, s):
+        c, R, look, target = u
+        noise = self._a_noise * float(s.d["noise"]) + self._s_noise * s.rng.standard_normal()
+        want = self.look_angles(np.asarray(c, float), np.asarray(R, float), target) if look else np.zeros(2)
+        prev = s.d["look"]
+        return {"noise": np.array(noise), "look": prev + self._b_look * (want - prev)}
+
+    def output(self, t, u, x, s):
+        """Angles, eyes, gaze and points on plain floats (a few 3-vectors: numpy's
+        per-call cost would dominate)."""
+        c = np.asarray(u[0], float).tolist()
+        R = np.asarray(u[1], float).tolist()
+        p, geo = self.p, self._geo
+        look = s.d["look"]
+        hy = min(max(float(look[0]) + float(s.d["noise"]), -p.head_yaw_limit), p.head_yaw_limit)
+        hp = float(look[1])
+        ty = p.tail_amplitude * math.sin(2.0 * math.pi * p.tail_frequency * t)
+        tp = geo["tail_pitch"]
+        chp = math.cos(hp)
+        g_B = (chp * math.cos(hy), chp * math.sin(hy), math.sin(hp))
+        ctp = math.cos(tp)
+        t_B = (-ctp * math.cos(ty), -ctp * math.sin(ty), math.sin(tp))
+        pivot, tail, head_l = self._pivot_list, self._tail_list, geo["head_length"]
+        pts_B = (self._neck_list, pivot, _along(pivot, head_l, g_B), tail, _along(tail, geo["tail_length"], t_B))
+        points = [_to_world(R, c, q) for q in pts_B]
+        eyes = _to_world(R, c, _along(pivot, p.eye_fraction * head_l, g_B))
+        gaze = _to_world(R, (0.0, 0.0, 0.0), g_B)
+        return (np.array([geo["neck_pitch"], hy, hp, ty, tp]), np.array(eyes), np.array(gaze), np.array(points))
+
+
+def _along(a, length, direction):
+    return (a[0] + length * direction[0], a[1] + length * direction[1], a[2] + length * direction[2])
+
+
+def _to_world(R, c, q):
+    """c + R q on 3-tuples (R as nested lists)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    x, y, z = q
+    return (c[0] + r00 * x + r01 * y + r02 * z, c[1] + r10 * x + r11 * y + r12 * z,
+            c[2] + r20 * x + r21 * y + r22 * z)
+
+
+__all__ = ["LegKinematics", "HeadNeckTail", "load_creature"]

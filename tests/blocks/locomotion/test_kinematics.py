@@ -1,0 +1,491 @@
+"""Tier 1: the kinematic legs, head, neck and tail (blocks.kinematics; paper §2, §7, §8).
+
+The legs are checked against a forward kinematics written here from the documented
+conventions (not the block's own): angles -> tip must round-trip, segment lengths must
+hold, the middle joint must bend the way the creature file says, limits must hold, and
+an unreachable foot must give a finite, straight, clamped leg with reach_error > 0.
+The head is checked for its gaze (at a target within its limits, clamped outside),
+the tail for its period, the head noise for its std, correlation and determinism.
+"""
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from gaitflow.blocks.framework.block import BlockState, SampleTime
+from gaitflow.blocks.framework.params import ParamError, bind_params
+from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
+from gaitflow.blocks.locomotion.kinematics import HeadNeckTail, LegKinematics
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.diagram import DiagramBuilder
+from gaitflow.diagrams.model.yamlio import load_file
+from gaitflow.solvers.simulate import simulate
+
+CREATURES = shipped.path("creatures")
+
+
+def creature(name: str) -> dict:
+    return creature_to_dict(parse_creature(load_file(CREATURES / f"{name}.yaml")))
+
+
+DOG, HEX = creature("dog"), creature("hexapod")
+
+
+def make(cls, in_shapes, **params):
+    pset, errors = bind_params(cls.params, params)
+    assert not errors, errors
+    blk = cls("b", pset)
+    in_shapes = [tuple(s) for s in in_shapes]
+    blk.bind_shapes(in_shapes, [tuple(s) for s in blk.output_shapes(in_shapes)])
+    return blk
+
+
+def legs_block(cr, **params) -> LegKinematics:
+    return make(LegKinematics, [(len(cr["legs"]), 3), (3,), (3, 3)], creature=cr, **params)
+
+
+def head_block(cr=DOG, **params) -> HeadNeckTail:
+    return make(HeadNeckTail, [(3,), (3, 3), (), (3,)], creature=cr, **params)
+
+
+def new_state(blk, seed=0) -> BlockState:
+    d = blk.initial_discrete_state()
+    return BlockState(None if d is None else copy.deepcopy(d), None,
+                      np.random.default_rng(seed))
+
+
+def rot(roll, pitch, yaw) -> np.ndarray:
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    return Rz @ Ry @ Rx
+
+
+def random_pose(rng):
+    c = rng.uniform([-2, -2, 0.3], [2, 2, 0.7])
+    R = rot(*rng.uniform([-0.25, -0.25, -math.pi], [0.25, 0.25, math.pi]))
+    return c, R
+
+
+def fk(cr: dict, joints: np.ndarray, c, R) -> np.ndarray:
+    """World hip, middle joint, paw joint, tip (n, 4, 3) of the documented conventions:
+    roll about body x (> 0 abducts), then the segments in the rolled x-z plane at absolute
+    angles a1 = hip_pitch, a2 = a1 + ankle, a3 = a2 + paw (from straight down, > 0 forward)."""
+    out = []
+    for leg, (hp, hr, ank, paw) in zip(cr["legs"], joints):
+        phi = hr if leg["hip"][1] >= 0 else -hr
+        down = np.array([0.0, math.sin(phi), -math.cos(phi)])
+        fwd = np.array([1.0, 0.0, 0.0])
+        p = np.array(leg["hip"], float)
+        pts = [p]
+        a = 0.0
+        segs = list(leg["segments"]) + [0.0] * (3 - len(leg["segments"]))
+        for L, dj in zip(segs, (hp, ank, paw)):
+            a += dj
+            p = p + L * (math.sin(a) * fwd + math.cos(a) * down)
+            pts.append(p)
+        out.append([c + R @ q for q in pts])
+    return np.array(out)
+
+
+def limits(cr: dict) -> tuple[np.ndarray, np.ndarray]:
+    lim = np.array([[leg["joint_limits"][k] for k in ("hip_pitch", "hip_roll", "knee", "paw")]
+                    for leg in cr["legs"]])
+    return lim[:, :, 0], lim[:, :, 1]
+
+
+def feet_in_range(cr: dict, rng, c, R, down=(0.75, 0.98)) -> np.ndarray:
+    """Random feet a leg reaches within its joint limits: within its fore-aft reach (and
+    40 % of its length) and its lateral reach, 75-98 % of its length from the hip. (A
+    folded leg reaching far forward or back meets the hip-pitch limits of ±1.3 rad.)"""
+    feet = []
+    for leg in cr["legs"]:
+        L = sum(leg["segments"])
+        side = 1.0 if leg["hip"][1] >= 0 else -1.0
+        while True:
+            x = rng.uniform(-1, 1) * min(leg["reach"]["forward"], 0.4 * L)
+            y = side * rng.uniform(-0.3, 1.0) * leg["reach"]["lateral"]
+            dist = rng.uniform(*down) * L
+            if x * x + y * y < 0.8 * dist * dist:
+                break
+        d = np.array([x, y, -math.sqrt(dist * dist - x * x - y * y)])
+        feet.append(c + R @ (np.array(leg["hip"]) + d))
+    return np.array(feet)
+
+
+# ---- legs: round trip, lengths, bend, limits ------------------------------------------
+@pytest.mark.parametrize("name", ["dog", "hexapod"])
+def test_reachable_feet_round_trip(name):
+    cr = creature(name)
+    blk = legs_block(cr)
+    lo, hi = limits(cr)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        c, R = random_pose(rng)
+        feet = feet_in_range(cr, rng, c, R)
+        joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        assert joints.shape == (len(feet), 4) and points.shape == (len(feet), 4, 3) and err.shape == (len(feet),)
+        np.testing.assert_allclose(fk(cr, joints, c, R)[:, 3], feet, atol=1e-9)
+        np.testing.assert_allclose(points, fk(cr, joints, c, R), atol=1e-9)
+        np.testing.assert_array_equal(err, 0.0)
+        assert np.all(joints >= lo - 1e-12) and np.all(joints <= hi + 1e-12)
+
+
+def test_two_segment_legs_recover_the_angles():
+    """A 2-segment leg has one solution per bend direction: IK(FK(q)) = q."""
+    cr = DOG
+    blk = legs_block(cr)
+    front = [i for i, leg in enumerate(cr["legs"]) if len(leg["segments"]) == 2]
+    assert front == [0, 1]
+    rng = np.random.default_rng(2)
+    checked = 0
+    for _ in range(200):
+        c, R = random_pose(rng)
+        q = np.zeros((4, 4))
+        q[:, 0] = rng.uniform(-1.0, 1.0, 4)
+        q[:, 1] = rng.uniform(-0.5, 0.5, 4)
+        q[:, 2] = rng.uniform(0.2, 2.4, 4)       # bend back: ankle >= 0
+        # the IK puts the foot below the hip in the leg's plane (else roll is ambiguous)
+        below = np.array([sum(L * math.cos(a) for L, a in zip(leg["segments"], (q[i, 0], q[i, 0] + q[i, 2])))
+                          for i, leg in enumerate(cr["legs"])])
+        keep = [i for i in front if below[i] > 0.05]
+        feet = fk(cr, q, c, R)[:, 3]
+        joints, _, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        np.testing.assert_allclose(joints[keep], q[keep], atol=1e-9)
+        assert np.all(err[keep] == 0.0)
+        checked += len(keep)
+    assert checked > 250
+
+
+@pytest.mark.parametrize("name", ["dog", "hexapod"])
+def test_segment_lengths_preserved(name):
+    cr = creature(name)
+    blk = legs_block(cr)
+    rng = np.random.default_rng(3)
+    c, R = random_pose(rng)
+    for scale in (0.3, 0.8, 1.5, 4.0):          # folded, natural, stretched, far out of reach
+        feet = c + (feet_in_range(cr, rng, c, R) - c) * scale
+        _, points, _ = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        for i, leg in enumerate(cr["legs"]):
+            segs = list(leg["segments"]) + [0.0] * (3 - len(leg["segments"]))
+            np.testing.assert_allclose(np.linalg.norm(np.diff(points[i], axis=0), axis=1), segs, atol=1e-12)
+            np.testing.assert_allclose(points[i, 0], c + R @ np.array(leg["hip"]), atol=1e-12)
+
+
+def test_bend_direction():
+    """Front legs (bend: back) put the middle joint behind the hip-tip line, hind legs
+    (bend: forward) ahead of it; the ankle's sign follows."""
+    blk = legs_block(DOG)
+    rng = np.random.default_rng(4)
+    c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
+    for _ in range(100):
+        feet = feet_in_range(DOG, rng, c, R)
+        joints, points, _ = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        hip, knee, tip = points[:, 0], points[:, 1], points[:, 3]
+        x_line = hip[:, 0] + (tip[:, 0] - hip[:, 0]) * (knee[:, 2] - hip[:, 2]) / (tip[:, 2] - hip[:, 2])
+        assert np.all(knee[:2, 0] < x_line[:2] - 0.01), "front knee must point backward"
+        assert np.all(knee[2:, 0] > x_line[2:] + 0.01), "hind knee must point forward"
+        assert np.all(joints[:2, 2] > 0) and np.all(joints[2:, 2] < 0)
+        assert np.all(joints[:2, 3] == 0.0)          # no paw joint on the front legs
+
+
+def test_paw_segment_rule():
+    """paw_tilt 0: the paw segment stays vertical (the world's vertical seen in the leg's
+    plane), even with the body pitched; default 0.5: it tilts half as far as the hip-foot
+    line, the same way."""
+    c = np.array([0.0, 0.0, 0.5])
+    rng = np.random.default_rng(5)
+    vertical = legs_block(DOG, paw_tilt=0.0)
+    checked = 0
+    for _ in range(50):
+        R = rot(rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), rng.uniform(-3, 3))
+        feet = feet_in_range(DOG, rng, c, R, down=(0.75, 0.9))
+        joints, points, err = vertical.output(0.0, (feet, c, R), None, new_state(vertical))
+        assert np.all(err == 0.0)
+        for i in (2, 3):
+            if abs(joints[i, 0]) == 1.3:     # hip at its limit: the paw gives way (see _hip_at_limit)
+                continue
+            checked += 1
+            phi = joints[i, 1] * (1 if DOG["legs"][i]["hip"][1] >= 0 else -1)
+            normal = R @ np.array([0.0, math.cos(phi), math.sin(phi)])      # the leg plane's normal
+            down = np.array([0.0, 0.0, -1.0]) - np.dot([0.0, 0.0, -1.0], normal) * normal
+            assert angle_between(points[i, 3] - points[i, 2], down) < 1e-9
+    assert checked > 70
+    blk = legs_block(DOG)
+    for dx in (-0.2, -0.1, 0.0, 0.1, 0.15):
+        feet = DOG_FEET_BELOW + [dx, 0.0, 0.0]
+        joints, points, err = blk.output(0.0, (feet, c, np.eye(3)), None, new_state(blk))
+        assert np.all(np.abs(joints[2:, 0]) < 1.3) and np.all(err[2:] == 0.0)
+        for i in (2, 3):
+            hip, paw_joint, tip = points[i, 0], points[i, 2], points[i, 3]
+            line = math.atan2(tip[0] - hip[0], hip[2] - tip[2])
+            seg = math.atan2(tip[0] - paw_joint[0], paw_joint[2] - tip[2])
+            assert seg == pytest.approx(0.5 * line, abs=1e-9)
+
+
+DOG_FEET_BELOW = np.array([[0.24, 0.09, 0.0], [0.24, -0.09, 0.0], [-0.36, 0.09, 0.0], [-0.36, -0.09, 0.0]])
+
+
+@pytest.mark.parametrize("name", ["dog", "hexapod"])
+def test_joint_limits_hold_for_any_foot(name):
+    cr = creature(name)
+    blk = legs_block(cr)
+    lo, hi = limits(cr)
+    n = len(cr["legs"])
+    rng = np.random.default_rng(6)
+    for _ in range(300):
+        c, R = random_pose(rng)
+        feet = c + rng.normal(0.0, 0.6, (n, 3))
+        joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        assert np.isfinite(joints).all() and np.isfinite(points).all() and np.isfinite(err).all()
+        assert np.all(joints >= lo - 1e-12) and np.all(joints <= hi + 1e-12)
+        # whatever was reached, reach_error is the distance to it
+        np.testing.assert_allclose(err, np.linalg.norm(points[:, 3] - feet, axis=1), atol=1e-9)
+
+
+def test_hip_pitch_limit_clamps():
+    """A front foot far back and high needs hip_pitch < -1.3: the hip stops at its
+    limit, the lower segment aims at the foot, and the miss is reported. A hind foot far
+    forward needs hip_pitch > 1.3: the hip stops at 1.3 and the lower two segments still
+    reach it (the paw joint gives way)."""
+    blk = legs_block(DOG)
+    c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
+    hips = np.array([leg["hip"] for leg in DOG["legs"]]) + c
+    feet = hips + np.array([[-0.3, 0.0, -0.25]] * 2 + [[0.45, 0.0, -0.05]] * 2)
+    joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+    np.testing.assert_allclose(joints[:, 0], [-1.3, -1.3, 1.3, 1.3])
+    assert np.all(err[:2] > 0.03)
+    np.testing.assert_array_equal(err[2:], 0.0)
+    # the front leg's lower segment points from its knee at the foot
+    np.testing.assert_allclose(angle_between(points[0, 3] - points[0, 1], feet[0] - points[0, 1]), 0.0, atol=1e-9)
+    lo, hi = limits(DOG)
+    assert np.all(joints >= lo) and np.all(joints <= hi)
+
+
+def test_unreachable_feet_stretch_the_leg():
+    blk = legs_block(DOG)
+    c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
+    hips = np.array([leg["hip"] for leg in DOG["legs"]]) + c
+    lengths = np.array([sum(leg["segments"]) for leg in DOG["legs"]])
+    # straight below, 1 m down: the leg hangs straight, short by 1 m - its length
+    joints, points, err = blk.output(0.0, (hips - [0, 0, 1.0], c, R), None, new_state(blk))
+    np.testing.assert_allclose(err, 1.0 - lengths, atol=1e-12)
+    np.testing.assert_allclose(joints, 0.0, atol=1e-12)
+    np.testing.assert_allclose(points[:, 3], hips - np.c_[np.zeros((4, 2)), lengths], atol=1e-12)
+    # far forward and down, in the leg's reach cone: stretched straight toward the foot
+    target = hips + [0.5, 0.0, -0.7]
+    joints, points, err = blk.output(0.0, (target, c, R), None, new_state(blk))
+    direction = (target - hips) / np.linalg.norm(target - hips, axis=1)[:, None]
+    np.testing.assert_allclose(points[:, 3], hips + lengths[:, None] * direction, atol=1e-9)
+    np.testing.assert_allclose(err, np.linalg.norm(target - hips, axis=1) - lengths, atol=1e-9)
+    # degenerate: the foot at the hip, or above it
+    for feet in (hips, hips + [0.0, 0.0, 0.3], hips + [0.0, 0.4, 0.0]):
+        joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        assert np.isfinite(joints).all() and np.isfinite(points).all()
+        assert np.all(err > 0)
+
+
+def test_leg_block_declarations():
+    blk = legs_block(HEX)
+    assert blk.out_shapes == [(6, 4), (6, 4, 3), (6,)]
+    assert blk.sample_time() is None
+    assert legs_block(DOG, period=0.01).sample_time() == SampleTime(0.01)
+    with pytest.raises(ParamError, match="p_feet"):
+        make(LegKinematics, [(4, 3), (3,), (3, 3)], creature=HEX)
+    bad = dict(DOG, legs=[dict(DOG["legs"][0], segments=[0.3])])
+    pset, errors = bind_params(LegKinematics.params, {"creature": bad})
+    assert not errors
+    with pytest.raises(ParamError, match="segments"):
+        LegKinematics("b", pset)
+
+
+def test_legs_in_a_diagram():
+    """Wired from constants it runs at the constants' rate and gives what output gives."""
+    c, R = np.array([0.1, -0.2, 0.5]), rot(0.05, -0.1, 0.7)
+    feet = feet_in_range(DOG, np.random.default_rng(7), c, R)
+    b = DiagramBuilder("legs")
+    b.add("feet", "sources.Constant", k=feet.tolist())
+    b.add("c", "sources.Constant", k=c.tolist())
+    b.add("R", "sources.Constant", k=R.tolist())
+    b.add("legs", "gait.LegKinematics", creature=DOG)
+    for src, dst in (("feet.y", "legs.p_feet"), ("c.y", "legs.c"), ("R.y", "legs.R")):
+        b.connect(src, dst)
+    for point in ("legs.joints", "legs.points", "legs.reach_error"):
+        b.log(point)
+    b.settings = b.settings.replace(duration=0.01, step=0.001)
+    r = simulate(b.build())
+    assert r.status == "ok", r.message
+    assert r["legs.joints"].shape[1:] == (4, 4)
+    np.testing.assert_allclose(fk(DOG, r["legs.joints"][-1], c, R)[:, 3], feet, atol=1e-9)
+    np.testing.assert_array_equal(r["legs.reach_error"], 0.0)
+
+
+def test_leg_kinematics_is_fast():
+    """Budget: the block runs at the plant rate. A generous bound (shared CI machines);
+    the measured figure on a quiet machine is tens of microseconds."""
+    import timeit
+    blk = legs_block(HEX)
+    rng = np.random.default_rng(8)
+    c, R = random_pose(rng)
+    u, s = (feet_in_range(HEX, rng, c, R), c, R), new_state(blk)
+    best = min(timeit.repeat(lambda: blk.output(0.0, u, None, s), number=200, repeat=5)) / 200
+    assert best < 1e-3
+
+
+# ---- head, neck, tail --------------------------------------------------------------------
+def step(blk, s, t, u):
+    """One sample hit as the executor runs it: outputs, then the update."""
+    y = blk.output(t, u, None, s)
+    s.d = blk.update(t, u, None, s)
+    return y
+
+
+def angle_between(a, b) -> float:
+    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(np.dot(a, b)))
+
+
+def test_head_looks_at_a_target_within_its_limits():
+    blk = head_block(head_noise=0.0, look_time=0.0)
+    rng = np.random.default_rng(9)
+    for _ in range(100):
+        c, R = random_pose(rng)
+        # a target 1-4 m away, up to 1.0 rad to either side and 0.4 rad up or down
+        yaw, elev, dist = rng.uniform(-1.0, 1.0), rng.uniform(-0.4, 0.4), rng.uniform(1.0, 4.0)
+        s = new_state(blk)
+        head0 = blk.output(0.0, (c, R, False, np.zeros(3)), None, s)[1]
+        target = head0 + R @ (dist * np.array([math.cos(elev) * math.cos(yaw), math.cos(elev) * math.sin(yaw),
+                                               math.sin(elev)]))
+        u = (c, R, True, target)
+        step(blk, s, 0.0, u)
+        angles, head, gaze, points = blk.output(0.02, u, None, s)
+        assert np.linalg.norm(gaze) == pytest.approx(1.0)
+        assert math.degrees(angle_between(gaze, target - head)) < 0.01
+        assert abs(angles[1]) < 1.2 and abs(angles[2]) < 0.6
+
+
+def test_head_is_clamped_outside_its_limits():
+    blk = head_block(head_noise=0.0, look_time=0.0)
+    c, R = np.array([1.0, 2.0, 0.5]), rot(0.0, 0.0, 0.4)
+    for target_B, want in (([-3.0, 1.0, 0.0], (1.2, None)), ([-3.0, -1.0, 0.0], (-1.2, None)),
+                           ([1.0, 0.0, 5.0], (0.0, 0.6)), ([1.0, 0.0, -5.0], (0.0, -0.6))):
+        s = new_state(blk)
+        u = (c, R, True, c + R @ np.array(target_B))
+        step(blk, s, 0.0, u)
+        angles, _, gaze, _ = blk.output(0.02, u, None, s)
+        yaw, pitch = want
+        assert angles[1] == pytest.approx(yaw, abs=1e-12)
+        if pitch is not None:
+            assert angles[2] == pytest.approx(pitch, abs=1e-12)
+            gaze_B = R.T @ gaze
+            assert math.asin(gaze_B[2]) == pytest.approx(pitch)
+
+
+def test_head_without_look_faces_forward_and_turns_smoothly():
+    c, R = np.array([0.0, 0.0, 0.5]), rot(0.1, -0.05, 1.0)
+    blk = head_block(head_noise=0.0, look_time=0.1, period=0.02)
+    s = new_state(blk)
+    angles, _, gaze, _ = step(blk, s, 0.0, (c, R, False, np.zeros(3)))
+    np.testing.assert_allclose(gaze, R[:, 0], atol=1e-12)
+    assert angles[0] == pytest.approx(DOG["head"]["neck_pitch"]) and angles[1] == 0 and angles[2] == 0
+    joint = blk.output(0.0, (c, R, False, np.zeros(3)), None, s)[3][1]
+    target = joint + R @ np.array([1.0, 1.0, 0.0])              # 45 degrees to the left of the head joint
+    step(blk, s, 0.0, (c, R, True, target))
+    first = blk.output(0.02, (c, R, True, target), None, s)[0][1]
+    assert first == pytest.approx(math.atan2(1.0, 1.0) * (1 - math.exp(-0.2)), rel=0.05)
+    for k in range(60):
+        step(blk, s, 0.02 * k, (c, R, True, target))
+    assert blk.output(1.2, (c, R, True, target), None, s)[0][1] == pytest.approx(math.pi / 4, abs=0.03)
+
+
+def test_head_geometry():
+    blk = head_block(head_noise=0.0, eye_fraction=0.4)
+    c, R = np.array([0.3, 0.1, 0.5]), rot(0.0, 0.2, -0.5)
+    _, head, gaze, points = blk.output(0.1, (c, R, False, np.zeros(3)), None, new_state(blk))
+    h, t = DOG["head"], DOG["tail"]
+    np.testing.assert_allclose(points[0], c + R @ np.array(h["neck_base"]))
+    assert np.linalg.norm(points[1] - points[0]) == pytest.approx(h["neck_length"])
+    assert np.linalg.norm(points[2] - points[1]) == pytest.approx(h["head_length"])
+    np.testing.assert_allclose(head, points[1] + 0.4 * h["head_length"] * gaze)
+    neck_B = R.T @ (points[1] - points[0])
+    assert math.atan2(neck_B[2], neck_B[0]) == pytest.approx(h["neck_pitch"])     # up and forward
+    np.testing.assert_allclose(points[3], c + R @ np.array(t["base"]))
+    tail_B = R.T @ (points[4] - points[3])
+    assert np.linalg.norm(tail_B) == pytest.approx(t["length"])
+    assert tail_B[0] < 0 and math.asin(tail_B[2] / t["length"]) == pytest.approx(t["pitch"])
+
+
+def test_tail_wags_at_its_frequency():
+    f, A, dt = 1.5, 0.35, 0.02
+    blk = head_block(tail_frequency=f, tail_amplitude=A, period=dt)
+    s = new_state(blk)
+    c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
+    t = np.arange(0, 4.0, dt)
+    tail = np.array([step(blk, s, tk, (c, R, False, np.zeros(3)))[0][3] for tk in t])
+    np.testing.assert_allclose(tail, A * np.sin(2 * np.pi * f * t), atol=1e-12)
+    spectrum = np.abs(np.fft.rfft(tail))
+    freqs = np.fft.rfftfreq(len(t), dt)
+    assert freqs[np.argmax(spectrum)] == pytest.approx(f, abs=0.25)
+    ups = np.flatnonzero((tail[:-1] < 0) & (tail[1:] >= 0))      # one upward zero crossing a period
+    assert np.mean(np.diff(t[ups])) == pytest.approx(1 / f, abs=dt)
+
+
+def test_head_noise_statistics_and_determinism():
+    sigma, tau, dt = 0.06, 0.8, 0.02
+
+    def run(seed, n=40000):
+        blk = head_block(head_noise=sigma, head_noise_time=tau, period=dt, look_time=0.0, head_yaw_limit=3.0)
+        s = new_state(blk, seed)
+        u = (np.array([0.0, 0.0, 0.5]), np.eye(3), False, np.zeros(3))
+        return np.array([step(blk, s, k * dt, u)[0][1] for k in range(n)])
+
+    yaw = run(11)
+    assert np.std(yaw[200:]) == pytest.approx(sigma, rel=0.12)
+    assert abs(np.mean(yaw)) < 0.2 * sigma
+    lag = int(round(tau / dt))
+    y = yaw[200:] - yaw[200:].mean()
+    rho = float(np.dot(y[:-lag], y[lag:]) / np.dot(y, y))
+    assert rho == pytest.approx(math.exp(-1.0), abs=0.1)            # correlation time tau
+    np.testing.assert_array_equal(run(11, 500), yaw[:500])
+    assert not np.array_equal(run(12, 500), yaw[:500])
+
+
+def test_head_in_a_diagram_is_deterministic_per_seed():
+    b = DiagramBuilder("head")
+    b.add("c", "sources.Constant", k=[0.0, 0.0, 0.5])
+    b.add("R", "sources.Constant", k=np.eye(3).tolist())
+    b.add("look", "sources.Constant", k=1, dtype="bool")
+    b.add("target", "sources.Constant", k=[2.0, 1.0, 0.3])
+    b.add("head", "gait.HeadNeckTail", creature=DOG)
+    for src, dst in (("c.y", "head.c"), ("R.y", "head.R"), ("look.y", "head.look"), ("target.y", "head.target")):
+        b.connect(src, dst)
+    b.log("head.angles")
+    b.log("head.gaze")
+    b.settings = b.settings.replace(duration=2.0, step=0.01)
+    d = b.build()
+    r1, r2, r3 = simulate(d, seed=1), simulate(d, seed=1), simulate(d, seed=2)
+    assert r1.status == "ok", r1.message
+    np.testing.assert_array_equal(r1["head.angles"], r2["head.angles"])
+    assert not np.array_equal(r1["head.angles"], r3["head.angles"])
+    # after the turn (look_time 0.1 s) the gaze points roughly at the target, give or take the noise
+    eyes_to_target = np.array([2.0, 1.0, 0.3]) - np.array([0.0, 0.0, 0.5])
+    assert math.degrees(angle_between(r1["head.gaze"][-1], eyes_to_target)) < 25
+
+
+def test_head_block_declarations():
+    blk = head_block()
+    assert blk.sample_time() == SampleTime(0.02)
+    assert blk.feeds_through(0) == ()                     # angles: from the state only
+    assert set(blk.feeds_through(2)) == {0, 1}            # gaze: c and R
+    assert blk.out_shapes == [(5,), (3,), (3,), (5, 3)]
+    # a creature without head or tail data still works (defaults from the body size)
+    plain = dict(HEX, head={}, tail={})
+    angles, head, gaze, points = head_block(plain).output(0.0, (np.zeros(3), np.eye(3), False, np.zeros(3)),
+                                                          None, new_state(head_block(plain)))
+    assert np.isfinite(points).all()
+    with pytest.raises(ParamError, match="neck_length"):
+        head_block(dict(DOG, head={"neck_length": "long"}))
