@@ -32,8 +32,8 @@ import time
 import numpy as np
 from scipy.optimize import linprog
 
-from gaitflow.blocks.locomotion import forces
 from gaitflow.blocks.kernels.force_lp import ForceDistributor, friction_program_matrices, paper_program_matrices
+from gaitflow.blocks.locomotion import forces
 from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import one_blas_thread, simulate
 

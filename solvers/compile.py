@@ -1,4 +1,4 @@
-"""Compile a diagram once into lean Python functions (DESIGN.md §1, STYLE.md 4).
+"""Compile a diagram once into lean Python functions (docs/design.md §1, §8).
 
 The schedule (the diagram's feedthrough-topological order) is turned into the source
 of two functions, then compiled:

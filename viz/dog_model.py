@@ -35,7 +35,7 @@ ROBOT = {"coat": (0.55, 0.60, 0.68), "saddle": (0.30, 0.34, 0.42), "dark": (0.18
 
 # ---- small geometry ----------------------------------------------------------------------
 def rpy_to_R(rpy) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) (DESIGN.md §2), for one (3,) or many (k, 3)."""
+    """R = Rz(yaw) Ry(pitch) Rx(roll) (docs/design.md §2), for one (3,) or many (k, 3)."""
     rpy = np.asarray(rpy, float)
     r, p, y = rpy[..., 0], rpy[..., 1], rpy[..., 2]
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)

@@ -1,4 +1,4 @@
-"""The block model (DESIGN.md §1, STYLE.md 1–2).
+"""The block model (docs/design.md §1).
 
 A block declares, once, its ports, parameters, state and sample time. It keeps no
 simulation state: every method computes from the time, the inputs and the state it

@@ -1,4 +1,4 @@
-"""User-facing errors: every one carries where in a file it came from (DESIGN.md §7).
+"""User-facing errors: every one carries where in a file it came from (docs/design.md §7).
 
 Printed as ``file:line:col: error: message`` with an optional ``hint:`` line, the
 form compilers use, so editors can jump to the cause.

@@ -1,4 +1,4 @@
-"""The block registry: explicit, by dotted type name (STYLE.md 5).
+"""The block registry: explicit, by dotted type name (docs/design.md §1).
 
 Built-in libraries register when :func:`load_builtin` imports them. Other packages
 add blocks through the entry-point group ``gaitflow.blocks``: each entry point names

@@ -1,4 +1,4 @@
-"""Ideal controllers of the dynamic controller (paper Section 4, Figure 3, eq. 3; DESIGN.md section 3).
+"""Ideal controllers of the dynamic controller (paper Section 4, Figure 3, eq. 3; docs/design.md §3).
 
 Every controlled variable is given the closed loop of eq. (3)::
 

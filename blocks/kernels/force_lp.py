@@ -4,7 +4,7 @@ The dynamic controllers ask for a net force ``F_req`` and torque ``T_req`` about
 centre of gravity (c.o.g.). This module finds leg forces whose net wrench matches that
 request as well as possible in the weighted L1 sense of eq. (6).
 
-Conventions (DESIGN.md section 2): ``f_feet_W[l]`` is the force the ground exerts on the
+Conventions (docs/design.md §2): ``f_feet_W[l]`` is the force the ground exerts on the
 body through leg l, world frame, N; ``d_W[l]`` runs from the c.o.g. to the tip of leg l,
 world frame, m. Net force F = sum_l f_l (eq. 4); net torque T = sum_l d_l x f_l, which is
 the paper's eq. (5) written with the d x f sign convention (the paper prints F_l x d_l,

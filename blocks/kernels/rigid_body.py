@@ -13,7 +13,7 @@ State vector ``x`` (shape (13,), float), indices in :data:`IDX_C`, :data:`IDX_Q`
     x[7:10]   v        world-frame velocity of the c.o.g. (c_dot)                      [m/s]
     x[10:13]  omega_B  angular velocity of the body, expressed in the BODY frame       [rad/s]
 
-Frames (DESIGN.md section 2): world x forward, y left, z up, gravity (0, 0, -9.81); the body frame sits
+Frames (docs/design.md §2): world x forward, y left, z up, gravity (0, 0, -9.81); the body frame sits
 at the c.o.g. with the same axes when the animal stands level facing +x. ``R(q)`` maps body
 coordinates to world coordinates: ``p_W = R p_B``, so ``omega_W = R omega_B``.
 
@@ -293,7 +293,7 @@ def normalize_quaternion_in_state(x, inplace: bool = False) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 
 def wrench_from_feet(f_feet_W, p_feet_W, c_W):
-    """Net force and torque about the c.o.g. from per-leg contact forces (DESIGN.md section 2).
+    """Net force and torque about the c.o.g. from per-leg contact forces (docs/design.md §2).
 
     f_feet_W : (n, 3) f_l, the force the ground exerts on the body through leg l, world axes [N].
     p_feet_W : (n, 3) world positions of the leg tips [m].

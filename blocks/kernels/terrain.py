@@ -2,7 +2,7 @@
 
 A pure numerical module with no dependency on the rest of the framework.
 
-Conventions (DESIGN.md §2): world frame, x forward, y left, z up, SI units.
+Conventions (docs/design.md §2): world frame, x forward, y left, z up, SI units.
 
 - A terrain is a height field G(x, y) (§6). Every terrain is immutable and answers vectorised
   queries: ``height(x, y)``, ``gradient(x, y) -> (dG/dx, dG/dy)``, ``normal(x, y) -> (..., 3)``
@@ -502,7 +502,7 @@ class Patch(FrictionField):
 def ground_reaction(f_leg_W, normal_W, mu) -> tuple[np.ndarray, np.ndarray]:
     """The force the ground actually delivers to the body through each leg (§6, eqs. 8–9).
 
-    Sign convention (DESIGN.md §2): ``f_leg_W`` (..., 3) is f_l, the force the force distributor
+    Sign convention (docs/design.md §2): ``f_leg_W`` (..., 3) is f_l, the force the force distributor
     wants the ground to exert ON THE BODY through leg l; the leg pushes on the ground with -f_l
     (the paper's f^l). Eq. (9) then says: with f_l = f_n + f_t split along the unit surface
     normal n (``normal_W``, (..., 3) or (3,), normalised here) and its tangent plane, the ground

@@ -3,7 +3,7 @@
 State (13): c (3, world c.o.g.), q (4, unit quaternion body -> world, w first),
 v (3, world velocity), omega (3, body frame). Newton–Euler with the full inertia
 tensor and the gyroscopic term; the orientation is a quaternion, so there is no
-gimbal lock (DESIGN.md §2).
+gimbal lock (docs/design.md §2).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The dynamic controller of the paper (Section 4, Figure 3, eq. 2–3; DESIGN.md §3).
+"""The dynamic controller of the paper (Section 4, Figure 3, eq. 2–3; docs/design.md §3).
 
 Three blocks: the two ideal controllers alone (for teaching and for the step-response
 checks against their ideal plants), and the body controller that holds all six and
@@ -48,7 +48,7 @@ class DoubleIntegralController(Block):
 
 @register("control.SingleIntegralController")
 class SingleIntegralController(Block):
-    """Ideal controller of a single-integral plant (Figure 3b; DESIGN.md §3):
+    """Ideal controller of a single-integral plant (Figure 3b; docs/design.md §3):
     C(s) = w^2 / (s + 2 u w), i.e. z_dot = -2 u w z + w^2 (v_d - v), a = z.
 
     Against an ideal integrator v_dot = a this gives exactly eq. 3.

@@ -1,4 +1,4 @@
-"""Creatures are data (DESIGN.md §6): body, legs and gaits from a YAML file.
+"""Creatures are data (docs/creature-format.md): body, legs and gaits from a YAML file.
 
 A creature file::
 

@@ -1,4 +1,4 @@
-"""Force distribution (paper §5; DESIGN.md §4): the required wrench shared among the
+"""Force distribution (paper §5; docs/design.md §4): the required wrench shared among the
 legs in contact by linear programming, with a persistent HiGHS model."""
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ STATUS_CODES = {"optimal": 0}   # anything else: 1, the last good forces are hel
 @register("forces.ForceDistributor")
 class ForceDistributor(Block):
     """Minimise C = sum_k c^k |R_k - A_k| over the six wrench components (eq. 6),
-    F = sum f_l (eq. 4), T = sum d_l x f_l with d_l = p_l - c (eq. 5 in DESIGN.md's
+    F = sum f_l (eq. 4), T = sum d_l x f_l with d_l = p_l - c (eq. 5 in docs/design.md's
     sign convention), subject to the force limits (eq. 7).
 
     ``mode: paper`` is the paper's program as written; ``mode: friction`` (the default)

@@ -1,4 +1,4 @@
-"""The gait controller of the paper (§7, Figure 4; DESIGN.md §5) and the motion command.
+"""The gait controller of the paper (§7, Figure 4; docs/design.md §5) and the motion command.
 
 Every leg runs the automaton of Figure 4:
 

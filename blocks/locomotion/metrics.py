@@ -1,4 +1,4 @@
-"""The ``locomotion`` metric: gait and body figures of a walking run (paper §7, DESIGN.md §5-5a).
+"""The ``locomotion`` metric: gait and body figures of a walking run (paper §7, docs/design.md §5-5a).
 
 Reads only what the run logged, by block name (every name is an argument)::
 

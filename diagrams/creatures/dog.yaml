@@ -1,4 +1,4 @@
-# A German Shepherd (DESIGN.md §5a): about 30 kg, hip height about 0.55 m, shoulder to hip
+# A German Shepherd (docs/design.md §5a): about 30 kg, hip height about 0.55 m, shoulder to hip
 # about 0.6 m, 60 % of the weight on the fore legs (the c.o.g. sits 0.24 m behind the
 # shoulders and 0.36 m ahead of the hips; the fore feet stand 3 cm ahead of the shoulders,
 # which puts 57 % of the weight on them, and the hind feet 4 cm wide of the hips). Front legs have two segments, hind legs three

@@ -2,7 +2,7 @@
 
 Mappings load as :class:`MDict` and sequences as :class:`MList`; both keep the 1-based
 line and column of each key and item. Scalars are resolved as YAML 1.2 does for
-numbers, so ``1e-6`` is a float, not a string (the YAML 1.1 trap of STYLE.md).
+numbers, so ``1e-6`` is a float, not a string (the YAML 1.1 trap).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-# A closed position loop from generic blocks only (DESIGN.md §3): the double-integral
+# A closed position loop from generic blocks only (docs/design.md §3): the double-integral
 # ideal controller a = w^2 (s_d - s) - 2 u w s_dot around two integrators. Its step
 # response is s/s_d = 1 / (s^2/w^2 + 2u s/w + 1): 4.33 % overshoot, peak at 1.415 s.
 name: second_order

@@ -1,4 +1,4 @@
-"""Whole locomotion diagrams against the gait figures of §7 and DESIGN.md §5 (issue 4)."""
+"""Whole locomotion diagrams against the gait figures of §7 and docs/design.md §5 (issue 4)."""
 from __future__ import annotations
 
 import re

@@ -1,4 +1,4 @@
-"""Tier 3: the teaching diagrams, whole, against analytic figures (DESIGN.md §3)."""
+"""Tier 3: the teaching diagrams, whole, against analytic figures (docs/design.md §3)."""
 from __future__ import annotations
 
 import math

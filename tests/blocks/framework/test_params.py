@@ -1,4 +1,4 @@
-"""Tier 1: typed parameters (STYLE.md 2 and the YAML 1.1 trap)."""
+"""Tier 1: typed parameters (and the YAML 1.1 trap, docs/diagram-format.md)."""
 from __future__ import annotations
 
 import numpy as np

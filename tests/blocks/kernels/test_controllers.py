@@ -1,4 +1,4 @@
-"""Tests of the ideal controllers (paper Section 4, Figure 3, eq. 3; DESIGN.md section 3)."""
+"""Tests of the ideal controllers (paper Section 4, Figure 3, eq. 3; docs/design.md §3)."""
 
 import math
 

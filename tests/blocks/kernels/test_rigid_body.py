@@ -1,4 +1,4 @@
-"""Tests of the rigid-body kernel (paper Sections 3-4; DESIGN.md section 2)."""
+"""Tests of the rigid-body kernel (paper Sections 3-4; docs/design.md §2)."""
 
 import math
 import timeit

@@ -8,12 +8,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
-from gaitflow.diagrams.model.yamlio import load_file
 from gaitflow.blocks.locomotion import metrics as lm
+from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.yamlio import load_file
 from gaitflow.solvers.metrics import compute_metrics
 
-DOG = creature_to_dict(parse_creature(load_file("/work/main/diagrams/creatures/dog.yaml")))
+DOG = creature_to_dict(parse_creature(load_file(shipped.path("creatures", "dog.yaml"))))
 LEGS = ["LF", "RF", "LH", "RH"]          # the dog's leg order
 DT = 0.01                                # log step, s
 STEPS = 100                              # samples per stride at 1 Hz

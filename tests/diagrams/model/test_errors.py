@@ -1,5 +1,5 @@
 """Every user error a diagram file can hold, reported as ``file:line:col: error: message``
-at the place that caused it (DESIGN.md §7, STYLE.md 3)."""
+at the place that caused it (docs/design.md §7)."""
 from __future__ import annotations
 
 import textwrap
