@@ -24,6 +24,7 @@ _BUILTIN_MODULES = (
     "gaitflow.blocks.library.continuous",
     "gaitflow.blocks.library.discrete",
     "gaitflow.blocks.library.sinks",
+    "gaitflow.blocks.library.nonlinear",
     "gaitflow.blocks.locomotion.control",
     "gaitflow.blocks.locomotion.body",
     "gaitflow.blocks.locomotion.ground",

@@ -182,3 +182,71 @@ class TransferFunction(StateSpace):
             A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
         self._abcd = (A, B, C, D)
         Block.__init__(self, name, p)
+
+
+@register("continuous.PID")
+class PID(Block):
+    """PID controller in the standard (Åström–Hägglund) form with set-point weights:
+    v = Kp (b r - m) + I + Kd D, I' = Ki (r - m), D = s/(1 + s/N) (c r - m);
+    y = v limited to [y_min, y_max].
+
+    Anti-windup (``anti_windup``): ``back_calculation`` adds (y - v)/Tt to I', ``clamping``
+    stops integrating while the output is limited and the error would drive it further,
+    ``none`` integrates regardless. Bumpless transfer: while ``manual`` is above 0.5 the output
+    is ``track`` and I follows it (at rate 1/Tt), so switching back does not jump."""
+
+    params = (Param("Kp", "float", 1.0, "proportional gain"),
+              Param("Ki", "float", 0.0, "integral gain", "1/s"),
+              Param("Kd", "float", 0.0, "derivative gain", "s"),
+              Param("N", "float", 100.0, "derivative filter: the derivative acts below N rad/s", "rad/s",
+                    bounds=(1e-9, None)),
+              Param("b", "float", 1.0, "set-point weight of the proportional term"),
+              Param("c", "float", 1.0, "set-point weight of the derivative term"),
+              Param("y_min", "float", -np.inf, "lower output limit"),
+              Param("y_max", "float", np.inf, "upper output limit"),
+              Param("anti_windup", "str", "back_calculation", "how the integral stops winding up",
+                    choices=("back_calculation", "clamping", "none")),
+              Param("Tt", "float", 1.0, "tracking time constant of back-calculation and of manual mode", "s",
+                    bounds=(1e-9, None)),
+              Param("I_start", "float", 0.0, "integral term at t = 0"))
+    inputs = (Port("u_s", (), doc="set-point r"),
+              Port("u_m", (), doc="measurement m"),
+              Port("track", (), doc="output while manual (bumpless transfer)", default=0.0),
+              Port("manual", (), doc="above 0.5: output track, the integral follows it (manual mode)", default=0.0))
+    outputs = (Port("y", (), doc="control output, limited to [y_min, y_max]"),
+               Port("i_term", (), doc="the integral term I (to watch it wind up)"))
+    feedthrough = {"y": ("u_s", "u_m", "track", "manual")}
+
+    def __init__(self, name, p):
+        if p.y_min > p.y_max:
+            raise ParamError(f"y_min ({p.y_min:g}) is above y_max ({p.y_max:g})")
+        super().__init__(name, p)
+
+    def initial_continuous_state(self):
+        return np.array([self.p.I_start, 0.0])       # I, the derivative filter's state
+
+    def _v(self, u, x):
+        p = self.p
+        r, m = u[0], u[1]
+        return p.Kp * (p.b * r - m) + x[0] + p.Kd * p.N * (p.c * r - m - x[1])
+
+    def output(self, t, u, x, s):
+        if u[3] > 0.5:
+            return (float(u[2]), float(x[0]))
+        return (float(min(max(self._v(u, x), self.p.y_min), self.p.y_max)), float(x[0]))
+
+    def derivative(self, t, u, x, s):
+        p = self.p
+        r, m = u[0], u[1]
+        e = r - m
+        v = self._v(u, x)
+        y = min(max(v, p.y_min), p.y_max)
+        if u[3] > 0.5:
+            di = (u[2] - v) / p.Tt
+        elif p.anti_windup == "back_calculation":
+            di = p.Ki * e + (y - v) / p.Tt
+        elif p.anti_windup == "clamping" and ((v > p.y_max and e > 0) or (v < p.y_min and e < 0)):
+            di = 0.0
+        else:
+            di = p.Ki * e
+        return np.array([di, p.N * (p.c * r - m - x[1])])

@@ -83,3 +83,169 @@ class UnitDelay(Block):
 
     def update(self, t, u, x, s):
         return {"y": np.array(u[0], dtype=float)}
+
+
+class _Sampled(Block):
+    """A block that acts at its sample hits (period, offset)."""
+
+    def sample_time(self):
+        return SampleTime(self.p.period, self.p.offset)
+
+
+@register("discrete.StateSpace")
+class StateSpace(_Sampled):
+    """x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k], at each hit (u and y vectors, or
+    scalars for one column/row)."""
+
+    params = (Param("A", "array", doc="state matrix (n x n)"),
+              Param("B", "array", doc="input matrix (n x m)"),
+              Param("C", "array", doc="output matrix (p x n)"),
+              Param("D", "array", 0.0, "feedthrough matrix (p x m), 0 for none"),
+              Param("x_start", "array", 0.0, "start state"), _PERIOD, _OFFSET)
+
+    def __init__(self, name, p):
+        self._abcd = _abcd(p.A, p.B, p.C, p.D)
+        super().__init__(name, p)
+
+    @property
+    def feedthrough(self):
+        return bool(np.any(self._abcd[3]))
+
+    def declare_ports(self):
+        A, B, C, D = self._abcd
+        m, q = B.shape[1], C.shape[0]
+        return ((Port("u", () if m == 1 else (m,), doc="input"),),
+                (Port("y", () if q == 1 else (q,), doc="output"),))
+
+    def initial_discrete_state(self):
+        n = self._abcd[0].shape[0]
+        return {"x": np.broadcast_to(self.p.x_start, (n,)).astype(float).copy()}
+
+    def output(self, t, u, x, s):
+        A, B, C, D = self._abcd
+        y = C @ s.d["x"]
+        if self.feedthrough:
+            y = y + D @ np.atleast_1d(u[0])
+        return (float(y[0]) if self.output_ports[0].shape == () else y,)
+
+    def update(self, t, u, x, s):
+        A, B, C, D = self._abcd
+        return {"x": A @ s.d["x"] + B @ np.atleast_1d(u[0])}
+
+
+def _abcd(A, B, C, D):
+    A, B, C = np.atleast_2d(A), np.atleast_2d(B), np.atleast_2d(C)
+    n = A.shape[0]
+    if A.shape != (n, n) or B.shape[0] != n or C.shape[1] != n:
+        raise ParamError(f"state-space sizes do not agree: A {A.shape}, B {B.shape}, C {C.shape}")
+    D = np.zeros((C.shape[0], B.shape[1])) if D.shape == () and D == 0 else np.atleast_2d(D)
+    if D.shape != (C.shape[0], B.shape[1]):
+        raise ParamError(f"D has shape {D.shape}, expected {(C.shape[0], B.shape[1])}")
+    return A, B, C, D
+
+
+@register("discrete.TransferFunction")
+class TransferFunction(StateSpace):
+    """y/u = b(z)/a(z), coefficients in descending powers of z (scalar in, scalar out),
+    realised in controllable canonical form."""
+
+    params = (Param("b", "array", doc="numerator coefficients"),
+              Param("a", "array", doc="denominator coefficients"),
+              Param("x_start", "array", 0.0, "start state"), _PERIOD, _OFFSET)
+
+    def __init__(self, name, p):
+        from scipy.signal import tf2ss
+        b, a = np.atleast_1d(p.b), np.atleast_1d(p.a)
+        if a.size == 0 or a[0] == 0:
+            raise ParamError("parameter 'a': the leading denominator coefficient must not be 0")
+        if b.size > a.size:
+            raise ParamError("the transfer function must be proper (len(b) <= len(a))")
+        A, B, C, D = tf2ss(b, a)
+        if A.size == 0:
+            A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
+        self._abcd = (A, B, C, D)
+        Block.__init__(self, name, p)
+
+
+@register("discrete.Integrator")
+class Integrator(_Sampled):
+    """y[k] = y[k-1] + k T u by the forward (u[k-1]), backward (u[k]) or trapezoidal
+    ((u[k] + u[k-1]) / 2) rule, y = y_start at the first hit (forward)."""
+
+    params = (Param("k", "float", 1.0, "gain"),
+              Param("method", "str", "forward", "integration rule", choices=("forward", "backward", "trapezoidal")),
+              Param("y_start", "float", 0.0, "output at the first hit before any input is integrated"),
+              _PERIOD, _OFFSET)
+    inputs = (Port("u", (), doc="input"),)
+    outputs = (Port("y", (), doc="the integral"),)
+
+    @property
+    def feedthrough(self):
+        return self.p.method != "forward"
+
+    def _weight(self):
+        kt = self.p.k * self.p.period
+        return {"forward": 0.0, "backward": kt, "trapezoidal": 0.5 * kt}[self.p.method]
+
+    def initial_discrete_state(self):
+        # the state s with y[k] = s[k] + w u[k]; the rules differ in w (see update)
+        return {"s": float(self.p.y_start)}
+
+    def output(self, t, u, x, s):
+        w = self._weight()
+        return (s.d["s"] + (w * u[0] if w else 0.0),)
+
+    def update(self, t, u, x, s):
+        # forward: s += kT u; backward: s = y = s + kT u; trapezoidal: s = y + kT/2 u
+        return {"s": s.d["s"] + self.p.k * self.p.period * u[0]}
+
+
+@register("discrete.PID")
+class PID(_Sampled):
+    """Sampled PID at ``period`` T: v = Kp (b r - m) + I + D, with the integral by forward
+    Euler, I[k+1] = I[k] + Ki T e[k] (+ T (y - v)/Tt with back-calculation), and the
+    filtered derivative Kd s/(1 + s/N) by the backward difference,
+    D[k] = (D[k-1] + Kd N (d[k] - d[k-1])) / (1 + N T), d = c r - m; y limited to
+    [y_min, y_max]."""
+
+    params = (Param("Kp", "float", 1.0, "proportional gain"),
+              Param("Ki", "float", 0.0, "integral gain", "1/s"),
+              Param("Kd", "float", 0.0, "derivative gain", "s"),
+              Param("N", "float", 100.0, "derivative filter bandwidth", "rad/s", bounds=(1e-9, None)),
+              Param("b", "float", 1.0, "set-point weight of the proportional term"),
+              Param("c", "float", 1.0, "set-point weight of the derivative term"),
+              Param("y_min", "float", -np.inf, "lower output limit"),
+              Param("y_max", "float", np.inf, "upper output limit"),
+              Param("anti_windup", "str", "back_calculation", "how the integral stops winding up",
+                    choices=("back_calculation", "clamping", "none")),
+              Param("Tt", "float", 1.0, "tracking time constant of back-calculation", "s", bounds=(1e-9, None)),
+              Param("I_start", "float", 0.0, "integral term at the first hit"),
+              _PERIOD, _OFFSET)
+    inputs = (Port("u_s", (), doc="set-point r"), Port("u_m", (), doc="measurement m"))
+    outputs = (Port("y", (), doc="control output, limited to [y_min, y_max]"),)
+
+    def initial_discrete_state(self):
+        return {"I": float(self.p.I_start), "D": 0.0, "d": None}
+
+    def _terms(self, u, d):
+        p = self.p
+        r, m = float(u[0]), float(u[1])
+        dk = p.c * r - m
+        prev = dk if d["d"] is None else d["d"]          # no derivative kick at the first hit
+        D = (d["D"] + p.Kd * p.N * (dk - prev)) / (1.0 + p.N * p.period)
+        v = p.Kp * (p.b * r - m) + d["I"] + D
+        return r - m, dk, D, v, min(max(v, p.y_min), p.y_max)
+
+    def output(self, t, u, x, s):
+        return (self._terms(u, s.d)[4],)
+
+    def update(self, t, u, x, s):
+        p = self.p
+        e, dk, D, v, y = self._terms(u, s.d)
+        if p.anti_windup == "back_calculation":
+            di = p.Ki * e + (y - v) / p.Tt
+        elif p.anti_windup == "clamping" and ((v > p.y_max and e > 0) or (v < p.y_min and e < 0)):
+            di = 0.0
+        else:
+            di = p.Ki * e
+        return {"I": s.d["I"] + p.period * di, "D": D, "d": dk}

@@ -217,3 +217,24 @@ class Function(Block):
         env["t"] = t
         y = self._fn(env)
         return (float(y) if np.ndim(y) == 0 else np.asarray(y, dtype=float),)
+
+
+@register("math.Switch")
+class Switch(Block):
+    """y = u1 where the control input u2 passes the threshold, else u3 (Simulink's Switch):
+    ``criterion`` is u2 >= threshold, u2 > threshold or u2 != 0."""
+
+    params = (Param("threshold", "float", 0.0, "the level u2 is compared with"),
+              Param("criterion", "str", ">=", "when u1 passes", choices=(">=", ">", "!=0")))
+    inputs = (Port("u1", None, doc="passed when the criterion holds"),
+              Port("u2", (), doc="the control input"),
+              Port("u3", None, doc="passed otherwise"))
+    outputs = (_Y,)
+
+    def output_shapes(self, in_shapes):
+        return [tuple(np.broadcast_shapes(in_shapes[0], in_shapes[2]))]
+
+    def output(self, t, u, x, s):
+        c, k = self.p.criterion, self.p.threshold
+        passed = u[1] >= k if c == ">=" else u[1] > k if c == ">" else u[1] != 0
+        return (u[0] if passed else u[2],)

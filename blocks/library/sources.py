@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port
+from gaitflow.blocks.framework.block import Block, Port, SampleTime
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 
@@ -168,3 +168,49 @@ class TimeTable(Block):
             row = np.array([np.interp(tau, times, values[:, j]) for j in range(values.shape[1])])
         y = row + p.offset
         return (float(y[0]) if y.size == 1 else y,)
+
+
+@register("sources.External")
+class External(Block):
+    """y = a value set from outside the diagram while it runs: by a stepping session
+    (``session.set_input``), a linearisation's input perturbation or a user's command.
+
+    The value is part of the run's state (``d["value"]``), not of the block, so a
+    snapshot or a second run starts again from ``value``."""
+
+    uses_time = True          # changes without inputs: never folded into a constant
+    params = (Param("value", "array", 0.0, "the value until it is set from outside (its shape is the signal's)"),)
+    feedthrough = False
+
+    def declare_ports(self):
+        return (), (Port("y", None, doc="the value set from outside"),)
+
+    def output_shapes(self, in_shapes):
+        return [self.p.value.shape]
+
+    def initial_discrete_state(self):
+        v = self.p.value
+        return {"value": float(v) if v.shape == () else np.array(v)}
+
+    def output(self, t, u, x, s):
+        return (s.d["value"],)
+
+
+@register("sources.WhiteNoise")
+class WhiteNoise(Block):
+    """Band-limited white noise (Simulink's): at each hit a normal sample of variance
+    power / period plus ``mean``, held in between, from the block's own seeded stream, so
+    that its power spectral density is ``power`` up to the Nyquist frequency 1/(2 period)."""
+
+    params = (Param("power", "float", 1.0, "noise power (two-sided PSD height)", "1/Hz", bounds=(0.0, None)),
+              Param("mean", "float", 0.0, "mean value"),
+              Param("period", "float", 0.01, "sample period (the correlation time)", "s", bounds=(1e-9, None)))
+    outputs = (_Y,)
+    feedthrough = False
+    uses_time = True
+
+    def sample_time(self):
+        return SampleTime(self.p.period, 0.0)
+
+    def output(self, t, u, x, s):
+        return (self.p.mean + math.sqrt(self.p.power / self.p.period) * float(s.rng.standard_normal()),)

@@ -361,3 +361,27 @@ def _port(ports, name):
         if p.name == name:
             return p
     raise KeyError(name)
+
+
+def builder_from(diagram: Diagram, changes: dict[str, Any] | None = None) -> DiagramBuilder:
+    """A builder holding the blocks, connections, log and settings of a built diagram,
+    with parameter ``changes`` (``{"block.param": value}``) applied: to derive a variant
+    (a linearisation's perturbed copy, a root locus over a gain, a live parameter change)."""
+    b = DiagramBuilder(diagram.name, diagram.source)
+    b.settings, b.params, b.meta, b.metrics = diagram.settings, dict(diagram.params), dict(diagram.meta), list(diagram.metrics)
+    b.locs = dict(diagram.locs)
+    per_block: dict[str, dict[str, Any]] = {}
+    for key, value in (changes or {}).items():
+        block, param = key.rsplit(".", 1)
+        if block not in diagram.blocks:
+            raise GaitflowError(f"no block named {block!r}", Loc("<command line>"), hint=did_you_mean(block, diagram.blocks))
+        per_block.setdefault(block, {})[param] = value
+    for name, spec in diagram.specs.items():
+        params = {**dict(diagram.blocks[name].p.items()), **per_block.get(name, {})}
+        b.add(name, diagram.blocks[name].type_name, loc=spec.loc, type_loc=spec.type_loc,
+              param_locs=dict(spec.param_locs), **params)
+    for c in diagram.connections:
+        b.connect(c.src, c.dst, loc=c.loc)
+    for ep in diagram.log:
+        b.log(ep)
+    return b
