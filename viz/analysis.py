@@ -15,7 +15,7 @@ import numpy as np
 from gaitflow.blocks.kernels.step_response import step_response_figures
 from gaitflow.solvers.files import atomic_write
 from gaitflow.solvers.lti import Margins, StateSpace, frequency_grid, margins, unwrapped_phase_deg
-from gaitflow.viz.plots import pyplot
+from gaitflow.viz.mpl import pyplot
 
 
 def _title(system: StateSpace, what: str) -> str:

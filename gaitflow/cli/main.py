@@ -47,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_sweep_parsers(sub)   # sweep, sweep-plot
     from gaitflow.cli.render import add_parsers as _add_viz_parsers
     _add_viz_parsers(sub)     # render, graph
+    from gaitflow.cli.analysis import add_parsers as _add_analysis_parsers
+    _add_analysis_parsers(sub)   # linearize, analyze
     return p
 
 
@@ -54,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
-                "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph}[args.command](args)
+                "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
+                "linearize": _linearize, "analyze": _analyze}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -171,3 +174,13 @@ def _render(args) -> int:
 def _graph(args) -> int:
     from gaitflow.cli.render import graph
     return graph(args)
+
+
+def _linearize(args) -> int:
+    from gaitflow.cli.analysis import linearize
+    return linearize(args)
+
+
+def _analyze(args) -> int:
+    from gaitflow.cli.analysis import analyze
+    return analyze(args)
