@@ -287,6 +287,8 @@ class CompiledSystem:
             ns[f"_O{i}"] = blk.output
             if blk.derivative is not None:
                 ns[f"_D{i}"] = blk.derivative
+            if blk.events is not None:
+                ns[f"_E{i}"] = blk.events
             if blk.update is not None:
                 ns[f"_U{i}"] = blk.update
         self.line_block: dict[tuple[str, int], str] = {}
@@ -294,6 +296,9 @@ class CompiledSystem:
         for variant, checked in (("major", False), ("major_checked", True)):
             sources[variant] = "\n".join(_without_unread_scalars(self._major_source(e, variant, checked))) + "\n"
         sources["deriv"] = "\n".join(_without_unread_scalars(self._deriv_source(e))) + "\n"
+        self.event_blocks = [i for i, blk in enumerate(self.blocks) if blk.events is not None and blk.event_names]
+        if self.event_blocks:
+            sources["events"] = "\n".join(_without_unread_scalars(self._events_source(e))) + "\n"
         self.source = "\n\n".join(sources.values())
         self.namespace = ns
         for name, text in sources.items():
@@ -302,6 +307,7 @@ class CompiledSystem:
         self.major = ns["major"]
         self.major_checked = ns["major_checked"]
         self.deriv = ns["deriv"]
+        self.events = ns.get("events")   # (t, X, S, H) -> [(g values, inputs) per event block]
 
     def _track(self, variant: str, lines: list[str], body: list[str], block: str, indent: str = "    ") -> None:
         for text in body:
@@ -371,6 +377,41 @@ class CompiledSystem:
         lines.extend(self._deriv_lines(e, variant, False))
         return lines
 
+    def _events_source(self, e: _Emitter) -> list[str]:
+        """``events(t, X, S, H)``: the zero-crossing values of every event block and the
+        inputs they were computed from, evaluating the continuous-rate blocks they need
+        (discrete outputs are held)."""
+        variant = "events"
+        lines = ["def events(t, X, S, H):", "    xs = X.tolist()"]
+        needed, stack = set(), list(self.event_blocks)
+        while stack:
+            i = stack.pop()
+            if i in needed:
+                continue
+            needed.add(i)
+            for src in self.sources_of[i]:
+                k = self.index[src.block]
+                if self.group_of[k] is None:
+                    stack.append(k)
+                else:
+                    needed.add(k)
+        for i in sorted(needed):
+            if self.group_of[i] is not None:
+                outs = [f"v{i}_{j}" for j in range(len(self.blocks[i].output_ports))]
+                if outs:
+                    lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+            else:
+                self._track(variant, lines, self._emit_outputs(i, e, inline=True), self.blocks[i].name)
+        items = []
+        for i in self.event_blocks:
+            us = self.inputs_of[i]
+            sl = self.state_slices[i]
+            xe = "None" if sl is None else f"X[{sl[0]}:{sl[1]}]"
+            u = f"({', '.join(us)}{',' if len(us) == 1 else ''})"
+            items.append(f"(_E{i}(t, {u}, {xe}, S[{i}]), {u})")
+        lines.append(f"    return [{', '.join(items)}]")
+        return lines
+
     # ---- contexts -----------------------------------------------------------------
     def new_context(self, seed: int | None = None) -> Context:
         seed = self.diagram.settings.seed if seed is None else int(seed)
@@ -384,7 +425,7 @@ class CompiledSystem:
 
     def block_at(self, filename: str, lineno: int) -> str | None:
         """Which block a line of the generated code belongs to (for error messages)."""
-        for variant in ("major", "major_checked", "deriv"):
+        for variant in ("major", "major_checked", "deriv", "events"):
             if filename == f"<gaitflow {self.diagram.name}:{variant}>":
                 return self.line_block.get((variant, lineno))
         return None

@@ -23,6 +23,7 @@ from gaitflow.blocks.framework.errors import GaitflowError, SimulationError
 from gaitflow.blocks.framework.values import jsonable
 from gaitflow.diagrams.model.diagram import Diagram
 from gaitflow.solvers.compile import CompiledSystem, Context, NonFinite, locate_exception
+from gaitflow.solvers.events import EventTracker
 from gaitflow.solvers.integrators import ADAPTIVE, FIXED_STEP, SOLVERS
 
 CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
@@ -44,6 +45,13 @@ class Result:
     metrics: dict[str, Any] = field(default_factory=dict)
     block_evaluations: int = 0
     events: list = field(default_factory=list)
+    #: the zero-crossing events that fired, in time order (solvers.events.Crossing)
+    zero_crossings: list = field(default_factory=list)
+
+    def crossing_times(self, block: str | None = None, event: str | None = None) -> np.ndarray:
+        """The times of the zero-crossing events that fired (of one block / event)."""
+        return np.array([c.t for c in self.zero_crossings
+                         if (block is None or c.block == block) and (event is None or c.event == event)])
 
     def __getitem__(self, key: str) -> np.ndarray:
         try:
@@ -66,6 +74,9 @@ class Result:
             "signals": {k: list(v.shape) for k, v in self.signals.items()},
             "metrics": jsonable(self.metrics),
             "events": jsonable(_summarise_events(self.events)),
+            "zero_crossings": {"total": len(self.zero_crossings),
+                               "first": [{"t": c.t, "block": c.block, "event": c.event, "direction": c.direction}
+                                         for c in self.zero_crossings[:1000]]},
         }
 
     def save(self, out_dir: str | Path) -> Path:
@@ -186,6 +197,7 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
         raise GaitflowError(f"duration {duration:g} s is shorter than one step of {h:g} s")
     integ = FIXED_STEP[solver](system.position_mask)
     ctx = system.new_context(seed)
+    events = EventTracker(system, ctx) if system.event_blocks else None
     log_every = settings["log_every"]
     n_rows = n_steps // log_every + 1
     rec = [np.zeros((n_rows,) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
@@ -207,7 +219,12 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
                 rows += 1
             if n == n_steps:
                 break
-            x_next = integ.step(f, t, x, h, k1)
+            if events is None:
+                x_next = integ.step(f, t, x, h, k1)
+            else:
+                if n == 0:
+                    events.start(t, x)
+                x_next = events.step(f, integ, t, x, h, k1)
             if not math.isfinite(sum(x_next.tolist())):
                 _diagnose(system, ctx, integ, t, x, h, k1, x_next)
             x = x_next
@@ -234,7 +251,8 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
     signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
     evals = _block_evaluations(system, n + 1, integ.nfev)
     return Result(system.diagram, t_log, signals, settings, 0.0, n, n + 1 + integ.nfev, status, message,
-                  block_evaluations=evals, events=ctx.events)
+                  block_evaluations=evals, events=ctx.events,
+                  zero_crossings=[] if events is None else events.log)
 
 
 def _diagnose(system, ctx, integ, t, x, h, k1, x_next):
@@ -322,15 +340,37 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
         return dx
 
     status, message = "ok", ""
+    tracker = EventTracker(system, ctx) if system.event_blocks else None
     if system.n_x:
-        sol = solve_ivp(f, (0.0, float(t_eval[-1])), ctx.x, method=solver, t_eval=t_eval,
-                        rtol=system.diagram.settings.rtol, atol=system.diagram.settings.atol)
-        if not sol.success:
-            if not first_bad:
-                raise SimulationError(f"{solver} failed: {sol.message}", time=float(sol.t[-1]) if len(sol.t) else 0.0)
-            status, message = "failed", _nan_message(first_bad[0], first_bad[0].time)
-        t_eval = t_eval[:len(sol.t)]   # the points reached
-        xs = sol.y.T
+        rtol, atol = system.diagram.settings.rtol, system.diagram.settings.atol
+        t0, x0, t_end = 0.0, ctx.x, float(t_eval[-1])
+        ts, ys = [], []
+        ivp_events = tracker.ivp_events() if tracker is not None else None
+        for _ in range(1_000_000):
+            pending = t_eval[(t_eval >= t0) & (t_eval <= t_end)]
+            if ts:
+                pending = pending[pending > ts[-1][-1]] if len(ts[-1]) else pending
+            sol = solve_ivp(f, (t0, t_end), x0, method=solver, t_eval=pending, rtol=rtol, atol=atol,
+                            events=ivp_events)
+            ts.append(sol.t)
+            ys.append(sol.y.T)
+            if not sol.success:
+                if not first_bad:
+                    raise SimulationError(f"{solver} failed: {sol.message}", time=float(sol.t[-1]) if len(sol.t) else t0)
+                status, message = "failed", _nan_message(first_bad[0], first_bad[0].time)
+                break
+            if sol.status != 1:      # reached t_end
+                break
+            # the earliest event that fired: act there, then restart
+            k = min((i for i, te in enumerate(sol.t_events) if len(te)), key=lambda i: sol.t_events[i][0])
+            t0 = float(sol.t_events[k][0])
+            j, e = ivp_events[k].which
+            crossing = tracker.values(t0, sol.y_events[k][0])[j][0][e]
+            direction = ivp_events[k].direction or (1 if crossing >= 0 else -1)
+            x0 = tracker.act(t0, np.array(sol.y_events[k][0], float), [(j, e, int(direction))])
+        reached = np.concatenate(ts) if ts else np.zeros(0)
+        xs = np.concatenate(ys) if ys else np.zeros((0, system.n_x))
+        t_eval = t_eval[:len(reached)]   # the points reached
     else:
         xs = np.zeros((len(t_eval), 0))
     rec = [np.zeros((len(t_eval),) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
@@ -346,7 +386,7 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
     return Result(system.diagram, t_eval, signals, settings, 0.0, max(len(t_eval) - 1, 0), counter[0] + len(t_eval),
                   status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks),
-                  events=ctx.events)
+                  events=ctx.events, zero_crossings=[] if tracker is None else tracker.log)
 
 
 __all__ = ["simulate", "Result", "Context", "atomic_write"]

@@ -12,6 +12,8 @@ Method contract (all optional but ``output``):
   None), ``s`` the block's :class:`BlockState` (discrete state, cache, random stream).
 * ``derivative(t, u, x, s) -> array``: dx/dt of the continuous state.
 * ``update(t, u, x, s) -> dict``: the new discrete state, called at sample hits.
+* ``events(t, u, x, s) -> tuple`` and ``on_event(...)``: zero-crossing functions and what
+  happens when one crosses zero (``event_names``, ``event_directions``).
 * ``emit_output`` / ``emit_derivative``: optional source-code templates the
   compiler inlines instead of calling the method (see solvers.compile).
 """
@@ -162,6 +164,15 @@ class Block:
 
     derivative = None   # type: ignore[assignment]
     update = None       # type: ignore[assignment]
+    #: Zero-crossing events: one name per value that ``events(t, u, x, s)`` returns, and
+    #: the direction each one fires on (+1 rising through 0, -1 falling, 0 either).
+    #: When one crosses zero the executor locates the crossing within the step and calls
+    #: ``on_event(t, u, x, s, k, direction) -> (x_new or None, d_new or None)`` there:
+    #: a state reset, a mode switch (see solvers.events).
+    event_names: ClassVar[tuple[str, ...]] = ()
+    event_directions: ClassVar[tuple[int, ...]] = ()
+    events = None       # type: ignore[assignment]
+    on_event = None     # type: ignore[assignment]
     emit_output = None  # type: ignore[assignment]
     emit_derivative = None  # type: ignore[assignment]
 

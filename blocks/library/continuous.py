@@ -36,13 +36,33 @@ class _LinearStateBlock(Block):
 @register("continuous.Integrator")
 class Integrator(_LinearStateBlock):
     """y = integral of k u dt, y(0) = y_start. ``role: position`` marks the state as a
-    position for semi-implicit Euler (updated after the velocities)."""
+    position for semi-implicit Euler (updated after the velocities).
+
+    Reset (``reset: rising | falling | either``): when the ``reset`` input crosses zero in
+    that direction the state jumps to the ``x_reset`` input at the located crossing time
+    (a zero-crossing event, see solvers.events) — the bouncing ball's velocity."""
 
     params = (Param("k", "float", 1.0, "gain"),
               Param("y_start", "array", 0.0, "start value"),
               Param("role", "str", "velocity", "for semi-implicit Euler: position or velocity",
-                    choices=("position", "velocity")))
+                    choices=("position", "velocity")),
+              Param("reset", "str", "none", "reset the state when the reset input crosses zero this way",
+                    choices=("none", "rising", "falling", "either")))
     feedthrough = False
+
+    def declare_ports(self):
+        if self.p.reset == "none":
+            return (_U,), (_Y,)
+        return ((_U, Port("reset", (), doc="the state resets when this crosses zero"),
+                 Port("x_reset", None, doc="the state's value after a reset")), (_Y,))
+
+    @property
+    def event_names(self):
+        return () if self.p.reset == "none" else ("reset",)
+
+    @property
+    def event_directions(self):
+        return ({"rising": 1, "falling": -1, "either": 0}[self.p.reset],) if self.p.reset != "none" else ()
 
     def initial_continuous_state(self):
         return self._start(self.p.y_start)
@@ -56,6 +76,12 @@ class Integrator(_LinearStateBlock):
 
     def derivative(self, t, u, x, s):
         return self.p.k * np.ravel(u[0])
+
+    def events(self, t, u, x, s):
+        return (u[1],)
+
+    def on_event(self, t, u, x, s, k, direction):
+        return np.broadcast_to(np.asarray(u[2], float), x.shape).copy(), None
 
     def emit_output(self, e, t, u, x, y):
         return [f"{y[0]} = {x}"]

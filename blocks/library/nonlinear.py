@@ -86,13 +86,17 @@ class RateLimiter(_Sampled):
 @register("nonlinear.Relay")
 class Relay(_Sampled):
     """Relay with hysteresis: y = on_value once u >= u_on, off_value once u <= u_off, and
-    unchanged in between (u_off < u_on); checked at each hit."""
+    unchanged in between (u_off < u_on). With ``period`` > 0 it is checked at each hit;
+    with ``period: 0`` it switches at the exact crossing times (zero-crossing events: a
+    thermostat)."""
 
     params = (Param("u_on", "float", 1.0, "switch on at or above"),
               Param("u_off", "float", -1.0, "switch off at or below"),
               Param("on_value", "float", 1.0, "output when on"),
               Param("off_value", "float", 0.0, "output when off"),
-              Param("start_on", "bool", False, "the state before the first hit"), _PERIOD, _OFFSET)
+              Param("start_on", "bool", False, "the state at the start"),
+              Param("period", "float", 0.001, "sample period; 0: switch by zero-crossing events", "s",
+                    bounds=(0.0, None)), _OFFSET)
     inputs = (_U,)
     outputs = (Port("y", (), doc="on_value or off_value"),)
 
@@ -100,18 +104,33 @@ class Relay(_Sampled):
         if not p.u_off < p.u_on:
             raise ParamError(f"u_off ({p.u_off:g}) must be below u_on ({p.u_on:g})")
         super().__init__(name, p)
+        if p.period == 0:
+            self.event_names, self.event_directions = ("on", "off"), (1, -1)
+            self.update = None
+            self.feedthrough = False
+
+    def sample_time(self):
+        return None if self.p.period == 0 else super().sample_time()
 
     def initial_discrete_state(self):
-        return {"on": bool(self.p.start_on)}
+        on = bool(self.p.start_on)
+        return {"on": on}
 
     def _on(self, u, d):
         return True if u[0] >= self.p.u_on else False if u[0] <= self.p.u_off else d["on"]
 
     def output(self, t, u, x, s):
-        return (self.p.on_value if self._on(u, s.d) else self.p.off_value,)
+        on = s.d["on"] if self.p.period == 0 else self._on(u, s.d)
+        return (self.p.on_value if on else self.p.off_value,)
 
     def update(self, t, u, x, s):
         return {"on": self._on(u, s.d)}
+
+    def events(self, t, u, x, s):
+        return (u[0] - self.p.u_on, u[0] - self.p.u_off)
+
+    def on_event(self, t, u, x, s, k, direction):
+        return None, {"on": k == 0}
 
 
 @register("nonlinear.TransportDelay")
