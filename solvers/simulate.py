@@ -48,6 +48,24 @@ class Result:
     #: the zero-crossing events that fired, in time order (solvers.events.Crossing)
     zero_crossings: list = field(default_factory=list)
 
+    def plot(self, signals, *, others=(), **kw):
+        """Signals against time (``others``: more runs overlaid), a matplotlib Figure.
+        The plotting backend is gaitflow.viz (imported when asked, as pandas' ``.plot``)."""
+        from gaitflow.viz.results import plot_results
+        return plot_results([self, *others] if others else self, signals, **kw)
+
+    def plot_xy(self, x: str, y: str, *, others=(), **kw):
+        """y against x (a phase portrait), a matplotlib Figure."""
+        from gaitflow.viz.results import plot_xy
+        return plot_xy([self, *others] if others else self, x, y, **kw)
+
+    def _repr_html_(self) -> str:   # Jupyter
+        rows = "".join(f"<tr><td>{k}</td><td>{json.dumps(jsonable(v))[:200]}</td></tr>" for k, v in self.metrics.items())
+        sim = float(self.t[-1]) if len(self.t) else 0.0
+        return (f"<div><b>{self.diagram.name}</b>: {self.status}{' — ' + self.message if self.message else ''}, "
+                f"{sim:g} s simulated in {self.wall_time_s:.3g} s, {len(self.signals)} signals logged: "
+                f"{', '.join(self.signals)}<table>{rows}</table></div>")
+
     def crossing_times(self, block: str | None = None, event: str | None = None) -> np.ndarray:
         """The times of the zero-crossing events that fired (of one block / event)."""
         return np.array([c.t for c in self.zero_crossings
