@@ -17,6 +17,7 @@ Method contract (all optional but ``output``):
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -167,8 +168,9 @@ class Block:
 
     @classmethod
     def summary(cls) -> str:
-        doc = (cls.__doc__ or "").strip()
-        return doc.splitlines()[0] if doc else ""
+        """The first paragraph of the class's own docstring, its lines joined."""
+        first = re.split(r"\n\s*\n", (cls.__doc__ or "").strip(), maxsplit=1)[0]
+        return " ".join(line.strip() for line in first.splitlines())
 
     def __repr__(self) -> str:
         return f"<{self.type_name} {self.name!r}>"

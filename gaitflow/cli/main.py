@@ -37,8 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("file")
     val.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
 
-    blocks = sub.add_parser("blocks", help="list every block type with its ports and parameters")
-    blocks.add_argument("--json", action="store_true", help="machine-readable output")
+    from gaitflow.cli.blocks import add_parser as _add_blocks_parser
+    _add_blocks_parser(sub)   # blocks [--json | --markdown]
 
     schema = sub.add_parser("schema", help="write the JSON Schema of the diagram format")
     schema.add_argument("--out", help="file to write (default: standard output)")
@@ -109,37 +109,8 @@ def _validate(args) -> int:
 
 
 def _blocks(args) -> int:
-    from gaitflow.blocks.framework.registry import all_blocks
-    from gaitflow.blocks.framework.values import jsonable
-    table = {}
-    for name, cls in all_blocks().items():
-        static = cls.inputs, cls.outputs
-        table[name] = {
-            "summary": cls.summary(),
-            "inputs": [{"name": p.name, "shape": p.shape, "dtype": p.dtype, "unit": p.unit, "doc": p.doc} for p in static[0]],
-            "outputs": [{"name": p.name, "shape": p.shape, "dtype": p.dtype, "unit": p.unit, "doc": p.doc} for p in static[1]],
-            "params": [{"name": p.name, "kind": p.kind, "default": None if p.required else jsonable(p.default),
-                        "unit": p.unit, "bounds": p.bounds, "doc": p.doc} for p in cls.params],
-        }
-    if args.json:
-        print(json.dumps(table, indent=2))
-        return 0
-    for name, info in table.items():
-        print(f"{name}: {info['summary']}")
-        for side in ("inputs", "outputs"):
-            if info[side]:
-                ports = ", ".join(f"{p['name']}{_shape(p['shape'])} [{p['unit']}]" for p in info[side])
-                print(f"    {side}: {ports}")
-        for p in info["params"]:
-            default = "required" if p["default"] is None else f"= {p['default']}"
-            print(f"    {p['name']} ({p['kind']}) {default} [{p['unit']}]  {p['doc']}")
-    return 0
-
-
-def _shape(shape) -> str:
-    if shape is None:
-        return "(inherited)"
-    return "" if shape == () else str(tuple(shape))
+    from gaitflow.cli.blocks import blocks
+    return blocks(args)
 
 
 def _schema(args) -> int:

@@ -490,7 +490,9 @@ def test_every_block_is_documented(type_name):
     cls = all_blocks()[type_name]
     doc = cls.__doc__   # not inherited: a class without its own docstring has None
     assert doc and doc.strip(), f"{type_name} has no docstring (gaitflow blocks reads it)"
-    assert cls.summary() == doc.strip().splitlines()[0]
+    first_paragraph = doc.strip().split("\n\n")[0]   # the summary is whole, never cut mid-sentence
+    assert cls.summary() == " ".join(line.strip() for line in first_paragraph.splitlines())
+    assert cls.summary().endswith((".", ")", ":")), f"{type_name}: summary {cls.summary()!r} ends mid-sentence"
     for port in _instances(cls):
         assert port.doc.strip(), f"{type_name}: port {port.name!r} has no doc"
         assert isinstance(port.unit, str) and port.unit.strip(), f"{type_name}: port {port.name!r} has no unit"
