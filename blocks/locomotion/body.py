@@ -30,11 +30,6 @@ _ORIGIN = np.zeros(3)
 class RigidBody(Block):
     """6-DOF rigid body (§4): m c_ddot = sum f_l + f_ext + m g,
     I omega_dot = tau - omega x I omega, with tau = sum d_l x f_l + t_ext, d_l = p_l - c.
-
-    Ports: f_feet (n, 3) [N] the force the ground exerts on the body through each leg,
-    p_feet (n, 3) [m] where each leg touches, optional f_ext, t_ext (3) [N, N m] (a push)
-    -> c (3) [m], c_dot (3) [m/s], rpy (3) [rad], omega (3, body frame) [rad/s],
-    R (3, 3) body -> world rotation.
     """
 
     params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),

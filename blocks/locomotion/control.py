@@ -23,8 +23,8 @@ _W = Param("w", "float", 3.14, "undamped natural frequency of the closed loop (e
 class DoubleIntegralController(Block):
     """Ideal controller of a double-integral plant (Figure 3a): a = w^2 (s_d - s) - 2 u w s_dot.
 
-    For angles (``angle: true``) the error s_d - s is wrapped to (-pi, pi].
-    Ports: s_d, s, s_dot -> a (units of s per s^2).
+    For angles (``angle: true``) the error s_d - s is wrapped to (-pi, pi]. The output is in
+    the units of s per s^2.
     """
 
     params = (_U, _W, Param("angle", "bool", False, "wrap the error to (-pi, pi] (yaw)"))
@@ -52,7 +52,6 @@ class SingleIntegralController(Block):
     C(s) = w^2 / (s + 2 u w), i.e. z_dot = -2 u w z + w^2 (v_d - v), a = z.
 
     Against an ideal integrator v_dot = a this gives exactly eq. 3.
-    Ports: v_d, v -> a.
     """
 
     params = (_U, _W, Param("z_start", "float", 0.0, "start value of the controller state"))
@@ -91,10 +90,8 @@ class BodyController(Block):
     wrapped). F^r = m (a - g) (gravity compensated: F_z^r = m (a_z + 9.81));
     T^r = R (I alpha + omega x I omega), world axes about the c.o.g.
 
-    Ports: v_d (2) [m/s], yaw_d [rad], height_d [m], c, c_dot (3) [m, m/s],
-    rpy (3) [rad], omega (3, body frame) [rad/s], ground_height [m],
-    optional roll_d, pitch_d [rad], a_d (2) [m/s^2] and yaw_rate_d [rad/s] (feed-forwards:
-    a speed ramp and a steady turn are tracked without lag) -> F_r (3) [N], T_r (3) [N m].
+    The optional inputs roll_d, pitch_d, a_d and yaw_rate_d are feed-forwards: with them
+    a slope is followed, and a speed ramp and a steady turn are tracked without lag.
     """
 
     params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),

@@ -21,10 +21,6 @@ class ForceDistributor(Block):
     foot, and a small
     secondary cost on tangential force so forces are balanced. Only legs in contact get
     force. A failed or infeasible solve holds the last good forces and notes it.
-
-    Ports: F_r (3) [N], T_r (3) [N m], p_feet (n, 3) [m], c (3) [m], contact (n, bool),
-    mu (n), normal (n, 3) -> f_cmd (n, 3) [N], residual [N], status (0 optimal, 1 held),
-    solve_time [s].
     """
 
     params = (Param("mode", "str", "friction", "friction (default) or paper", choices=("friction", "paper")),

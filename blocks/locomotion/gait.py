@@ -50,12 +50,10 @@ class GaitController(Block):
     """Per-leg automaton of Figure 4 with a phase clock, gait choice by speed with
     hysteresis and blending, Raibert set-down points and jam detection (§7).
 
-    Ports: c (3) [m], c_dot (3) [m/s], rpy (3) [rad], omega (3, body) [rad/s],
-    v_d (2) [m/s] desired velocity, optional slip (n, bool) and f_cmd (n, 3) [N] (a
-    slipping stance foot slides along its push) -> contact (n, bool), p_feet (n, 3) [m],
-    leg_state (n, int: 4 stance, 1 lift, 2 place, 3 jammed), leg_phase (n), gait
-    (continuous gait index: 0 first gait of the creature file, 1 the next, blends between),
-    stride_frequency [Hz], jams (count), v_body_d (2) [m/s].
+    ``leg_state`` uses Figure 4's numbers (4 stance, 1 lift, 2 place, 3 jammed); ``gait``
+    is 0 in the creature file's first gait, 1 in the next, fractional while blending. A
+    stance foot that slips (the optional ``slip`` and ``f_cmd``, from ground.Contact and
+    the force distributor) slides along its push.
 
     In a static gait (duty > 0.5) the body sways sideways toward the centroid of the feet
     that will carry it when the next leg lifts, so the c.o.g. stays over the support
@@ -342,9 +340,8 @@ class MotionCommand(Block):
     speed and heading as tables of time, linearly interpolated, and the acceleration they
     imply (a feed-forward: with it the velocity loop tracks a speed ramp without lag).
 
-    Ports: -> v_d (2) [m/s] desired velocity, world; yaw_d [rad]; speed [m/s];
-    a_d (2) [m/s^2] desired acceleration; yaw_rate_d [rad/s] desired turn rate (both
-    feed-forwards use the turn rate limited to max_turn_rate).
+    Both feed-forwards (``a_d``, ``yaw_rate_d``) use the turn rate limited to
+    ``max_turn_rate``.
     """
 
     params = (Param("speed", "array", [[0.0, 0.6]], "rows of [time, speed]", "s, m/s"),

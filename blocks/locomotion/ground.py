@@ -127,8 +127,6 @@ def _legs_shape(shape, port: str) -> int:
 @register("ground.Terrain")
 class Terrain(Block):
     """The ground under the feet (§6): G(x, y), its unit normal and mu(x, y) at each foot.
-
-    Ports: p_feet (n, 3) [m] -> height (n) [m], normal (n, 3), mu (n).
     """
 
     params = (TERRAIN, FRICTION)
@@ -181,8 +179,6 @@ class BodyClearance(Block):
     Also the pitch of the ground along the heading under the body (-atan of the rise
     from hind to front over the body length; nose up is negative pitch), so the posture
     can follow a slope (§8, Figure 6).
-
-    Ports: c (3) [m], R (3, 3) -> ground_below [m], clearance [m], ground_pitch [rad].
     """
 
     params = (TERRAIN,
@@ -230,9 +226,6 @@ class Contact(Block):
     """The ground's reaction, eq. 9: the normal part of the commanded force passes, the
     tangential part is clipped to the Coulomb cone mu |f_normal| (eq. 8); the ground only
     pushes, and a leg out of contact gets nothing.
-
-    Ports: f_cmd (n, 3) [N] force asked of the ground (on the body), normal (n, 3), mu (n),
-    contact (n, bool) -> f_feet (n, 3) [N] force delivered, slip (n, bool).
     """
 
     inputs = (Port("f_cmd", None, unit="N", doc="force the distributor asks of each leg, world (n, 3)"),
@@ -260,8 +253,6 @@ class Contact(Block):
 class PlantedFeet(Block):
     """Feet planted at fixed (x, y) on the ground, at the terrain's height (a standing
     animal; the gait controller's leg kinematics replaces this once the animal walks).
-
-    Ports: -> p_feet (n, 3) [m], contact (n, bool).
     """
 
     params = (Param("xy", "array", [[0.3, 0.15], [0.3, -0.15], [-0.3, 0.15], [-0.3, -0.15]],

@@ -94,11 +94,7 @@ class LegKinematics(Block):
 
     Angle conventions: see the module docstring (hip_roll > 0 abducts; hip_pitch > 0
     swings the leg forward; ankle > 0 means the joint points backward, as on a front leg).
-
-    Ports: p_feet (n, 3) [m] foot (tip) positions, world; c (3) [m] c.o.g., world;
-    R (3, 3) body -> world -> joints (n, 4) [rad] hip_pitch, hip_roll, ankle, paw (0 on
-    2-segment legs); points (n, 4, 3) [m] hip, middle joint, paw joint (= tip on
-    2-segment legs), tip, world; reach_error (n) [m].
+    On a 2-segment leg the paw angle is 0 and the paw joint in ``points`` is the tip.
     """
 
     params = (_CREATURE,
@@ -313,12 +309,6 @@ class HeadNeckTail(Block):
     vision sensor may read the gaze and drive the target with no algebraic loop), while
     ``head_position``, ``gaze`` and ``points`` are placed on the body as it is now (they
     feed through from c and R).
-
-    Ports: c (3) [m], R (3, 3) body -> world, look (bool, default false), target (3) [m]
-    world (default origin) -> angles (5) [rad] neck_pitch, head_yaw, head_pitch,
-    tail_yaw, tail_pitch; head_position (3) [m] the eyes, world; gaze (3) unit look
-    direction, world; points (5, 3) [m] neck base, head joint, nose, tail base, tail
-    tip, world.
     """
 
     params = (_CREATURE,

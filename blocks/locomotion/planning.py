@@ -25,10 +25,6 @@ class Pursuit(Block):
     the dog starts from rest, walks, then trots as it closes in; slow down to turn. When
     the target has not been seen for ``memory`` seconds, walk slowly and turn to search
     for it (toward where it was last seen). The head is told to look at the estimate.
-
-    Ports: visible (bool), estimate (3) [m] where the vision sensor puts the target,
-    c (3) [m], rpy (3) [rad] -> v_d (2) [m/s], yaw_d [rad], speed [m/s], a_d (2) [m/s^2],
-    yaw_rate_d [rad/s], look (bool), look_at (3) [m], searching (bool).
     """
 
     params = (Param("gain", "float", 0.7, "desired speed per metre of distance", "1/s", bounds=(0.0, None)),

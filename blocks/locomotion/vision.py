@@ -7,9 +7,7 @@ ball"). Two sensors with the same ports, so one swaps for the other in a diagram
   red ball by colour and estimates bearing and distance from the blob.
 
 Both sample at ``period`` (e.g. 30 Hz) and report ``latency`` late (a FIFO of samples in
-the discrete state). Outputs: visible (bool), bearing [rad] (azimuth of the target from
-the gaze direction, positive to the left), elevation [rad] (above the gaze), distance [m]
-(from the head), estimate (3) [m] (where the target is, world).
+the discrete state).
 """
 from __future__ import annotations
 
@@ -105,9 +103,6 @@ class _VisionBase(Block):
 class GeometricVision(_VisionBase):
     """What the dog sees, by geometry: inside the field of view and range, and the line
     of sight from the eyes to the target's top not below the terrain anywhere.
-
-    Ports: head_position (3) [m], gaze (3), target (3) [m] -> visible, bearing [rad],
-    elevation [rad], distance [m], estimate (3) [m].
     """
 
     params = _VisionBase.base_params + (
@@ -137,9 +132,6 @@ class CameraVision(_VisionBase):
     ball found by colour; bearing and elevation from the blob's centroid through a pinhole
     camera, distance from its apparent size (r / sin(angular radius)). A swap-in for
     GeometricVision: same ports.
-
-    Ports: head_position (3) [m], gaze (3), target (3) [m] -> visible, bearing [rad],
-    elevation [rad], distance [m], estimate (3) [m].
     """
 
     params = _VisionBase.base_params + (

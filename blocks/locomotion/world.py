@@ -25,9 +25,6 @@ class Ball(Block):
 
     Rolling sphere on a slope: a = -(5/7) g grad G - mu_r g v/|v| (the slope term of a
     solid ball rolling without slipping; the friction term stops it).
-
-    Ports: dog (3) [m] the dog's c.o.g. -> position (3) [m] of the ball's centre,
-    velocity (3) [m/s], catches (count).
     """
 
     params = (TERRAIN,
