@@ -109,7 +109,16 @@ class StateSpace(_Sampled):
 
     @property
     def feedthrough(self):
-        return bool(np.any(self._abcd[3]))
+        return self._direct
+
+    @property
+    def _abcd(self):
+        return self.__abcd
+
+    @_abcd.setter
+    def _abcd(self, value):
+        self.__abcd = value
+        self._direct = bool(np.any(value[3]))   # once, not at every output() call
 
     def declare_ports(self):
         A, B, C, D = self._abcd
