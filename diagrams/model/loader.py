@@ -22,6 +22,7 @@ already wires replaces the base's connection.
 """
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -65,6 +66,12 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
         chain = " -> ".join(p.name for p in _stack + (path,))
         raise GaitflowError(f"extends cycle: {chain}", Loc(str(path)))
     spec = load_mapping_file(path, TOP_KEYS, "a diagram", "name:, blocks:, connections:, ...")
+    return resolve_references(spec, path, _stack)
+
+
+def resolve_references(spec: MDict, path: Path, _stack: tuple = ()) -> MDict:
+    """The spec of the file at ``path`` with its ``creature`` resolved and its ``extends``
+    merged in; ``_stack``: the files that extend it (for cycles)."""
     spec.base_dir = path.parent  # type: ignore[attr-defined]
     if "creature" in spec:   # paths are relative to the file that names them
         if not isinstance(spec["creature"], str):
@@ -90,7 +97,58 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
     return _merge(base, spec)
 
 
+#: The kind of value each top-level key holds (None, for "not given", is allowed too).
+_MAPPING_KEYS = ("params", "blocks", "simulation", "ports", "meta")
+_LIST_KEYS = ("connections", "log", "metrics", "remove")
+_PARAM_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def check_shapes(spec: MDict) -> None:
+    """Each top-level value of a diagram (or a variant) of the kind its key needs: a
+    mapping, a list or text; parameter names are identifiers (they are used as ``${name}``)."""
+    for key in _MAPPING_KEYS:
+        if spec.get(key) is not None and not isinstance(spec[key], dict):
+            raise GaitflowError(f"{key}: expected a mapping, got {_kind(spec[key])}", spec.loc(key),
+                                hint=f"write {key}: {{name: value, ...}}")
+    for key in _LIST_KEYS:
+        if spec.get(key) is not None and not isinstance(spec[key], list):
+            raise GaitflowError(f"{key}: expected a list, got {_kind(spec[key])}", spec.loc(key),
+                                hint=f"write {key}: [item, ...] or one item per line, each after '- '")
+    for key in ("name", "description"):
+        if key in spec and not (isinstance(spec[key], (str, int, float)) and not isinstance(spec[key], bool)):
+            raise GaitflowError(f"{key}: expected text, got {_kind(spec[key])}", spec.loc(key))
+    if "name" in spec and any(not ch.isprintable() for ch in str(spec["name"])):
+        raise GaitflowError(f"name: {str(spec['name'])!r} has control characters", spec.loc("name"),
+                            hint="a diagram's name is printable text (it names the run's folder)")
+    for key in spec.get("params") or {}:
+        if not isinstance(key, str) or not _PARAM_NAME.match(key):
+            raise GaitflowError(f"params: bad parameter name {key!r}", spec["params"].key_loc(key),
+                                hint="names are letters, digits and _, not starting with a digit (used as ${name})")
+    ports = spec.get("ports") or {}
+    for key in ports:
+        if key not in ("inputs", "outputs"):
+            raise GaitflowError(f"ports: unknown key {key!r}", ports.key_loc(key), hint="ports: {inputs: ..., outputs: ...}")
+        if ports[key] is not None and not isinstance(ports[key], dict):
+            raise GaitflowError(f"ports: {key}: expected a mapping of port names, got {_kind(ports[key])}",
+                                ports.loc(key), hint=f"e.g. ports: {{{key}: {{u: [kp.u]}}}}")
+
+
+def _kind(value) -> str:
+    """What a value is, for messages: 'a mapping', 'a list', "the text 'x'", 'the number 1'."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, str):
+        return f"the text {value!r}"
+    return f"{value!r}"
+
+
 def _merge(base: MDict, child: MDict) -> MDict:
+    check_shapes(base)
+    check_shapes(child)
     out = MDict(base, here=child.here)
     out.key_locs, out.value_locs = dict(base.key_locs), dict(base.value_locs)
     out.base_dir = child.base_dir  # type: ignore[attr-defined]
@@ -128,6 +186,8 @@ def _merge(base: MDict, child: MDict) -> MDict:
         out.key_locs[key], out.value_locs[key] = child.key_loc(key), child.loc(key)
     for i, name in enumerate(child.get("remove", []) or []):
         blocks = out.get("blocks", MDict())
+        if not isinstance(name, str):
+            raise GaitflowError(f"remove: expected a block name, got {_kind(name)}", child["remove"].loc(i))
         if name not in blocks:
             raise GaitflowError(f"remove: the base has no block {name!r}", child["remove"].loc(i),
                                 hint=did_you_mean(str(name), blocks))
@@ -267,9 +327,7 @@ def _creature(spec: MDict) -> dict | None:
 
 
 def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
-    raw = spec.get("params", MDict()) or MDict()
-    if not isinstance(raw, dict):
-        raise GaitflowError("params: expected a mapping", spec.loc("params"))
+    raw = spec.get("params") or MDict()
     env: dict[str, Any] = {k: overrides[k] for k in raw if k in overrides}
     creature = _creature(spec)
     if creature is not None:      # the creature file's data, as ${creature.body.mass} etc.
@@ -296,14 +354,51 @@ def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
     return env
 
 
+def check_metric_entries(spec: MDict) -> None:
+    """Each ``metrics:`` entry a registered metric's name, or ``{name: {arg: value}}``
+    with arguments the metric takes (and the ones it needs)."""
+    import inspect
+
+    from gaitflow.blocks.framework.registry import lookup_metric, metric_names
+    entries = spec.get("metrics") or MList()
+    for i, item in enumerate(entries):
+        loc = entries.loc(i) if isinstance(entries, MList) else spec.loc("metrics")
+        if isinstance(item, dict) and len(item) == 1:
+            (name, args), = item.items()
+            args_loc = item.loc(name) if isinstance(item, MDict) else loc
+        elif isinstance(item, str):
+            name, args, args_loc = item, None, loc
+        else:
+            raise GaitflowError(f"metrics: expected a metric's name or {{name: {{arg: value}}}}, got {_kind(item)}",
+                                loc, hint="e.g. - step_response: {signal: position.y, target: 1.0}")
+        known = metric_names()
+        if name not in known:
+            raise GaitflowError(f"metrics: unknown metric {name!r}", loc,
+                                hint=((did_you_mean(str(name), known) or "") + f" metrics: {', '.join(known)}").strip())
+        if args is not None and not isinstance(args, dict):
+            raise GaitflowError(f"metrics: {name}: expected a mapping of arguments, got {_kind(args)}", args_loc,
+                                hint=f"e.g. {name}: {{name: value}}")
+        takes = list(inspect.signature(lookup_metric(name)).parameters.values())[1:]   # after the result
+        if any(p.kind is p.VAR_KEYWORD for p in takes):
+            continue
+        names = [p.name for p in takes]
+        for key in args or {}:
+            if key not in names:
+                raise GaitflowError(f"metrics: {name} has no argument {key!r}",
+                                    args.key_loc(key) if isinstance(args, MDict) else args_loc,
+                                    hint=did_you_mean(str(key), names) or f"its arguments: {', '.join(names) or 'none'}")
+        missing = [p.name for p in takes if p.default is p.empty and p.name not in (args or {})]
+        if missing:
+            raise GaitflowError(f"metrics: {name} needs {', '.join(missing)}", args_loc,
+                                hint=f"e.g. {name}: {{{missing[0]}: ...}}")
+
+
 # ---- from spec to builder -----------------------------------------------------------
 def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_overrides: dict,
                     stack: tuple) -> tuple[dict, dict]:
     """Add a spec's blocks and connections under ``prefix``; return its external ports."""
     env = _diagram_params(spec, param_overrides)
-    blocks = spec.get("blocks", MDict())
-    if not isinstance(blocks, MDict):
-        raise GaitflowError("blocks: expected a mapping of block names to {type:, params:}", spec.loc("blocks"))
+    blocks = spec.get("blocks") or MDict()
     subsystems: dict[str, tuple[dict, dict]] = {}
     for name, entry in blocks.items():
         loc = blocks.key_loc(name)
@@ -339,6 +434,7 @@ def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_ove
                 builder.errors.append(GaitflowError(f"subsystem cycle through {sub_path.name}", entry.loc("diagram")))
                 continue
             sub_spec = read_spec(sub_path)
+            check_shapes(sub_spec)
             subsystems[name] = _add_to_builder(sub_spec, builder, f"{prefix}{name}.", values,
                                                stack + (sub_path.resolve(),))
             continue
@@ -349,10 +445,7 @@ def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_ove
         type_name = entry["type"]
         builder.add(prefix + name, str(type_name), loc=loc, type_loc=entry.loc("type"), param_locs=ploc, **values)
 
-    conns = spec.get("connections", MList()) or MList()
-    if not isinstance(conns, list):
-        builder.errors.append(GaitflowError("connections: expected a list of 'a.y -> b.u'", spec.loc("connections")))
-        conns = MList()
+    conns = spec.get("connections") or MList()
     for i, text in enumerate(conns):
         loc = conns.loc(i) if isinstance(conns, MList) else spec.loc("connections")
         try:
@@ -369,14 +462,17 @@ def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_ove
     ports = spec.get("ports", MDict()) or MDict()
     ext_in: dict[str, list[Endpoint]] = {}
     ext_out: dict[str, Endpoint] = {}
-    for name, targets in (ports.get("inputs", {}) or {}).items():
-        targets = targets if isinstance(targets, list) else [targets]
-        ext_in[name] = [e for t in targets for e in
-                        _map_endpoint(parse_endpoint(t), subsystems, "inputs", prefix, ports.loc("inputs"), builder)]
-    for name, source in (ports.get("outputs", {}) or {}).items():
-        mapped = _map_endpoint(parse_endpoint(source), subsystems, "outputs", prefix, ports.loc("outputs"), builder)
-        if mapped:
-            ext_out[name] = mapped[0]
+    try:
+        for name, targets in (ports.get("inputs", {}) or {}).items():
+            targets = targets if isinstance(targets, list) else [targets]
+            ext_in[name] = [e for t in targets for e in
+                            _map_endpoint(parse_endpoint(t), subsystems, "inputs", prefix, ports.loc("inputs"), builder)]
+        for name, source in (ports.get("outputs", {}) or {}).items():
+            mapped = _map_endpoint(parse_endpoint(source), subsystems, "outputs", prefix, ports.loc("outputs"), builder)
+            if mapped:
+                ext_out[name] = mapped[0]
+    except ValueError as exc:
+        builder.errors.append(GaitflowError(f"ports: {exc}", ports.here, hint="ports name block.port endpoints"))
 
     for i, text in enumerate(spec.get("log", []) or []):
         loc = spec["log"].loc(i) if isinstance(spec["log"], MList) else spec.loc("log")
@@ -405,10 +501,17 @@ def _map_endpoint(ep: Endpoint, subsystems: dict, side: str, prefix: str, loc: L
     return [Endpoint(prefix + ep.block, ep.port)]
 
 
+#: Bounds of the simulation settings: what passes them runs in bounded time and memory.
+MAX_STEPS = 10**8          # duration / step
+MAX_SEED = 2**63 - 1       # seeds are non-negative (numpy) and fit a table's int64 column
+RTOL_RANGE = (1e-12, 1.0)  # below 1e-12 an adaptive solver crawls (scipy floors rtol at 2.2e-14)
+ATOL_RANGE = (1e-15, 1e6)
+
+
 def _settings(spec: MDict) -> Settings:
+    """The ``simulation:`` mapping, each value of the right kind (checked with
+    :func:`check_settings` once a ``--duration`` is applied)."""
     sim = spec.get("simulation", MDict()) or MDict()
-    if not isinstance(sim, MDict):
-        raise GaitflowError("simulation: expected a mapping", spec.loc("simulation"))
     values = {}
     kinds = {"duration": float, "step": float, "solver": str, "seed": int, "log_every": int,
              "rtol": float, "atol": float}
@@ -423,33 +526,71 @@ def _settings(spec: MDict) -> Settings:
                     raise ValueError
                 values[key] = value
             elif kind is int:
-                if isinstance(value, bool) or float(value) != int(float(value)):
+                if isinstance(value, bool) or not float(value).is_integer():   # inf, NaN: not integers
                     raise ValueError
-                values[key] = int(float(value))
+                values[key] = value if isinstance(value, int) else int(float(value))
             else:
                 if isinstance(value, bool):
                     raise ValueError
                 values[key] = float(value)
-        except (TypeError, ValueError):
-            raise GaitflowError(f"simulation: {key} must be a {kind.__name__}, got {value!r}", sim.loc(key)) from None
-    s = Settings(**values)
-    if s.duration <= 0:
-        raise GaitflowError("simulation: duration must be positive", sim.loc("duration"))
-    if s.step <= 0:
-        raise GaitflowError("simulation: step must be positive", sim.loc("step"))
+        except (TypeError, ValueError, OverflowError):
+            raise GaitflowError(f"simulation: {key} must be a{'n' if kind is int else ''} "
+                                f"{'integer' if kind is int else kind.__name__}, got {value!r}", sim.loc(key)) from None
+    return Settings(**values)
+
+
+def check_settings(s: Settings, locs: dict[str, Loc]) -> None:
+    """Refuse settings a run cannot finish with: not finite, out of bounds, more than
+    :data:`MAX_STEPS` steps, shorter than one step. ``locs``: ``simulation.<key>`` ->
+    where each was written."""
+    def fail(key, message, hint=None):
+        raise GaitflowError(f"simulation: {key} {message}", locs.get(f"simulation.{key}"), hint)
+
+    if not (math.isfinite(s.duration) and s.duration > 0):
+        fail("duration", f"must be a positive finite number of seconds, got {s.duration!r}")
+    if not (math.isfinite(s.step) and s.step > 0):
+        fail("step", f"must be a positive finite number of seconds, got {s.step!r}")
+    steps = s.duration / s.step
+    if steps > MAX_STEPS:
+        fail("step", f"{s.step:g} s gives {steps:.3g} steps over {s.duration:g} s, more than the "
+                     f"limit of {MAX_STEPS:.0e}", hint=f"make the step at least {s.duration / MAX_STEPS:.3g} s "
+                                                      "or the duration shorter")
+    if round(steps) < 1:
+        fail("duration", f"{s.duration:g} s is shorter than one step of {s.step:g} s")
+    if not 0 <= s.seed <= MAX_SEED:
+        fail("seed", f"must be between 0 and 2**63 - 1, got {s.seed}")
     if s.log_every < 1:
-        raise GaitflowError("simulation: log_every must be at least 1", sim.loc("log_every"))
-    return s
+        fail("log_every", f"must be at least 1, got {s.log_every}")
+    for key, (lo, hi) in (("rtol", RTOL_RANGE), ("atol", ATOL_RANGE)):
+        value = getattr(s, key)
+        if not lo <= value <= hi:   # NaN fails too
+            fail(key, f"must be between {lo:g} and {hi:g}, got {value!r}")
+
+
+_SET_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
     """``"kp.k=2.5"`` -> ("kp.k", 2.5); the value is read as YAML (numbers, lists, ...)."""
+    cmd = Loc("<command line>")
     if "=" not in text:
-        raise GaitflowError(f"--set {text!r}: expected name=value", Loc("<command line>"),
+        raise GaitflowError(f"--set {text!r}: expected name=value", cmd,
                             hint="e.g. --set kp.k=2.5 or --set w=3.0")
     key, raw = text.split("=", 1)
-    value = load_text(raw or "''", "<command line>")
-    return key.strip(), plain(value)
+    key = key.strip()
+    if not _SET_KEY.match(key):
+        raise GaitflowError(f"--set {text!r}: {key!r} is not a parameter name", cmd,
+                            hint="block.param (e.g. kp.k) or a diagram parameter (e.g. w)")
+    if not all(ch.isprintable() or ch == " " for ch in raw):
+        raise GaitflowError(f"--set {key}: the value {raw!r} has control characters", cmd,
+                            hint="give a number, text, or a YAML list or mapping")
+    try:
+        value = load_text(raw or "''", "<command line>")
+    except (yaml.YAMLError, ValueError, TypeError, RecursionError) as exc:   # tags, !!float abc, ...
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise GaitflowError(f"--set {key}: cannot read the value {raw!r}: {problem}", cmd,
+                            hint="give a number, text, or a YAML list or mapping (no tags)") from None
+    return key, plain(value)
 
 
 def load_diagram(path: str | Path, overrides: list[str] | dict[str, Any] | None = None,
@@ -464,10 +605,19 @@ def load_diagram(path: str | Path, overrides: list[str] | dict[str, Any] | None 
 
 
 def load_diagram_text(text: str, file: str = "<input>", base_dir: str | Path = ".", **kw) -> Diagram:
-    spec = load_text(text, file)
-    if not isinstance(spec, MDict):
-        raise DiagramError([GaitflowError("a diagram must be a mapping", Loc(file, 1, 1))])
-    spec.base_dir = Path(base_dir)  # type: ignore[attr-defined]
+    """A diagram from YAML text, as if it were the file ``base_dir / file``: its
+    ``extends``, ``creature`` and subsystems are relative to ``base_dir`` (default: the cwd)."""
+    try:
+        spec = load_text(text, file)
+        if not isinstance(spec, MDict):
+            raise GaitflowError("a diagram must be a mapping", Loc(file, 1, 1))
+        for key in spec:
+            if key not in TOP_KEYS:
+                raise GaitflowError(f"unknown key {key!r} in a diagram", spec.key_loc(key),
+                                    hint=did_you_mean(str(key), TOP_KEYS) or f"keys: {', '.join(TOP_KEYS)}")
+        spec = resolve_references(spec, Path(base_dir).resolve() / Path(file).name)
+    except GaitflowError as exc:
+        raise DiagramError([exc]) from None
     return build_from_spec(spec, file, **kw)
 
 
@@ -478,6 +628,13 @@ def build_from_spec(spec: MDict, source: str, overrides=None, duration: float | 
     diagram_overrides = {k: v for k, v in overrides.items() if "." not in k}
     block_overrides = {k: v for k, v in overrides.items() if "." in k}
     try:
+        check_shapes(spec)
+        if not spec.get("blocks"):
+            raise GaitflowError("the diagram has no blocks" + (" (the file is empty)" if not spec else ""),
+                                spec.here if spec.here.line else Loc(source, 1, 1),
+                                hint="a diagram lists its blocks under blocks:, e.g. "
+                                     "blocks: {k: {type: math.Gain, params: {k: 2.0}}}")
+        check_metric_entries(spec)
         builder = DiagramBuilder(str(spec.get("name", Path(source).stem)), source)
         builder.settings = _settings(spec)
         sim = spec.get("simulation")
@@ -485,6 +642,8 @@ def build_from_spec(spec: MDict, source: str, overrides=None, duration: float | 
             builder.locs.update({f"simulation.{k}": sim.loc(k) for k in sim})
         if duration is not None:
             builder.settings = builder.settings.replace(duration=float(duration))
+            builder.locs["simulation.duration"] = Loc("<command line>")
+        check_settings(builder.settings, builder.locs)
         builder.params = _diagram_params(spec, diagram_overrides)
         builder.meta = dict(spec.get("meta", {}) or {})
         builder.metrics = [plain(m) for m in (spec.get("metrics", []) or [])]

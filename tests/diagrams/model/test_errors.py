@@ -452,8 +452,8 @@ def test_unknown_simulation_setting(tmp_path):
 
 @pytest.mark.parametrize("setting, message", [
     ("duration: abc", "simulation: duration must be a float, got 'abc'"),
-    ("duration: -1.0", "simulation: duration must be positive"),
-    ("seed: 1.5", "simulation: seed must be a int, got 1.5"),
+    ("duration: -1.0", "simulation: duration must be a positive finite number of seconds, got -1.0"),
+    ("seed: 1.5", "simulation: seed must be an integer, got 1.5"),
     ("step: true", "simulation: step must be a float, got True"),
 ])
 def test_bad_simulation_value(tmp_path, setting, message):
