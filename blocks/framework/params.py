@@ -6,7 +6,7 @@ strings into numbers or refuses them, so no block ever sees a number as text.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,7 +34,9 @@ class Param:
     kind is one of ``float``, ``int``, ``bool``, ``str``, ``array`` (numbers, a scalar
     or nested lists, returned as a read-only float ndarray), ``strs`` (a list of
     strings) and ``any`` (plain YAML data, for tables). ``shape`` fixes an array's
-    shape; ``choices`` restricts a string.
+    shape; ``choices`` restricts a string; ``bounds`` = (low, high), None for no bound,
+    and a bounded number is finite; ``check`` is called with the coerced value
+    and raises ParamError for one the block cannot use (e.g. a terrain's mapping).
     """
 
     name: str
@@ -45,6 +47,7 @@ class Param:
     bounds: tuple[float | None, float | None] | None = None
     choices: tuple[str, ...] | None = None
     shape: tuple[int, ...] | None = None
+    check: Callable[[Any], Any] | None = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -71,25 +74,31 @@ class Param:
             if self.choices is not None and value not in self.choices:
                 raise ParamError(f"{value!r} is not one of {', '.join(map(repr, self.choices))}",
                                  hint=did_you_mean(value, self.choices))
-            return value
+            out = value
         elif kind == "strs":
             if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
                 raise ParamError(f"expected a list of strings, got {value!r}")
-            return tuple(value)
+            out = tuple(value)
         elif kind == "array":
             out = _to_array(value)
             if self.shape is not None and out.shape != tuple(self.shape):
                 raise ParamError(f"expected shape {tuple(self.shape)}, got {out.shape}")
         else:
-            return value
+            out = value
         self._check_bounds(out)
+        if self.check is not None:
+            self.check(out)
         return out
 
     def _check_bounds(self, value) -> None:
-        if self.bounds is None:
+        if self.bounds is None or self.kind not in ("float", "int", "array"):
             return
         lo, hi = self.bounds
         arr = np.asarray(value, dtype=float)
+        if not np.all(np.isfinite(arr)):   # a bounded number is finite (a period, a gain, a size)
+            raise ParamError(f"value {value!r} is not finite",
+                             hint=f"give a finite number (bounds: {'-inf' if lo is None else lo} .. "
+                                  f"{'inf' if hi is None else hi})")
         if lo is not None and np.any(arr < lo):
             raise ParamError(f"value {value!r} is below the lower bound {lo}")
         if hi is not None and np.any(arr > hi):

@@ -30,6 +30,7 @@ band end and down below the faster gait's band start (the overlap is the hystere
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -117,10 +118,14 @@ def _fail(message: str, node=None, key=None, hint: str | None = None):
     raise GaitflowError(f"creature: {message}", _loc(node, key), hint)
 
 
-def _number(node, key, positive=False, what=None) -> float:
-    value = node[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        _fail(f"{what or key} must be a number, got {value!r}", node, key)
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _number(node, key, positive=False, what=None, default=None) -> float:
+    value = node.get(key, default)
+    if not _is_number(value):
+        _fail(f"{what or key} must be a finite number, got {value!r}", node, key)
     if positive and not value > 0:
         _fail(f"{what or key} must be positive, got {value!r}", node, key)
     return float(value)
@@ -128,43 +133,58 @@ def _number(node, key, positive=False, what=None) -> float:
 
 def _vector(node, key, size, what=None) -> np.ndarray:
     value = node[key]
-    if (not isinstance(value, list) or len(value) != size
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-        _fail(f"{what or key} must be a list of {size} numbers, got {value!r}", node, key)
+    if not isinstance(value, list) or len(value) != size or not all(_is_number(v) for v in value):
+        _fail(f"{what or key} must be a list of {size} finite numbers, got {value!r}", node, key)
     return np.array(value, dtype=float)
 
 
-def _keys(node, allowed, required, what):
+def _keys(node, allowed, required, what, parent=None, key=None):
+    """node is a mapping with only the allowed keys and all the required ones; a
+    node that is not a mapping is reported where its parent holds it."""
     if not isinstance(node, dict):
-        _fail(f"{what} must be a mapping", node)
-    for key in node:
-        if key not in allowed:
+        _fail(f"{what} must be a mapping, got {node!r}", *((parent, key) if parent is not None else (node,)))
+    for k in node:
+        if k not in allowed:
             import difflib
-            near = difflib.get_close_matches(str(key), allowed, n=1)
-            _fail(f"unknown key {key!r} in {what}", node, key,
+            near = difflib.get_close_matches(str(k), allowed, n=1)
+            _fail(f"unknown key {k!r} in {what}", node, k,
                   hint=f"did you mean {near[0]!r}?" if near else f"keys: {', '.join(allowed)}")
-    for key in required:
-        if key not in node:
-            _fail(f"{what} needs {key!r}", node)
+    for k in required:
+        if k not in node:
+            _fail(f"{what} needs {k!r}", node)
 
 
-def parse_creature(data) -> Creature:
-    """Validate a creature mapping (from YAML, ideally with locations) into a Creature."""
-    if isinstance(data, Creature):
-        return data
-    _keys(data, TOP_KEYS, ("name", "body", "legs", "gaits"), "the creature")
-    body = data["body"]
-    _keys(body, BODY_KEYS, BODY_KEYS, "body")
-    mass = _number(body, "mass", positive=True)
-    raw_inertia = body["inertia"]
-    if isinstance(raw_inertia, list) and len(raw_inertia) == 3 and all(isinstance(r, list) for r in raw_inertia):
-        inertia = np.array(raw_inertia, dtype=float)
-        if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T):
+def _inertia(body) -> np.ndarray:
+    raw = body["inertia"]
+    if isinstance(raw, list) and len(raw) == 3 and all(isinstance(r, list) for r in raw):
+        if not all(len(r) == 3 and all(_is_number(v) for v in r) for r in raw):
+            _fail(f"inertia must be a 3x3 tensor of finite numbers, got {raw!r}", body, "inertia")
+        inertia = np.array(raw, dtype=float)
+        if not np.allclose(inertia, inertia.T):
             _fail("inertia must be a symmetric 3x3 tensor", body, "inertia")
     else:
         inertia = np.diag(_vector(body, "inertia", 3, "inertia (principal moments)"))
     if np.any(np.linalg.eigvalsh(inertia) <= 0):
         _fail("inertia must be positive definite", body, "inertia")
+    return inertia
+
+
+def parse_creature(data, where: Loc | None = None) -> Creature:
+    """Validate a creature mapping (from YAML, ideally with locations) into a Creature;
+    every error is a GaitflowError at the value (``where``: the file, when the data
+    itself is not a mapping)."""
+    if isinstance(data, Creature):
+        return data
+    if not isinstance(data, dict):
+        raise GaitflowError(f"creature: a creature must be a mapping (name:, body:, legs:, gaits:), got {data!r}",
+                            getattr(data, "here", where))
+    _keys(data, TOP_KEYS, ("name", "body", "legs", "gaits"), "the creature")
+    if not isinstance(data["name"], str):
+        _fail(f"name must be text, got {data['name']!r}", data, "name")
+    body = data["body"]
+    _keys(body, BODY_KEYS, BODY_KEYS, "body", data, "body")
+    mass = _number(body, "mass", positive=True)
+    inertia = _inertia(body)
     size = _vector(body, "size", 3)
     height = _number(body, "height", positive=True)
 
@@ -173,27 +193,29 @@ def parse_creature(data) -> Creature:
         _fail("legs must be a non-empty list", data, "legs")
     legs = []
     for i, leg in enumerate(legs_node):
-        _keys(leg, LEG_KEYS, ("name", "hip", "segments", "reach"), f"leg {i + 1}")
+        _keys(leg, LEG_KEYS, ("name", "hip", "segments", "reach"), f"leg {i + 1}", legs_node, i)
         name = leg["name"]
         if not isinstance(name, str) or name in [l.name for l in legs]:
             _fail(f"leg names must be distinct strings, got {name!r}", leg, "name")
         segs = leg["segments"]
         if (not isinstance(segs, list) or not 2 <= len(segs) <= 3
-                or not all(isinstance(s, (int, float)) and s > 0 for s in segs)):
+                or not all(_is_number(s) and s > 0 for s in segs)):
             _fail(f"leg {name}: segments must be 2 or 3 positive lengths, got {segs!r}", leg, "segments")
         bend = leg.get("bend", "back")
         if bend not in ("back", "forward"):
             _fail(f"leg {name}: bend must be back or forward, got {bend!r}", leg, "bend")
         limits = {}
-        jl = leg.get("joint_limits", {}) or {}
-        _keys(jl, JOINTS, (), f"leg {name} joint_limits")
+        jl = leg.get("joint_limits") or {}
+        _keys(jl, JOINTS, (), f"leg {name} joint_limits", leg, "joint_limits")
         for joint in JOINTS:
             lo_hi = jl.get(joint, [-np.pi, np.pi])
-            if not (isinstance(lo_hi, list) and len(lo_hi) == 2 and lo_hi[0] <= lo_hi[1]):
-                _fail(f"leg {name}: joint limit {joint} must be [low, high]", jl, joint)
+            if not (isinstance(lo_hi, list) and len(lo_hi) == 2 and all(_is_number(v) for v in lo_hi)
+                    and lo_hi[0] <= lo_hi[1]):
+                _fail(f"leg {name}: joint limit {joint} must be [low, high] (finite, rad), got {lo_hi!r}", jl, joint)
             limits[joint] = (float(lo_hi[0]), float(lo_hi[1]))
         reach = leg["reach"]
-        _keys(reach, ("forward", "backward", "lateral"), ("forward", "backward", "lateral"), f"leg {name} reach")
+        _keys(reach, ("forward", "backward", "lateral"), ("forward", "backward", "lateral"), f"leg {name} reach",
+              leg, "reach")
         reach_t = tuple(_number(reach, k, positive=True) for k in ("forward", "backward", "lateral"))
         offset = _vector(leg, "stance_offset", 2) if "stance_offset" in leg else np.zeros(2)
         legs.append(Leg(name, _vector(leg, "hip", 3), tuple(float(s) for s in segs), bend, limits,
@@ -205,13 +227,17 @@ def parse_creature(data) -> Creature:
         _fail("gaits must be a mapping of gait names", data, "gaits")
     gaits = []
     for gname, g in gaits_node.items():
-        _keys(g, GAIT_KEYS, GAIT_KEYS, f"gait {gname}")
+        _keys(g, GAIT_KEYS, GAIT_KEYS, f"gait {gname}", gaits_node, gname)
         duty = _number(g, "duty", positive=True)
         if not 0 < duty < 1:
             _fail(f"gait {gname}: duty must be between 0 and 1, got {duty}", g, "duty")
         phase_node = g["phase"]
         if not isinstance(phase_node, dict) or set(phase_node) != set(names):
-            _fail(f"gait {gname}: phase needs one offset per leg ({', '.join(names)})", g, "phase")
+            _fail(f"gait {gname}: phase needs one offset per leg ({', '.join(names)}), got {phase_node!r}",
+                  g, "phase", hint=f"e.g. phase: {{{', '.join(f'{n}: 0.0' for n in names)}}}")
+        for n in names:
+            if not _is_number(phase_node[n]):
+                _fail(f"gait {gname}: the phase of {n} must be a finite number, got {phase_node[n]!r}", phase_node, n)
         phase = np.array([float(phase_node[n]) % 1.0 for n in names])
         speed = _vector(g, "speed", 2)
         if speed[0] > speed[1]:
@@ -221,8 +247,13 @@ def parse_creature(data) -> Creature:
             _fail(f"gait {gname}: stride frequency a + b*speed must stay positive", g, "frequency")
         gaits.append(Gait(str(gname), duty, phase, (float(speed[0]), float(speed[1])),
                           (float(freq[0]), float(freq[1]))))
-    swing = float(data.get("swing_height", 0.08))
-    return Creature(str(data["name"]), mass, inertia, size, height, tuple(legs), tuple(gaits), swing,
+    swing = _number(data, "swing_height", default=0.08)
+    if swing < 0:
+        _fail(f"swing_height must not be negative, got {swing}", data, "swing_height")
+    for part in ("head", "tail"):
+        if data.get(part) is not None and not isinstance(data[part], dict):
+            _fail(f"{part} must be a mapping, got {data[part]!r}", data, part)
+    return Creature(data["name"], mass, inertia, size, height, tuple(legs), tuple(gaits), swing,
                     plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}))
 
 

@@ -37,13 +37,20 @@ _TERRAIN_KEYS = {
     "grid": ("file", "x0", "y0", "dx", "dy"),
 }
 _FRICTION_KEYS = {"uniform": ("mu",), "patch": ("mu_inside", "mu_outside", "x_min", "x_max", "y_min", "y_max")}
+#: Keys that may be infinite (a patch without an edge, ground that does not vary along y);
+#: every other number of a terrain or friction field is finite.
+_MAY_BE_INFINITE = ("wavelength_y", "x_min", "x_max", "y_min", "y_max")
+#: Most grid points a rough terrain may have (8 bytes each, made once per run).
+MAX_ROUGH_POINTS = 4 * 10**7
 
 
 def _check_keys(spec: dict, table: dict, what: str) -> tuple[str, dict]:
     if not isinstance(spec, dict) or "kind" not in spec:
-        raise ParamError(f"{what}: expected a mapping with a kind ({', '.join(table)})")
+        got = "" if isinstance(spec, dict) else f", got {spec!r}"
+        raise ParamError(f"{what}: expected a mapping with a kind ({', '.join(table)}){got}",
+                         hint=f"e.g. {{kind: {next(iter(table))}}}")
     kind = spec["kind"]
-    if kind not in table:
+    if not isinstance(kind, str) or kind not in table:
         import difflib
         near = difflib.get_close_matches(str(kind), list(table), n=2)
         raise ParamError(f"{what}: unknown kind {kind!r}", hint=(f"did you mean {near[0]!r}? " if near else "")
@@ -58,17 +65,36 @@ def _check_keys(spec: dict, table: dict, what: str) -> tuple[str, dict]:
 def _num(args: dict, key: str, what: str):
     value = args[key]
     try:
-        if isinstance(value, (list, tuple)):
-            return tuple(float(v) for v in value)
-        if isinstance(value, bool):
-            raise ValueError
-        return float(value)
-    except (TypeError, ValueError):
+        out = tuple(_float(v) for v in value) if isinstance(value, (list, tuple)) else _float(value)
+    except (TypeError, ValueError, OverflowError):
         raise ParamError(f"{what}: {key} must be a number, got {value!r}") from None
+    if not all(math.isfinite(v) or (key in _MAY_BE_INFINITE and not math.isnan(v))
+               for v in (out if isinstance(out, tuple) else (out,))):
+        raise ParamError(f"{what}: {key} must be finite, got {value!r}")
+    return out
 
 
-def make_terrain(spec: dict) -> _t.Terrain:
-    """A terrain object from its mapping (see the module docstring)."""
+def _float(value) -> float:
+    if isinstance(value, (bool, list, tuple, dict)):
+        raise ValueError
+    return float(value)
+
+
+def _rough_size(nums: dict) -> None:
+    """Refuse a rough terrain whose grid would not fit: extent / resolution per axis."""
+    x_min, x_max, y_min, y_max = nums.get("extent", (-2.0, 20.0, -5.0, 5.0))
+    res = nums.get("resolution", 0.05)
+    if res > 0:
+        points = ((x_max - x_min) / res + 1) * ((y_max - y_min) / res + 1)
+        if points > MAX_ROUGH_POINTS:
+            raise ParamError(f"terrain rough: extent {nums.get('extent', 'default')} at resolution {res:g} m "
+                             f"is {points:.3g} grid points, more than the limit of {MAX_ROUGH_POINTS:.0e}",
+                             hint="use a coarser resolution or a smaller extent")
+
+
+def make_terrain(spec) -> _t.Terrain:
+    """A terrain object from its mapping (see the module docstring); ParamError for
+    anything else (text, null, unknown keys, numbers that are not finite)."""
     kind, args = _check_keys(spec, _TERRAIN_KEYS, "terrain")
     what = f"terrain {kind}"
     if kind in ("ramp", "ramp_up_down"):
@@ -89,13 +115,18 @@ def make_terrain(spec: dict) -> _t.Terrain:
         except (TypeError, ValueError) as exc:
             raise ParamError(f"terrain grid: {exc}") from None
     if kind == "rough" and "seed" in args:
-        args["seed"] = int(_num(args, "seed", what))
+        seed = _num(args, "seed", what)
+        if not (isinstance(seed, float) and seed.is_integer() and seed >= 0):
+            raise ParamError(f"{what}: seed must be a non-negative integer, got {args['seed']!r}")
+        args["seed"] = int(seed)
     nums = {k: (_num(args, k, what) if k != "seed" else v) for k, v in args.items()}
+    if kind == "rough":
+        _rough_size(nums)
     cls = {"flat": _t.Flat, "ramp": _t.Ramp, "ramp_up_down": _t.RampUpDown, "bump": _t.Bump,
            "sinusoidal": _t.Sinusoidal, "rough": _t.RandomRough}[kind]
     try:
         return _cached(cls, tuple(sorted(nums.items())))
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, ArithmeticError) as exc:
         raise ParamError(f"{what}: {exc}") from None
 
 
@@ -105,7 +136,8 @@ def _cached(cls, items):
     return cls(**dict(items))
 
 
-def make_friction(spec: dict) -> _t.FrictionField:
+def make_friction(spec) -> _t.FrictionField:
+    """A friction field from its mapping; ParamError for anything else."""
     kind, args = _check_keys(spec, _FRICTION_KEYS, "friction")
     nums = {k: _num(args, k, f"friction {kind}") for k in args}
     try:
@@ -114,8 +146,10 @@ def make_friction(spec: dict) -> _t.FrictionField:
         raise ParamError(f"friction {kind}: {exc}") from None
 
 
-TERRAIN = Param("terrain", "any", {"kind": "flat"}, "the terrain G(x, y), a mapping with a kind (see ground)")
-FRICTION = Param("friction", "any", {"kind": "uniform", "mu": 0.8}, "friction mu(x, y), a mapping with a kind")
+TERRAIN = Param("terrain", "any", {"kind": "flat"}, "the terrain G(x, y), a mapping with a kind (see ground)",
+                check=make_terrain)
+FRICTION = Param("friction", "any", {"kind": "uniform", "mu": 0.8}, "friction mu(x, y), a mapping with a kind",
+                 check=make_friction)
 
 
 def _legs_shape(shape, port: str) -> int:

@@ -323,7 +323,7 @@ def _creature(spec: MDict) -> dict | None:
         return None
     from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
     data = load_file(spec["creature"])
-    return creature_to_dict(parse_creature(data))
+    return creature_to_dict(parse_creature(data, Loc(spec["creature"], 1, 1)))
 
 
 def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:

@@ -246,3 +246,119 @@ def test_text_with_an_unknown_top_level_key():
     with pytest.raises(DiagramError) as info:
         load_diagram_text("blocks: {k: {type: math.Gain}}\nconections: []\n")
     assert info.value.errors[0].format().startswith("<input>:2:1: error: unknown key 'conections' in a diagram")
+
+
+# ---- creature files: every shape error at its value -----------------------------------------
+DOG_WALK = shipped.find("dog_walk", "diagram")
+
+
+def creature_variant(tmp_path, old: str, new: str):
+    """dog_walk.yaml on a copy of the shipped dog with one piece of text replaced."""
+    dog = (DOG_WALK.parent / "creatures" / "dog.yaml").read_text()
+    assert old in dog
+    (tmp_path / "creatures").mkdir(exist_ok=True)
+    path = tmp_path / "creatures" / "dog.yaml"
+    path.write_text(dog.replace(old, new, 1))
+    write(tmp_path, DOG_WALK.read_text(), "dog_walk.yaml")
+    return path
+
+
+@pytest.mark.parametrize("old, new, needle, message", [
+    ("phase: {LF: 0.0, RH: 0.25, RF: 0.5, LH: 0.75}", "phase: [0, 0.25, 0.5, 0.75]", "phase: |[0",
+     "gait walk: phase needs one offset per leg (LF, RF, LH, RH), got [0, 0.25, 0.5, 0.75]"),
+    ("phase: {LF: 0.0, RH: 0.25, RF: 0.5, LH: 0.75}", "phase: {LF: a, RH: 0.25, RF: 0.5, LH: 0.75}", "LF: |a",
+     "gait walk: the phase of LF must be a finite number, got 'a'"),
+    ("phase: {LF: 0.0, RH: 0.25, RF: 0.5, LH: 0.75}", "phase: {LF: .nan, RH: 0.25, RF: 0.5, LH: 0.75}", "LF: |.nan",
+     "gait walk: the phase of LF must be a finite number, got nan"),
+    ("joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [0.0, 2.6], paw: [-1.5, 1.5]}",
+     "joint_limits: [1, 2]", "joint_limits: |[1, 2]", "leg LF joint_limits must be a mapping, got [1, 2]"),
+    ("knee: [0.0, 2.6]", "knee: {a: 1}", "knee: |{a: 1}",
+     "leg LF: joint limit knee must be [low, high] (finite, rad), got {'a': 1}"),
+    ("knee: [0.0, 2.6]", "knee: [a, b]", "knee: |[a, b]",
+     "leg LF: joint limit knee must be [low, high] (finite, rad), got ['a', 'b']"),
+    ("swing_height: 0.08", "swing_height: [1, 2]", "swing_height: |[1", "swing_height must be a finite number, got [1, 2]"),
+    ("swing_height: 0.08", "swing_height: {a: 1}", "swing_height: |{a", "swing_height must be a finite number, got {'a': 1}"),
+    ("swing_height: 0.08", "swing_height: -0.1", "swing_height: |-0.1", "swing_height must not be negative, got -0.1"),
+    ("inertia: [0.38", "inertia: [.inf", "inertia: |[.inf",
+     "inertia (principal moments) must be a list of 3 finite numbers, got [inf, 1.83, 1.76]"),
+    ("inertia: [0.38, 1.83, 1.76]", "inertia: [[1, 0, 0], [0, .inf, 0], [0, 0, 1]]", "inertia: |[[",
+     "inertia must be a 3x3 tensor of finite numbers, got [[1, 0, 0], [0, inf, 0], [0, 0, 1]]"),
+    ("inertia: [0.38, 1.83, 1.76]", "inertia: [[1, 0, 0], [0, a, 0], [0, 0, 1]]", "inertia: |[[",
+     "inertia must be a 3x3 tensor of finite numbers, got [[1, 0, 0], [0, 'a', 0], [0, 0, 1]]"),
+    ("mass: 30.0", "mass: .inf", "mass: |.inf", "mass must be a finite number, got inf"),
+    ("segments: [0.24, 0.25]", "segments: [0.24, x]", "segments: |[0.24, x]",
+     "leg LF: segments must be 2 or 3 positive lengths, got [0.24, 'x']"),
+    ("tail: {base: [-0.42, 0.0, 0.06], length: 0.40, pitch: -0.6}", "tail: x", "tail: |x",
+     "tail must be a mapping, got 'x'"),
+])
+def test_creature_values(tmp_path, old, new, needle, message):
+    creature = creature_variant(tmp_path, old, new)
+    e = first_error(tmp_path / "dog_walk.yaml")
+    assert e.message == "creature: " + message
+    assert str(e.loc) == at(creature, needle)
+
+
+def test_creature_parts_that_are_not_mappings(tmp_path):
+    dog = (DOG_WALK.parent / "creatures" / "dog.yaml").read_text()
+    body_start = dog.index("body:")
+    body_end = dog.index("\nlegs:")
+    creature = creature_variant(tmp_path, dog[body_start:body_end], "body: heavy")
+    e = first_error(tmp_path / "dog_walk.yaml")
+    assert (e.message, str(e.loc)) == ("creature: body must be a mapping, got 'heavy'", at(creature, "body: |heavy"))
+    creature.write_text("- just a list\n")
+    e = first_error(tmp_path / "dog_walk.yaml")
+    assert (e.message.split(",")[0], str(e.loc)) == ("creature: a creature must be a mapping (name:", f"{creature}:1:1")
+    creature.write_text("just text\n")
+    e = first_error(tmp_path / "dog_walk.yaml")
+    assert str(e.loc) == f"{creature}:1:1"
+
+
+# ---- terrain, friction and sample periods: located parameter errors --------------------------
+@pytest.mark.parametrize("old, new, message", [
+    ("terrain: {kind: flat}", "terrain: flat",
+     "parameter 'terrain': terrain: expected a mapping with a kind (flat, ramp, ramp_up_down, bump, sinusoidal, "
+     "rough, grid), got 'flat'"),
+    ("terrain: {kind: flat}", "terrain: null", "parameter 'terrain': terrain: expected a mapping with a kind"),
+    ("terrain: {kind: flat}", "terrain: {kind: [flat]}", "parameter 'terrain': terrain: unknown kind ['flat']"),
+    ("friction: {kind: uniform, mu: 0.8}", "friction: ice",
+     "parameter 'friction': friction: expected a mapping with a kind (uniform, patch), got 'ice'"),
+    ("friction: {kind: uniform, mu: 0.8}", "friction: ~", "parameter 'friction': friction: expected a mapping"),
+    ("friction: {kind: uniform, mu: 0.8}", "friction: {kind: uniform, mu: .nan}",
+     "parameter 'friction': friction uniform: mu must be finite, got nan"),
+    ("terrain: {kind: flat}", "terrain: {kind: rough, std: 0.03, correlation_length: 0.3, seed: 1, resolution: .inf}",
+     "parameter 'terrain': terrain rough: resolution must be finite, got inf"),
+    ("terrain: {kind: flat}", "terrain: {kind: rough, std: 0.03, correlation_length: 0.3, seed: .inf}",
+     "parameter 'terrain': terrain rough: seed must be finite, got inf"),
+    ("terrain: {kind: flat}", "terrain: {kind: rough, std: 0.03, correlation_length: 0.3, seed: -1}",
+     "parameter 'terrain': terrain rough: seed must be a non-negative integer, got -1"),
+    ("terrain: {kind: flat}", "terrain: {kind: rough, std: 0.03, correlation_length: 0.3, seed: 1, resolution: 1e-5}",
+     "parameter 'terrain': terrain rough: extent default at resolution 1e-05 m is 2.2e+12 grid points, "
+     "more than the limit of 4e+07"),
+    ("terrain: {kind: flat}", "terrain: {kind: ramp, angle: 0.1, x_start: .nan}",
+     "parameter 'terrain': terrain ramp: x_start must be finite, got nan"),
+])
+def test_terrain_and_friction_values(tmp_path, old, new, message):
+    text = DOG_WALK.read_text()
+    assert old in text
+    path = write(tmp_path, text.replace(old, new, 1).replace("creatures/dog.yaml", str(DOG_WALK.parent / "creatures/dog.yaml")))
+    e = first_error(path)
+    assert e.message.split(": ", 1)[1].startswith(message)
+
+
+def test_an_infinite_patch_edge_is_allowed(tmp_path):
+    text = DOG_WALK.read_text().replace("friction: {kind: uniform, mu: 0.8}",
+                                        "friction: {kind: patch, mu_inside: 0.1, mu_outside: 0.8, x_min: 3, x_max: .inf}")
+    path = write(tmp_path, text.replace("creatures/dog.yaml", str(DOG_WALK.parent / "creatures/dog.yaml")))
+    assert load_diagram(path).blocks["terrain"].p.friction["x_max"] == float("inf")
+
+
+def test_an_infinite_sample_period_is_refused(tmp_path):
+    path = write(tmp_path, """
+        blocks:
+          src: {type: sources.Step}
+          zoh: {type: discrete.ZeroOrderHold, params: {period: .inf}}
+        connections: [src.y -> zoh.u]
+    """)
+    e = first_error(path)
+    assert e.message == "block 'zoh': parameter 'period': value inf is not finite"
+    assert str(e.loc) == at(path, "period: |.inf")
