@@ -10,7 +10,7 @@ every problem reported at the place that caused it:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import networkx as nx
@@ -260,13 +260,17 @@ class DiagramBuilder:
         for name, blk in blocks.items():
             out_shapes[name] = [blk.port_shape(p) for p in blk.output_ports]
 
+        for name, blk in blocks.items():   # optional inputs left unwired read their defaults
+            if not self._fit_defaults(name, blk, wired, errors):
+                return
+
         def in_shapes(name):
             blk = blocks[name]
             shapes = []
             for port in blk.input_ports:
                 c = wired.get(Endpoint(name, port.name))
-                if c is None:   # optional input left unwired: the default's shape
-                    shapes.append(blk.port_shape(port) or np.shape(port.default))
+                if c is None:   # optional input left unwired: its default, fitted to the port
+                    shapes.append(np.shape(port.default))
                     continue
                 src_blk = blocks[c.src.block]
                 idx = [p.name for p in src_blk.output_ports].index(c.src.port)
@@ -315,6 +319,30 @@ class DiagramBuilder:
             except (ValueError, ParamError) as exc:
                 errors.append(GaitflowError(f"block {name!r}: {exc}", self.specs[name].loc))
 
+    def _fit_defaults(self, name, blk, wired, errors) -> bool:
+        """An unwired optional input whose port has a declared shape gets its default in
+        that shape (a scalar default broadcast, e.g. 0.0 to (n_legs, 3)); a default that
+        does not broadcast to it is an error here, not a reshape error in the run."""
+        ports = list(blk.input_ports)
+        for k, port in enumerate(ports):
+            want = blk.port_shape(port)
+            if Endpoint(name, port.name) in wired or not port.optional or want is None:
+                continue
+            if np.shape(port.default) == tuple(want):
+                continue
+            try:
+                value = np.broadcast_to(np.asarray(port.default), want)
+            except ValueError:
+                errors.append(GaitflowError(
+                    f"input {name}.{port.name} of block {name!r} ({blk.type_name}) is not connected, and its "
+                    f"default {port.default!r} (shape {np.shape(port.default)}) does not fit the shape "
+                    f"{tuple(want)} the block needs", self.specs[name].loc,
+                    hint=f"add a connection 'some_block.y -> {name}.{port.name}'"))
+                return False
+            ports[k] = replace(port, default=_frozen(value.tolist()))
+        blk.input_ports = tuple(ports)
+        return True
+
     def _schedule(self, blocks, errors) -> list[str]:
         """Block-level feedthrough graph -> evaluation order; a cycle is an algebraic loop."""
         g = nx.DiGraph()
@@ -354,6 +382,11 @@ class DiagramBuilder:
             if ep not in out:
                 out.append(ep)
         return out
+
+
+def _frozen(value):
+    """Nested lists as nested tuples (a port stays hashable)."""
+    return tuple(_frozen(v) for v in value) if isinstance(value, list) else value
 
 
 def _port(ports, name):

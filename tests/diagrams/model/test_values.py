@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import textwrap
 
+import numpy as np
 import pytest
 
+from gaitflow.blocks.framework.block import Block, Port
 from gaitflow.blocks.framework.errors import DiagramError, GaitflowError
+from gaitflow.blocks.framework.registry import register
 from gaitflow.diagrams import shipped
 from gaitflow.diagrams.model.loader import (
     MAX_STEPS,
@@ -362,3 +365,58 @@ def test_an_infinite_sample_period_is_refused(tmp_path):
     e = first_error(path)
     assert e.message == "block 'zoh': parameter 'period': value inf is not finite"
     assert str(e.loc) == at(path, "period: |.inf")
+
+
+# ---- the default of an optional input fits the port's shape ----------------------------------
+class _Needs23(Block):
+    """Test-only: an optional (2, 3) input; the output is its column sums (a reshape
+    error in the run if the block got a scalar)."""
+
+    inputs = (Port("f", (2, 3), default=0.5),)
+    outputs = (Port("y", (3,)),)
+
+    def output(self, t, u, x, s):
+        return (u[0].reshape(2, 3).sum(axis=0),)
+
+
+class _BadDefault(Block):
+    """Test-only: an optional (2,) input whose default has three entries."""
+
+    inputs = (Port("f", (2,), default=(1.0, 2.0, 3.0)),)
+    outputs = (Port("y", (2,)),)
+
+    def output(self, t, u, x, s):
+        return (u[0],)
+
+
+register("test_values.Needs23")(_Needs23)
+register("test_values.BadDefault")(_BadDefault)
+
+
+def test_a_scalar_default_is_broadcast_to_the_port():
+    from gaitflow.solvers.simulate import simulate
+    d = load_diagram_text("blocks: {n: {type: test_values.Needs23}}\nlog: [n.y]\n"
+                          "simulation: {duration: 0.01, step: 0.005}\n")
+    assert np.shape(d.blocks["n"].input_ports[0].default) == (2, 3)
+    result = simulate(d, progress=False)
+    assert result.status == "ok"
+    assert result["n.y"][-1].tolist() == [1.0, 1.0, 1.0]
+
+
+def test_a_default_that_does_not_fit_is_refused_when_built():
+    with pytest.raises(DiagramError) as info:
+        load_diagram_text("blocks:\n  b: {type: test_values.BadDefault}\n")
+    e = info.value.errors[0]
+    assert e.message == ("input b.f of block 'b' (test_values.BadDefault) is not connected, and its default "
+                         "(1.0, 2.0, 3.0) (shape (3,)) does not fit the shape (2,) the block needs")
+    assert str(e.loc) == "<input>:2:3"
+
+
+def test_dog_walk_without_the_lp_force_into_the_gait_runs(tmp_path):
+    """Before: validated, then stopped at 0.525 s with a reshape error inside gait."""
+    from gaitflow.solvers.simulate import simulate
+    text = DOG_WALK.read_text().replace("  - lp.f_cmd -> gait.f_cmd\n", "")
+    d = load_diagram_text(text, file="dog_walk.yaml", base_dir=DOG_WALK.parent)
+    assert np.shape(d.blocks["gait"].input_ports[-1].default) == (4, 3)
+    result = simulate(d, duration=0.6, progress=False)
+    assert (result.status, result.message) == ("ok", "")
