@@ -70,6 +70,8 @@ RANDOM_KINDS = ("uniform", "loguniform", "normal", "integers", "choice")
 AXIS_KEYS = VALUE_KINDS + RANDOM_KINDS + ("num", "step", "scale", "samples", "round", "description")
 PLOT_KINDS = ("heatmap", "line", "variants")
 PLOT_KEYS = PLOT_KINDS + ("x", "y", "by", "variant", "file", "title", "log")
+#: What a plot's ``file:`` may end in (matplotlib writes each of them).
+PLOT_FORMATS = (".png", ".pdf", ".svg")
 # columns of the table that are not axes or metrics
 RESERVED = ("point_id", "variant", "seed", "status", "failure", "message", "attempts", "wall_time_s",
             "worker", "run_key")
@@ -687,9 +689,10 @@ def _seeds(data: MDict, top: Contribution) -> list[int]:
             sim = read_spec(top.base).get("simulation") or {}
         except GaitflowError:
             sim = {}
-        return [int(float(sim.get("seed", 0)))]
+        seed = sim.get("seed", 0)
+        return [_seed(seed, "the base diagram's seed", sim.loc("seed") if isinstance(sim, MDict) else loc)]
     if isinstance(raw, MList):
-        seeds = [_int(s, "seeds", raw.loc(i)) for i, s in enumerate(raw)]
+        seeds = [_seed(s, "seeds", raw.loc(i)) for i, s in enumerate(raw)]
     elif isinstance(raw, MDict):
         bad = [k for k in raw if k not in ("count", "start")]
         if bad:
@@ -697,7 +700,9 @@ def _seeds(data: MDict, top: Contribution) -> list[int]:
         if "count" not in raw:
             raise _err("seeds: needs count:", loc, hint="seeds: {count: N, start: S} or a list")
         n = _int(raw["count"], "count", raw.loc("count"))
-        start = _int(raw.get("start", 0), "start", raw.loc("start"))
+        start = _seed(raw.get("start", 0), "seeds: start", raw.loc("start"))
+        if n > 0:
+            _seed(start + n - 1, "seeds: the last seed (start + count - 1)", raw.loc("count"))
         seeds = list(range(start, start + n))
     else:
         raise _err("seeds: expected a list of seeds or {count: N, start: S}", loc)
@@ -779,6 +784,9 @@ def _plots(data: MDict, exp: Experiment) -> tuple[list[dict], list[Loc]]:
             raise _err("plots: log: true, or a list of the plot's metrics", entry.loc("log"))
         if "variant" in spec and spec["variant"] not in [v.name for v in exp.variants]:
             raise _err(f"plots: no variant {spec['variant']!r}", entry.loc("variant"))
+        if "file" in spec and not (isinstance(spec["file"], str) and Path(spec["file"]).suffix.lower() in PLOT_FORMATS):
+            raise _err(f"plots: file: {spec['file']!r} is not a {', '.join(PLOT_FORMATS)} file", entry.loc("file"),
+                       hint="e.g. file: " + _plot_file({"kind": kind, "metrics": metrics, **spec}, len(out)))
         spec = {"kind": kind, "metrics": metrics, **spec}
         spec.setdefault("file", _plot_file(spec, len(out)))
         out.append(spec)
@@ -809,6 +817,15 @@ def _positive_float(value, what: str, loc: Loc) -> float:
     v = _float(value, what, loc)
     if v <= 0:
         raise _err(f"{what}: must be positive, got {value!r}", loc)
+    return v
+
+
+def _seed(value, what: str, loc: Loc) -> int:
+    """A run's seed: a whole number from 0 to the diagram's limit (numpy takes no negative seed)."""
+    from gaitflow.diagrams.model.loader import MAX_SEED
+    v = value if isinstance(value, int) and not isinstance(value, bool) else _int(value, what, loc)
+    if not 0 <= v <= MAX_SEED:
+        raise _err(f"{what}: a seed is between 0 and 2**63 - 1, got {v}", loc)
     return v
 
 
