@@ -100,10 +100,14 @@ def _validate(args) -> int:
     from gaitflow.solvers.compile import CompiledSystem
     from gaitflow.solvers.metrics import check_metrics
     from gaitflow.solvers.simulate import check_solver
+    # what run does before its first step: settings and metric entries (when loaded),
+    # metric names, code generation (rates fit the step, states are well formed), the
+    # solver for this diagram, and a context (initial states, block caches, seeded streams)
     diagram = load_diagram(args.file, args.set)
     check_metrics(diagram)
-    system = CompiledSystem(diagram)   # rates fit the step, states are well formed
+    system = CompiledSystem(diagram)
     check_solver(diagram, None, system)
+    system.new_context()
     print(f"{args.file}: ok ({len(diagram.blocks)} blocks, {len(diagram.connections)} connections)")
     return 0
 
