@@ -84,3 +84,11 @@ def test_what_run_would_refuse_validate_refuses_with_the_same_error(name, capsys
     run_err = capsys.readouterr().err   # the same place (the run's --duration may change the figures)
     assert LOCATED.match(run_err).group(0) == LOCATED.match(validate_err).group(0)
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("assignment", ["u=\x00", "u=!custom 1", "u=!!python/object:os.system", "=1", "kp.=2"])
+def test_set_values_that_cannot_be_read_are_command_line_errors(assignment, capsys):
+    """Before: a traceback (ReaderError, ConstructorError) for the first three."""
+    assert main(["validate", str(shipped.find("second_order", "diagram")), "--set", assignment]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("<command line>: error: --set ") and "Traceback" not in err
