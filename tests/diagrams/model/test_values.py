@@ -389,13 +389,13 @@ class _BadDefault(Block):
         return (u[0],)
 
 
-register("test_values.Needs23")(_Needs23)
-register("test_values.BadDefault")(_BadDefault)
+register("test.Needs23")(_Needs23)
+register("test.BadDefault")(_BadDefault)
 
 
 def test_a_scalar_default_is_broadcast_to_the_port():
     from gaitflow.solvers.simulate import simulate
-    d = load_diagram_text("blocks: {n: {type: test_values.Needs23}}\nlog: [n.y]\n"
+    d = load_diagram_text("blocks: {n: {type: test.Needs23}}\nlog: [n.y]\n"
                           "simulation: {duration: 0.01, step: 0.005}\n")
     assert np.shape(d.blocks["n"].input_ports[0].default) == (2, 3)
     result = simulate(d, progress=False)
@@ -405,9 +405,9 @@ def test_a_scalar_default_is_broadcast_to_the_port():
 
 def test_a_default_that_does_not_fit_is_refused_when_built():
     with pytest.raises(DiagramError) as info:
-        load_diagram_text("blocks:\n  b: {type: test_values.BadDefault}\n")
+        load_diagram_text("blocks:\n  b: {type: test.BadDefault}\n")
     e = info.value.errors[0]
-    assert e.message == ("input b.f of block 'b' (test_values.BadDefault) is not connected, and its default "
+    assert e.message == ("input b.f of block 'b' (test.BadDefault) is not connected, and its default "
                          "(1.0, 2.0, 3.0) (shape (3,)) does not fit the shape (2,) the block needs")
     assert str(e.loc) == "<input>:2:3"
 
