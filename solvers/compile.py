@@ -97,7 +97,7 @@ class Context:
         import copy
         events = list(self.events)
         return Context(self.t, self.x.copy(),
-                       [BlockState(copy.deepcopy(s.d), s.cache, copy.deepcopy(s.rng), s._name, events)
+                       [BlockState(copy.deepcopy(s.d), s.cache, copy.deepcopy(s.rng), s.name, events)
                         for s in self.states],
                        list(self.held), events)
 

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +21,7 @@ from gaitflow.blocks.framework.errors import GaitflowError, SimulationError
 from gaitflow.blocks.framework.values import jsonable
 from gaitflow.diagrams.model.diagram import Diagram
 from gaitflow.solvers.compile import CompiledSystem, Context, NonFinite, locate_exception
+from gaitflow.solvers.files import atomic_write
 from gaitflow.solvers.integrators import ADAPTIVE, FIXED_STEP, SOLVERS
 
 CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
@@ -87,23 +86,6 @@ def _summarise_events(events: list, keep: int = 50) -> dict:
         key = f"{e['block']}: {e['message']}"
         counts[key] = counts.get(key, 0) + 1
     return {"total": len(events), "first": events[:keep], "counts": counts}
-
-
-def atomic_write(path: Path, write, binary: bool = False) -> None:
-    """Write through a temporary file in the same folder, then rename over path."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)   # as an ordinary new file (mkstemp makes it private)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | None = None,
@@ -349,4 +331,4 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
                   events=ctx.events)
 
 
-__all__ = ["simulate", "Result", "Context", "atomic_write"]
+__all__ = ["simulate", "Result", "Context"]

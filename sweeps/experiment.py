@@ -56,10 +56,11 @@ from typing import Any
 import numpy as np
 
 from gaitflow.blocks.framework.errors import DiagramError, GaitflowError, Loc
-from gaitflow.blocks.framework.expr import ExpressionError, evaluate
+from gaitflow.blocks.framework.expr import ExpressionError
 from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.blocks.framework.values import plain
 from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.substitute import NAME, references, substitute, whole_reference
 from gaitflow.diagrams.model.yamlio import MDict, MList, load_mapping_file
 
 TOP_KEYS = ("name", "description", "base", "duration", "set", "blocks", "connections", "remove", "axes",
@@ -74,8 +75,6 @@ PLOT_KEYS = PLOT_KINDS + ("x", "y", "by", "variant", "file", "title", "log")
 RESERVED = ("point_id", "variant", "seed", "status", "failure", "message", "attempts", "wall_time_s",
             "worker", "run_key")
 EXPERIMENTS = shipped.path("experiments")
-_REF = re.compile(r"\$\{\s*([A-Za-z_][A-Za-z0-9_.]*)\s*\}")
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
 DEFAULT_TIMEOUT_S = 600.0
 
 
@@ -347,7 +346,7 @@ def _substitute(value, env: dict, loc: Loc | None, strict: bool):
         return out
     if not isinstance(value, str) or "${" not in value:
         return value
-    names = _REF.findall(value)
+    names = references(value)
     known = [n for n in names if n in env]
     unknown = [n for n in names if n not in env]
     if unknown and (strict or known):
@@ -355,13 +354,11 @@ def _substitute(value, env: dict, loc: Loc | None, strict: bool):
                    hint=did_you_mean(unknown[0], env) or f"names here: {', '.join(env)} (the axes and seed)")
     if not known:
         return value
-    whole = _REF.fullmatch(value.strip())
+    whole = whole_reference(value)
     if whole:
-        return env[whole.group(1)]
-    refs = {n: f"_ref{i}" for i, n in enumerate(dict.fromkeys(known))}
-    text = _REF.sub(lambda m: refs[m.group(1)], value)
+        return env[whole]
     try:
-        out = evaluate(text, {refs[n]: env[n] for n in refs})
+        out = substitute(value, env)
     except ExpressionError as exc:
         raise _err(f"in {value!r}: {exc}", loc) from None
     except Exception as exc:
@@ -375,7 +372,7 @@ def _refs(value) -> set[str]:
     if isinstance(value, list):
         return set().union(*(_refs(v) for v in value)) if value else set()
     if isinstance(value, str):
-        return set(_REF.findall(value))
+        return set(references(value))
     return set()
 
 
@@ -497,7 +494,7 @@ def _contribution(name: str, entry, root: Path, loc: Loc, top: bool = False) -> 
         if not isinstance(entry["set"], MDict):
             raise _err("set: expected a mapping of block.param or diagram_param to values", entry.loc("set"))
         for key in entry["set"]:
-            if not isinstance(key, str) or not _NAME.match(key):
+            if not isinstance(key, str) or not NAME.match(key):
                 raise _err(f"set: bad name {key!r}", entry["set"].key_loc(key),
                            hint="block.param or diagram_param")
         c.set = entry["set"]
@@ -538,7 +535,7 @@ def _axes(data: MDict, root: Path) -> list[Axis]:
     out = []
     for name, spec in raw.items():
         loc = raw.key_loc(name)
-        if not isinstance(name, str) or not _NAME.match(name):
+        if not isinstance(name, str) or not NAME.match(name):
             raise _err(f"bad axis name {name!r}", loc, hint="letters, digits, _ and . (block.param)")
         if name in RESERVED:
             raise _err(f"axis name {name!r} is a column of the table", loc,
@@ -730,7 +727,7 @@ def _metrics(data: MDict, axes: list[Axis]) -> tuple[dict[str, str], dict[str, L
     locs: dict[str, Loc] = {}
     axis_names = {a.name for a in axes}
     for alias, path, loc in items:
-        if not isinstance(path, str) or not path or not _NAME.match(alias):
+        if not isinstance(path, str) or not path or not NAME.match(alias):
             raise _err(f"metrics: bad entry {alias!r}: {path!r}", loc, hint="a dotted path into summary.json metrics")
         if alias in RESERVED or alias in axis_names or alias in out:
             raise _err(f"metrics: column {alias!r} is taken" + (" (a column of the table)" if alias in RESERVED else

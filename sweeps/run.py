@@ -145,7 +145,7 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
             engine.start()
         store.open()
         if not (out / "experiment.yaml").exists() or not resume:
-            from gaitflow.solvers.simulate import atomic_write
+            from gaitflow.solvers.files import atomic_write
             atomic_write(out / "experiment.yaml", lambda fh: fh.write(exp.text))
         store.manifest["workers"] = engine.workers
         store.write(status="running")

@@ -98,7 +98,7 @@ def column_kinds(rows: list[dict], columns: list[str]) -> dict[str, str]:
 
 def write_table(path: Path, rows: list[dict], columns: list[str], fmt: str) -> dict[str, str]:
     """Write rows (already sorted) atomically; returns the column kinds."""
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     kinds = column_kinds(rows, columns)
     if fmt == "parquet":
         import pyarrow as pa
@@ -248,7 +248,7 @@ class ResultStore:
         return sorted(self.rows.values(), key=lambda r: r["point_id"])
 
     def write(self, **manifest_changes) -> None:
-        from gaitflow.solvers.simulate import atomic_write
+        from gaitflow.solvers.files import atomic_write
         rows = self.sorted_rows()
         kinds = write_table(self.table_path, rows, self.columns, self.fmt)
         self.manifest.update(manifest_changes)

@@ -38,7 +38,7 @@ CHILD_MODULE = "gaitflow.sweeps.child"
 # ---- one run, here ------------------------------------------------------------------------
 def build_diagram(task: dict):
     """The point's diagram: the base, modified by the task's spec and changes."""
-    from gaitflow.diagrams.model.loader import _merge, build_from_spec, load_diagram, read_spec
+    from gaitflow.diagrams.model.loader import build_from_spec, load_diagram, merge_specs, read_spec
     from gaitflow.diagrams.model.yamlio import MDict
     spec = task.get("spec")
     if not spec:
@@ -46,7 +46,7 @@ def build_diagram(task: dict):
     base = read_spec(task["diagram"])
     child = spec if isinstance(spec, MDict) else _to_m(spec)
     child.base_dir = base.base_dir   # subsystem paths of the base stay relative to it
-    return build_from_spec(_merge(base, child), task["diagram"], task["overrides"], task["duration"])
+    return build_from_spec(merge_specs(base, child), task["diagram"], task["overrides"], task["duration"])
 
 
 def _to_m(value):

@@ -34,24 +34,6 @@ ROBOT = {"coat": (0.55, 0.60, 0.68), "saddle": (0.30, 0.34, 0.42), "dark": (0.18
 
 
 # ---- small geometry ----------------------------------------------------------------------
-def rpy_to_R(rpy) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) (docs/design.md §2), for one (3,) or many (k, 3)."""
-    rpy = np.asarray(rpy, float)
-    r, p, y = rpy[..., 0], rpy[..., 1], rpy[..., 2]
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    R = np.empty(rpy.shape[:-1] + (3, 3))
-    R[..., 0, 0] = cy * cp
-    R[..., 0, 1] = cy * sp * sr - sy * cr
-    R[..., 0, 2] = cy * sp * cr + sy * sr
-    R[..., 1, 0] = sy * cp
-    R[..., 1, 1] = sy * sp * sr + cy * cr
-    R[..., 1, 2] = sy * sp * cr - cy * sr
-    R[..., 2, 0] = -sp
-    R[..., 2, 1] = cp * sr
-    R[..., 2, 2] = cp * cr
-    return R
-
-
 def frame_matrix(R: np.ndarray, origin, scale=(1.0, 1.0, 1.0)) -> np.ndarray:
     m = np.eye(4)
     m[:3, :3] = R * np.asarray(scale, float)[None, :]

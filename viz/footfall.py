@@ -60,8 +60,8 @@ def draw_footfall(ax, rec: Recording, start: float | None = None, end: float | N
 
 def plot_footfall(rec: Recording, start: float | None = None, end: float | None = None, figsize=None):
     """A figure with the footfall diagram (returns the matplotlib Figure)."""
-    from gaitflow.viz.plots import _pyplot
-    plt = _pyplot()
+    from gaitflow.viz.mpl import pyplot
+    plt = pyplot()
     n = len(rec.leg_names)
     fig, ax = plt.subplots(figsize=figsize or (8.0, 0.42 * n + 1.2))
     draw_footfall(ax, rec, start, end)

@@ -164,8 +164,8 @@ def draw_diagram(graph: DiagramGraph, path: str | Path | None = None, title: str
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, PathPatch
     from matplotlib.path import Path as MPath
 
-    from gaitflow.viz.plots import _pyplot
-    plt = _pyplot()
+    from gaitflow.viz.mpl import pyplot
+    plt = pyplot()
     if not graph.column:
         graph.layout()
     # geometry: x by column, y stacked within a column (top to bottom)
@@ -274,7 +274,7 @@ def draw_diagram(graph: DiagramGraph, path: str | Path | None = None, title: str
 
 
 def save_figure(fig, path: str | Path, dpi: int = 150) -> Path:
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
@@ -285,8 +285,8 @@ def save_figure(fig, path: str | Path, dpi: int = 150) -> Path:
 
 def write_graph(diagram, out_dir: str | Path, formats=("svg", "png"), stem: str = "diagram") -> list[Path]:
     """Lay out and draw a built Diagram to ``out_dir/<stem>.<fmt>`` for each format."""
-    from gaitflow.viz.plots import _pyplot
+    from gaitflow.viz.mpl import pyplot
     fig = draw_diagram(DiagramGraph.from_diagram(diagram).layout())
     out = [save_figure(fig, Path(out_dir) / f"{stem}.{fmt}") for fmt in formats]
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return out

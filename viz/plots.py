@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitflow.viz.mpl import pyplot
+
 
 def load_run(run_dir: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray], dict]:
     run_dir = Path(run_dir)
@@ -15,22 +17,15 @@ def load_run(run_dir: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray], di
     return arrays.pop("t"), arrays, summary
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def plot_signals(run_dir: str | Path, out_dir: str | Path | None = None, max_signals: int = 12) -> list[Path]:
     """One panel per logged signal (vectors as several lines), written as signals.png/.svg."""
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     t, signals, summary = load_run(run_dir)
     out_dir = Path(out_dir or run_dir)
     names = list(signals)[:max_signals]
     if not names or len(t) < 2:
         return []
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(len(names), 1, figsize=(8, 1.9 * len(names) + 0.6), sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], names):
         y = signals[name].reshape(len(t), -1)
@@ -59,7 +54,7 @@ def plot_signals(run_dir: str | Path, out_dir: str | Path | None = None, max_sig
 def _save_figure(fig, path: Path, dpi: int = 110) -> Path:
     import io
 
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     buf = io.BytesIO()
     fig.savefig(buf, format=path.suffix.lstrip("."), dpi=dpi)
     atomic_write(path, lambda fh: fh.write(buf.getvalue()), binary=True)
@@ -81,7 +76,7 @@ def fig_speed_heading(rec):
     c_dot, rpy = rec.get("body.c_dot"), rec.get("body.rpy")
     if c_dot is None or rpy is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     t = rec.t
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     a1.plot(t, np.hypot(c_dot[:, 0], c_dot[:, 1]), lw=1.3, label="speed")
@@ -116,7 +111,7 @@ def fig_posture(rec):
     c, rpy = rec.get("body.c"), rec.get("body.rpy")
     if c is None or rpy is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     t = rec.t
     fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
     ground = np.asarray(rec.terrain.height(c[:, 0], c[:, 1]), float) * np.ones(len(t))
@@ -144,7 +139,7 @@ def fig_leg_forces(rec):
     f = rec.get("contact.f_feet")
     if f is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     t = rec.t
     names = rec.leg_names
     n = f.shape[1]
@@ -178,7 +173,7 @@ def fig_lp_residual(rec):
     r = rec.get("lp.residual")
     if r is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 2.8))
     ax.plot(rec.t, r, lw=1.0)
     ax.set_ylabel("residual C")
@@ -200,7 +195,7 @@ def fig_leg_states(rec):
     s = rec.get("gait.leg_state")
     if s is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
     t = rec.t
@@ -225,7 +220,7 @@ def fig_pursuit(rec):
     c, ball = rec.get("body.c"), rec.get("ball.position")
     if c is None or ball is None:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 6.0))
     ax.plot(c[:, 0], c[:, 1], lw=1.6, color="#8c5a2b", label="dog (c.o.g.)")
     ax.plot(ball[:, 0], ball[:, 1], lw=1.2, color="#d62728", ls="--", label="ball")
@@ -285,7 +280,7 @@ def plot_run(run, out_dir: str | Path | None = None, which=None, formats=("png",
         raise GaitflowError(f"unknown plot format {bad[0]!r}", hint="png, svg or pdf")
     out = Path(out_dir) if out_dir is not None else rec.path / "plots"
     out.mkdir(parents=True, exist_ok=True)
-    plt = _pyplot()
+    plt = pyplot()
     written = []
     for name in names:
         fig = FIGURES[name](rec)

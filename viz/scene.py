@@ -30,7 +30,9 @@ import sys
 
 import numpy as np
 
-from gaitflow.viz.dog_model import AnimalActors, AnimalGeometry, Pose, rpy_to_R, segment_matrix, sphere_matrix
+from gaitflow.blocks.kernels.rigid_body import rpy_to_rotmat
+from gaitflow.blocks.kernels.support import point_in_support
+from gaitflow.viz.dog_model import AnimalActors, AnimalGeometry, Pose, segment_matrix, sphere_matrix
 from gaitflow.viz.recording import Recording
 
 OVERLAYS = ("forces", "support", "footprints", "heading")
@@ -97,15 +99,6 @@ def convex_hull_2d(xy: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def inside_polygon(p: np.ndarray, poly: np.ndarray) -> bool:
-    """Whether (x, y) lies inside a convex counter-clockwise polygon (m >= 3)."""
-    if len(poly) < 3:
-        return False
-    a, b = poly, np.roll(poly, -1, axis=0)
-    cross = (b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (p[0] - a[:, 0])
-    return bool(np.all(cross >= -1e-12))
-
-
 def unhold(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     """A signal sampled slower than the log and held between its samples, linearly
     interpolated between the samples where it changed (so that legs computed at 100 Hz
@@ -137,7 +130,7 @@ class Track:
         self.t = rec.t
         self.c = rec.get("body.c")
         self.rpy = rec.get("body.rpy")
-        self.R = rpy_to_R(self.rpy)
+        self.R = rpy_to_rotmat(*self.rpy.T)
         creature = rec.creature
         if creature is None:
             from gaitflow.blocks.framework.errors import GaitflowError
@@ -471,7 +464,7 @@ class Scene:
         self._support_line_mesh.copy_from(line)
         c = tr.c[k]
         gz = float(self._ground_z(c[0], c[1]))
-        inside = m >= 3 and inside_polygon(c[:2], pts[:, :2])
+        inside = point_in_support(c[:2], feet[:, :2])
         r = 0.035 * max(tr.geometry.L, 0.3)
         self._cog.user_matrix = sphere_matrix((c[0], c[1], gz + lift), r)
         self._cog.prop.color = "#18a018" if inside else "#d02020"

@@ -16,22 +16,16 @@ import numpy as np
 
 from gaitflow.blocks.framework.values import hashable as _key
 from gaitflow.sweeps.table import SweepTable, read_table
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from gaitflow.viz.mpl import pyplot
 
 
 def _save(fig, out: str | Path, dpi: int = 110) -> Path:
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
     fig.savefig(buf, format=out.suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
-    _pyplot().close(fig)
+    pyplot().close(fig)
     atomic_write(out, lambda fh: fh.write(buf.getvalue()), binary=True)
     return out
 
@@ -68,7 +62,7 @@ def _numeric(values) -> bool:
 def plot_heatmap(table: SweepTable, metric: str, x: str, y: str, out: str | Path, variant: str | None = None,
                  title: str | None = None) -> Path:
     """The metric's mean over a grid of two axes; one panel per variant."""
-    plt = _pyplot()
+    plt = pyplot()
     variants = [variant] if variant else table.values("variant")
     xs, ys = table.values(x), table.values(y)
     boolean = _is_bool(table, metric)
@@ -126,7 +120,7 @@ def plot_line(table: SweepTable, metric: str, x: str, out: str | Path, by: str |
               title: str | None = None) -> Path:
     """The metric's mean over one axis, one line per value of ``by`` (default: the
     variants), with the spread (min to max) over what is pooled as a band."""
-    plt = _pyplot()
+    plt = pyplot()
     if by is None and len(table.values("variant")) > 1:
         by = "variant"
     groups = table.values(by) if by else [None]
@@ -161,7 +155,7 @@ def plot_variants(table: SweepTable, metrics: list[str], out: str | Path, by: st
     """Variants side by side: one panel per metric, a bar per variant (mean, with the
     standard deviation over the pooled runs, and its value on top), in groups by ``by``
     (an axis). ``log``: True, or the metrics whose panel has a logarithmic scale."""
-    plt = _pyplot()
+    plt = pyplot()
     variants = table.values("variant")
     groups = table.values(by) if by else [None]
     n = len(metrics)

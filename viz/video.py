@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import io
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -66,15 +64,6 @@ def _progress(total: int, desc: str, enabled: bool | None):
     return tqdm(total=total, desc=desc, unit="frame", disable=not enabled, leave=False)
 
 
-def _temp_path(path: Path) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)          # mkstemp makes 0600; a video is for everyone
-    return Path(tmp)
-
-
 def write_video(run, path: str | Path, fps: float = 30.0, size=(640, 480), start: float | None = None,
                 end: float | None = None, overlays=OVERLAYS, view: str = "follow", antialias: bool = False,
                 progress: bool | None = None, quality: float = 6.0) -> Path:
@@ -102,8 +91,9 @@ def write_video(run, path: str | Path, fps: float = 30.0, size=(640, 480), start
 
 def _write_mp4(scene: Scene, times, path: Path, fps, size, bar, quality) -> None:
     import imageio_ffmpeg
-    tmp = _temp_path(path)
-    try:
+
+    from gaitflow.solvers.files import atomic_path
+    with atomic_path(path) as tmp:
         writer = imageio_ffmpeg.write_frames(str(tmp), size, fps=fps, codec="libx264", pix_fmt_out="yuv420p",
                                              macro_block_size=2, quality=quality, ffmpeg_log_level="error",
                                              output_params=["-preset", "veryfast", "-movflags", "+faststart"])
@@ -114,17 +104,12 @@ def _write_mp4(scene: Scene, times, path: Path, fps, size, bar, quality) -> None
                 bar.update(1)
         finally:
             writer.close()
-        os.replace(tmp, path)
-    except BaseException:
-        if tmp.exists():
-            tmp.unlink()
-        raise
 
 
 def _write_gif(scene: Scene, times, path: Path, fps, bar) -> None:
     from PIL import Image
 
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     frames = []
     for t in times:
         img = Image.fromarray(scene.frame(float(t)))
@@ -165,7 +150,7 @@ def write_filmstrip(run, path: str | Path, n: int = 5, t0: float | None = None, 
     """A PNG row of ``n`` snapshots evenly over one stride (see stride_window); returns the path."""
     from PIL import Image, ImageDraw, ImageFont
 
-    from gaitflow.solvers.simulate import atomic_write
+    from gaitflow.solvers.files import atomic_write
     rec = _recording(run)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -57,22 +57,22 @@ class SampleTime:
 class BlockState:
     """What a block may read during a run besides its inputs: its discrete state
     (``d``, a dict of arrays), a solver cache it made itself (``cache``) and its own
-    seeded random stream (``rng``). Owned by the context, one per block per run.
+    seeded random stream (``rng``), and ``name``, the block's. Owned by the context, one per block per run.
     ``note(t, text)`` adds a message to the run's event log (summary.json ``events``),
     e.g. a solver that held its last good answer."""
 
-    __slots__ = ("d", "cache", "rng", "_name", "_events")
+    __slots__ = ("d", "cache", "rng", "name", "_events")
 
     def __init__(self, d: dict | None, cache: Any, rng: np.random.Generator,
                  name: str = "", events: list | None = None):
         self.d = d
         self.cache = cache
         self.rng = rng
-        self._name = name
+        self.name = name
         self._events = events if events is not None else []
 
     def note(self, t: float, text: str) -> None:
-        self._events.append({"t": float(t), "block": self._name, "message": text})
+        self._events.append({"t": float(t), "block": self.name, "message": text})
 
 
 class Block:

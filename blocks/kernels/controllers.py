@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitflow.blocks.kernels.rigid_body import GRAVITY, _floats, wrap_angle
+from gaitflow.blocks.kernels.rigid_body import GRAVITY, float_list, wrap_angle
 
 __all__ = [
     "U_DEFAULT",
@@ -251,9 +251,9 @@ class BodyController:
         gu, gw = self.gains.u, self.gains.w
         m = self.mass
         cz = float(c[2])
-        vx, vy, vz = _floats(c_dot)
-        r, p, y = _floats(rpy)
-        w0, w1, w2 = _floats(omega_B)
+        vx, vy, vz = float_list(c_dot)
+        r, p, y = float_list(rpy)
+        w0, w1, w2 = float_list(omega_B)
         zx, zy = float(z_xy[0]), float(z_xy[1])
 
         cr, sr = math.cos(r), math.sin(r)

@@ -74,6 +74,7 @@ __all__ = [
     "quat_to_rpy",
     "rpy_to_quat",
     "rpy_to_rotmat",
+    "float_list",
     "wrap_angle",
     "omega_body_to_world",
     "omega_world_to_body",
@@ -100,7 +101,7 @@ _PI = math.pi
 # small scalar helpers
 # ----------------------------------------------------------------------------------------------
 
-def _floats(v) -> list:
+def float_list(v) -> list:
     """A flat list of Python floats from a numpy array, list or tuple (fast path for ndarrays)."""
     return v.tolist() if isinstance(v, np.ndarray) else [float(a) for a in v]
 
@@ -212,8 +213,8 @@ def state_derivative(x, force_W, torque_W_about_cog, mass, inertia_B, gravity=GR
     out : optional (13,) float array to write into (avoids an allocation).
     """
     I = _mat9(inertia_B)
-    d = _derivative_list(_floats(x), _floats(force_W), _floats(torque_W_about_cog),
-                         1.0 / float(mass), I, _inv9(I), _floats(gravity))
+    d = _derivative_list(float_list(x), float_list(force_W), float_list(torque_W_about_cog),
+                         1.0 / float(mass), I, _inv9(I), float_list(gravity))
     if out is None:
         return np.array(d)
     out[:] = d
@@ -244,7 +245,7 @@ class RigidBody:
 
     def derivative(self, x, force_W, torque_W_about_cog, out: np.ndarray | None = None) -> np.ndarray:
         """x_dot (13,) for state x under the world force (no gravity) and world torque about the c.o.g."""
-        d = _derivative_list(_floats(x), _floats(force_W), _floats(torque_W_about_cog),
+        d = _derivative_list(float_list(x), float_list(force_W), float_list(torque_W_about_cog),
                              self._inv_m, self._I, self._Ii, self._g)
         if out is None:
             return np.array(d)
@@ -253,7 +254,7 @@ class RigidBody:
 
     def derivative_list(self, x, force_W, torque_W_about_cog) -> list:
         """The derivative as a list of 13 floats (for callers that assemble their own arrays)."""
-        return _derivative_list(_floats(x), _floats(force_W), _floats(torque_W_about_cog),
+        return _derivative_list(float_list(x), float_list(force_W), float_list(torque_W_about_cog),
                                 self._inv_m, self._I, self._Ii, self._g)
 
     def derivative_of_floats(self, x, force_W, torque_W_about_cog) -> list:
@@ -307,7 +308,7 @@ def wrench_from_feet(f_feet_W, p_feet_W, c_W):
     ps = np.asarray(p_feet_W, dtype=float).reshape(-1, 3).tolist()
     if len(fs) != len(ps):
         raise ValueError(f"{len(fs)} forces but {len(ps)} foot positions")
-    cx, cy, cz = _floats(c_W)
+    cx, cy, cz = float_list(c_W)
     F0 = F1 = F2 = T0 = T1 = T2 = 0.0
     for (f0, f1, f2), (p0, p1, p2) in zip(fs, ps):
         d0 = p0 - cx
@@ -328,8 +329,8 @@ def wrench_from_feet(f_feet_W, p_feet_W, c_W):
 
 def quat_multiply(p, q) -> np.ndarray:
     """Hamilton product p (x) q of scalar-first quaternions; R(p (x) q) = R(p) R(q)."""
-    pw, px, py, pz = _floats(p)
-    qw, qx, qy, qz = _floats(q)
+    pw, px, py, pz = float_list(p)
+    qw, qx, qy, qz = float_list(q)
     return np.array((
         pw * qw - px * qx - py * qy - pz * qz,
         pw * qx + px * qw + py * qz - pz * qy,
@@ -340,13 +341,13 @@ def quat_multiply(p, q) -> np.ndarray:
 
 def quat_conjugate(q) -> np.ndarray:
     """(w, -x, -y, -z): the inverse rotation of a unit quaternion."""
-    qw, qx, qy, qz = _floats(q)
+    qw, qx, qy, qz = float_list(q)
     return np.array((qw, -qx, -qy, -qz))
 
 
 def quat_normalize(q) -> np.ndarray:
     """q / |q| (raises ValueError for a zero or non-finite quaternion)."""
-    qw, qx, qy, qz = _floats(q)
+    qw, qx, qy, qz = float_list(q)
     n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     if n == 0.0 or not math.isfinite(n):
         raise ValueError(f"cannot normalise quaternion {q}")
@@ -358,7 +359,7 @@ def quat_to_rotmat(q) -> np.ndarray:
 
     Uses the 2/|q|^2 form, so a slightly non-unit q still gives an orthogonal matrix.
     """
-    qw, qx, qy, qz = _floats(q)
+    qw, qx, qy, qz = float_list(q)
     s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     xx, yy, zz = qx * qx * s, qy * qy * s, qz * qz * s
     xy, xz, yz = qx * qy * s, qx * qz * s, qy * qz * s
@@ -427,23 +428,31 @@ def rpy_to_quat(roll: float, pitch: float, yaw: float) -> np.ndarray:
     ))
 
 
-def rpy_to_rotmat(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array((
-        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-        (-sp, cp * sr, cp * cr),
-    ))
+def rpy_to_rotmat(roll, pitch, yaw) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll): (3, 3) for three angles, (..., 3, 3) for arrays of
+    angles of one shape (a recorded ``rpy`` of shape (k, 3) is ``rpy_to_rotmat(*rpy.T)``)."""
+    r, p, y = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (roll, pitch, yaw)))
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    R = np.empty(r.shape + (3, 3))
+    R[..., 0, 0] = cy * cp
+    R[..., 0, 1] = cy * sp * sr - sy * cr
+    R[..., 0, 2] = cy * sp * cr + sy * sr
+    R[..., 1, 0] = sy * cp
+    R[..., 1, 1] = sy * sp * sr + cy * cr
+    R[..., 1, 2] = sy * sp * cr - cy * sr
+    R[..., 2, 0] = -sp
+    R[..., 2, 1] = cp * sr
+    R[..., 2, 2] = cp * cr
+    return R
 
 
 def wrap_angle(a):
-    """Wrap an angle (float or array) to (-pi, pi]: pi -> pi, -pi -> pi, 3 pi -> pi."""
-    if isinstance(a, (float, int)):
+    """Wrap an angle (a number or an array) to (-pi, pi]: pi -> pi, -pi -> pi, 3 pi -> pi.
+    The one angle wrap of the package: errors of heading and attitude, bearings, yaw commands."""
+    if isinstance(a, (float, int, np.number)):
+        a = float(a)
         if -_PI < a <= _PI:
-            return float(a)          # exact for angles already in range (no rounding of small ones)
+            return a                 # exact for angles already in range (no rounding of small ones)
         r = _PI - ((_PI - a) % _TWO_PI)
         return r + _TWO_PI if r <= -_PI else r
     a = np.asarray(a, dtype=float)
@@ -475,8 +484,8 @@ def omega_world_to_body(q, omega_W) -> np.ndarray:
 
 def euler_rates_to_omega_body(rpy, rpy_dot) -> np.ndarray:
     """omega_B from (roll, pitch, yaw) and their time derivatives (Z-Y-X)."""
-    r, p, _y = _floats(rpy)
-    rd, pd, yd = _floats(rpy_dot)
+    r, p, _y = float_list(rpy)
+    rd, pd, yd = float_list(rpy_dot)
     cr, sr = math.cos(r), math.sin(r)
     cp, sp = math.cos(p), math.sin(p)
     return np.array((rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd))
@@ -484,8 +493,8 @@ def euler_rates_to_omega_body(rpy, rpy_dot) -> np.ndarray:
 
 def omega_body_to_euler_rates(rpy, omega_B) -> np.ndarray:
     """(roll_dot, pitch_dot, yaw_dot) from the body angular velocity; singular at pitch = +-pi/2."""
-    r, p, _y = _floats(rpy)
-    w0, w1, w2 = _floats(omega_B)
+    r, p, _y = float_list(rpy)
+    w0, w1, w2 = float_list(omega_B)
     cr, sr = math.cos(r), math.sin(r)
     cp, sp = math.cos(p), math.sin(p)
     yd = (sr * w1 + cr * w2) / cp
@@ -494,9 +503,9 @@ def omega_body_to_euler_rates(rpy, omega_B) -> np.ndarray:
 
 def euler_accel_to_omega_dot_body(rpy, rpy_dot, rpy_ddot) -> np.ndarray:
     """omega_B_dot = E_B theta_ddot + E_B_dot theta_dot (exact, not small-angle)."""
-    r, p, _y = _floats(rpy)
-    rd, pd, yd = _floats(rpy_dot)
-    rdd, pdd, ydd = _floats(rpy_ddot)
+    r, p, _y = float_list(rpy)
+    rd, pd, yd = float_list(rpy_dot)
+    rdd, pdd, ydd = float_list(rpy_ddot)
     cr, sr = math.cos(r), math.sin(r)
     cp, sp = math.cos(p), math.sin(p)
     return np.array((

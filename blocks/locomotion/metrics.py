@@ -54,16 +54,15 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from itertools import combinations
 from typing import Any
 
 import numpy as np
 
 from gaitflow.blocks.framework.registry import register_metric
 from gaitflow.blocks.framework.values import jsonable
+from gaitflow.blocks.kernels.rigid_body import wrap_angle
+from gaitflow.blocks.kernels.support import support_mask
 
-#: Tolerance for "on the edge of the support polygon counts as inside", m.
-EDGE_TOL = 1e-9
 #: Switch window for speed_error_max_pct, s before and after the switch.
 SWITCH_BEFORE, SWITCH_AFTER = 1.0, 2.0
 #: Commanded speeds at or below this are left out of speed_error_max_pct, m/s.
@@ -77,10 +76,6 @@ def _round_index(g: np.ndarray, n_gaits: int) -> np.ndarray:
     return np.clip(np.floor(g + 0.5), 0, max(n_gaits - 1, 0)).astype(int)
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
-
-
 def _creature(result, gait: str, notes: list[str]):
     """The gait block's creature, or None (with a note)."""
     from gaitflow.blocks.locomotion.creature import parse_creature
@@ -89,52 +84,10 @@ def _creature(result, gait: str, notes: list[str]):
     except (AttributeError, KeyError, TypeError):
         notes.append(f"no creature parameter on block {gait!r}; leg and gait names are indices")
         return None
-    if isinstance(spec, str):
-        from gaitflow.diagrams.model.yamlio import load_file
-        spec = load_file(spec)
+    if isinstance(spec, str):     # a file name: the gait block itself takes only the mapping
+        notes.append(f"the creature parameter of block {gait!r} is not a mapping; leg and gait names are indices")
+        return None
     return parse_creature(spec)
-
-
-def support_mask(point: np.ndarray, feet: np.ndarray, down: np.ndarray, tol: float = EDGE_TOL) -> np.ndarray:
-    """Per sample, True if the 2-D point lies in the convex hull of the feet that are down.
-
-    point (m, 2), feet (m, n, 2), down (m, n) bool. In 2-D a point is in the hull of a set
-    exactly when it is in a triangle of three of its points (Caratheodory), so the test runs
-    over the leg triples, vectorised over samples; triangles without area are skipped, so
-    fewer than 3 feet down or all feet in a line is outside. A point within ``tol`` (m) of
-    an edge counts as inside.
-    """
-    point = np.asarray(point, float).reshape(-1, 2)
-    feet = np.asarray(feet, float).reshape(len(point), -1, 2)
-    down = np.asarray(down, bool).reshape(feet.shape[:2])
-    inside = np.zeros(len(point), bool)
-    for i, j, k in combinations(range(feet.shape[1]), 3):
-        a, b, c = feet[:, i], feet[:, j], feet[:, k]
-        twice_area = _cross(b - a, c - a)
-        ok = down[:, i] & down[:, j] & down[:, k] & (np.abs(twice_area) > 1e-12)
-        ok &= np.all(np.isfinite(point), axis=1) & np.isfinite(twice_area)
-        if not ok.any():
-            continue
-        sign = np.where(twice_area >= 0, 1.0, -1.0)   # make every triangle counter-clockwise
-        for v0, v1 in ((a, b), (b, c), (c, a)):
-            edge = v1 - v0
-            length = np.hypot(edge[:, 0], edge[:, 1])
-            with np.errstate(invalid="ignore", divide="ignore"):
-                dist = sign * _cross(edge, point - v0) / length
-            ok &= dist >= -tol
-        inside |= ok
-    return inside
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def point_in_support(point: np.ndarray, feet: np.ndarray, tol: float = EDGE_TOL) -> bool:
-    """True if the 2-D point lies in the convex hull of the feet (see :func:`support_mask`)."""
-    feet = np.asarray(feet, float).reshape(1, -1, 2)
-    return bool(support_mask(np.asarray(point, float).reshape(1, 2), feet,
-                             np.ones(feet.shape[:2], bool), tol)[0])
 
 
 def _lift_offs(contact: np.ndarray) -> list[np.ndarray]:
@@ -295,7 +248,7 @@ def locomotion(result, gait: str = "gait", body: str = "body", command: str = "c
         rpy_a = get(f"{body}.rpy", "heading error")
         yaw_d_a = get(f"{command}.yaw_d", "heading error")
         if rpy_a is not None and yaw_d_a is not None:
-            err = _wrap(rpy_a[steady, 2] - yaw_d_a[steady, 0])
+            err = wrap_angle(rpy_a[steady, 2] - yaw_d_a[steady, 0])
             out["heading_error_rms_deg"] = float(np.degrees(np.sqrt(np.mean(err ** 2))))
 
     # -- falls and clearance (whole run) -------------------------------------------------------

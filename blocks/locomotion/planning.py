@@ -13,10 +13,7 @@ import numpy as np
 from gaitflow.blocks.framework.block import Block, Port, SampleTime
 from gaitflow.blocks.framework.params import Param
 from gaitflow.blocks.framework.registry import register
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+from gaitflow.blocks.kernels.rigid_body import wrap_angle
 
 
 @register("planning.Pursuit")
@@ -89,17 +86,17 @@ class Pursuit(Block):
         if unseen <= p.memory:
             dx, dy = last[0] - c[0], last[1] - c[1]
             heading = math.atan2(dy, dx)
-            turn = _wrap(heading - yaw_d)
-            search_dir = 1.0 if _wrap(heading - yaw) >= 0 else -1.0
+            turn = wrap_angle(heading - yaw_d)
+            search_dir = 1.0 if wrap_angle(heading - yaw) >= 0 else -1.0
             rate = max(-p.max_turn_rate, min(p.max_turn_rate, turn / h))
             distance = math.hypot(dx, dy)
             # slow down to turn: full speed only when facing the target
-            facing = max(math.cos(min(abs(_wrap(heading - yaw)), math.pi / 2)), 0.2)
+            facing = max(math.cos(min(abs(wrap_angle(heading - yaw)), math.pi / 2)), 0.2)
             want = min(p.gain * distance, p.max_speed) * facing
         else:
             rate = search_dir * p.search_turn_rate
             want = p.search_speed
-        yaw_d = _wrap(yaw_d + rate * h)
+        yaw_d = wrap_angle(yaw_d + rate * h)
         accel = max(-p.max_decel, min(p.max_accel, (want - speed) / h))
         speed = max(speed + accel * h, 0.0)
         return {"speed": np.array(speed), "yaw_d": np.array(yaw_d), "last": np.asarray(last, float).copy(),

@@ -20,13 +20,10 @@ import numpy as np
 from gaitflow.blocks.framework.block import Block, Port, SampleTime
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels.rigid_body import wrap_angle
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 _FIELDS = 7   # visible, bearing, elevation, distance, estimate x, y, z
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class _VisionBase(Block):
@@ -95,7 +92,7 @@ class _VisionBase(Block):
         el = math.atan2(d[2], math.hypot(d[0], d[1]))
         gaze_az = math.atan2(gaze[1], gaze[0])
         gaze_el = math.atan2(gaze[2], math.hypot(gaze[0], gaze[1]))
-        return _wrap(az - gaze_az), el - gaze_el, distance
+        return wrap_angle(az - gaze_az), el - gaze_el, distance
 
     def measure(self, t, head, gaze, target, s):  # pragma: no cover - abstract
         raise NotImplementedError

@@ -22,26 +22,24 @@ already wires replaces the base's connection.
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from gaitflow.blocks.framework.errors import DiagramError, GaitflowError, Loc
-from gaitflow.blocks.framework.expr import ExpressionError, evaluate
+from gaitflow.blocks.framework.expr import ExpressionError
 from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.blocks.framework.values import plain
 from gaitflow.diagrams import shipped
 from gaitflow.diagrams.model.diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
+from gaitflow.diagrams.model.substitute import NAME, references, substitute
 from gaitflow.diagrams.model.yamlio import MDict, MList, load_file, load_mapping_file, load_text
 
 TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
             "simulation", "ports", "metrics", "meta")
 BLOCK_KEYS = ("type", "diagram", "params", "doc")
 SIM_KEYS = ("duration", "step", "solver", "seed", "log_every", "rtol", "atol")
-_REF = re.compile(r"\$\{\s*([A-Za-z_][A-Za-z0-9_.]*)\s*\}")
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
 
 
 def find_diagram(name: str) -> Path:
@@ -87,10 +85,12 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
         chain = " -> ".join(p.name for p in _stack + (path, full.resolve()))
         raise GaitflowError(f"extends cycle: {chain}", spec.loc("extends"))
     base = read_spec(full, _stack + (path,))
-    return _merge(base, spec)
+    return merge_specs(base, spec)
 
 
-def _merge(base: MDict, child: MDict) -> MDict:
+def merge_specs(base: MDict, child: MDict) -> MDict:
+    """The child spec laid over its base (``extends``): mappings merge key by key, blocks by
+    name, connections, logs and metrics add up, ``remove`` drops blocks of the base."""
     out = MDict(base, here=child.here)
     out.key_locs, out.value_locs = dict(base.key_locs), dict(base.value_locs)
     out.base_dir = child.base_dir  # type: ignore[attr-defined]
@@ -227,15 +227,9 @@ def resolve_value(value: Any, env: dict[str, Any], loc: Loc) -> Any:
         return {k: resolve_value(v, env, loc) for k, v in value.items()}
     if not isinstance(value, str) or "${" not in value:
         return value
-    names = _REF.findall(value)
-    values = {n: _lookup(n, env, loc) for n in names}
-    whole = _REF.fullmatch(value.strip())
-    if whole:
-        return values[whole.group(1)]
-    refs = {n: f"_ref{i}" for i, n in enumerate(values)}
-    text = _REF.sub(lambda m: refs[m.group(1)], value)
+    values = {n: _lookup(n, env, loc) for n in references(value)}
     try:
-        return evaluate(text, {refs[n]: v for n, v in values.items()})
+        return substitute(value, values)
     except ExpressionError as exc:
         raise GaitflowError(f"in {value!r}: {exc}", loc) from None
     except Exception as exc:  # arithmetic on the wrong kinds of values
@@ -278,7 +272,7 @@ def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
     while pending:   # parameters may refer to each other in any order
         waiting = []
         for key in pending:
-            refs = {r.split(".")[0] for r in _REF.findall(str(raw[key]))} if "${" in str(raw[key]) else set()
+            refs = {r.split(".")[0] for r in references(str(raw[key]))} if "${" in str(raw[key]) else set()
             if refs & (set(pending) - {key}):
                 waiting.append(key)
                 continue
@@ -307,7 +301,7 @@ def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_ove
     subsystems: dict[str, tuple[dict, dict]] = {}
     for name, entry in blocks.items():
         loc = blocks.key_loc(name)
-        if not isinstance(name, str) or not _NAME.match(name):
+        if not isinstance(name, str) or not NAME.match(name):
             builder.errors.append(GaitflowError(f"bad block name {name!r}", loc,
                                                 hint="names are letters, digits and _"))
             continue

@@ -146,7 +146,7 @@ def _schema(args) -> int:
     from gaitflow.diagrams.model.schema import diagram_schema
     text = json.dumps(diagram_schema(), indent=2)
     if args.out:
-        from gaitflow.solvers.simulate import atomic_write
+        from gaitflow.solvers.files import atomic_write
         atomic_write(Path(args.out), lambda fh: fh.write(text + "\n"))
     else:
         print(text)

@@ -15,7 +15,7 @@ from gaitflow.diagrams.model.diagram import DiagramBuilder
 from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.compile import CompiledSystem
 from gaitflow.solvers.integrators import RK4
-from gaitflow.solvers.simulate import atomic_write, simulate
+from gaitflow.solvers.simulate import simulate
 
 
 class Noise(Block):
@@ -357,22 +357,6 @@ def test_each_block_has_its_own_stream_keyed_by_name():
 
 
 # ---- results on disk -----------------------------------------------------------------
-def test_atomic_write_leaves_nothing_half_written(tmp_path):
-    target = tmp_path / "summary.json"
-    target.write_text("whole, from before")
-
-    def crash(fh):
-        fh.write("half of it")
-        raise RuntimeError("disk full")
-
-    with pytest.raises(RuntimeError, match="disk full"):
-        atomic_write(target, crash)
-    assert target.read_text() == "whole, from before"
-    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]   # no temporary file left
-    atomic_write(target, lambda fh: fh.write("new"))
-    assert target.read_text() == "new" and len(list(tmp_path.iterdir())) == 1
-
-
 def test_result_save_writes_every_file(tmp_path):
     r = simulate(zoh_diagram())
     out = r.save(tmp_path / "run")

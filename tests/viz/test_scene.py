@@ -4,15 +4,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitflow.viz.dog_model import AnimalGeometry, rpy_to_R, segment_matrix
+from gaitflow.blocks.kernels.rigid_body import rpy_to_rotmat
+from gaitflow.viz.dog_model import AnimalGeometry, segment_matrix
 from gaitflow.viz.recording import load_recording
-from gaitflow.viz.scene import OVERLAYS, Scene, Track, convex_hull_2d, friction_color, inside_polygon, smooth_zero_phase
+from gaitflow.viz.scene import OVERLAYS, Scene, Track, convex_hull_2d, friction_color, smooth_zero_phase
 
 
 def test_rotation_convention_matches_the_recorded_hips(run_dirs):
     """R = Rz(yaw) Ry(pitch) Rx(roll): the hips it places are where legs.points has them."""
     rec = load_recording(run_dirs["dog_pursuit"])           # turns, so yaw, pitch and roll all vary
-    R = rpy_to_R(rec.get("body.rpy"))
+    R = rpy_to_rotmat(*rec.get("body.rpy").T)
     hips = np.einsum("kij,lj->kli", R, rec.creature.hips_B) + rec.get("body.c")[:, None, :]
     # legs.points is sampled slower than the log and held: compare where it was computed
     raw = rec.get("legs.points")
@@ -49,13 +50,10 @@ def test_geometry_from_the_creature_files(run_dirs):
     assert hi[0] - lo[0] > 0.9 * dog.L
 
 
-def test_hull_and_inside():
+def test_hull():
     pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], float)
     hull = convex_hull_2d(pts)
     assert sorted(hull.tolist()) == [0, 1, 2, 3]
-    assert inside_polygon(np.array([0.5, 0.4]), pts[hull])
-    assert not inside_polygon(np.array([1.5, 0.4]), pts[hull])
-    assert not inside_polygon(np.array([0.5, 0.5]), pts[:2])
 
 
 def test_smoothing_has_no_lag():

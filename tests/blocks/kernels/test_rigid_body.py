@@ -283,6 +283,17 @@ def test_rpy_conventions_and_round_trips():
         assert q2[0] >= 0.0
 
 
+def test_rpy_to_rotmat_takes_arrays_of_angles():
+    """A recorded rpy (k, 3) gives (k, 3, 3), each the matrix of its row; scalars broadcast."""
+    rpy = _random_rpy(np.random.default_rng(8), 30)
+    R = rb.rpy_to_rotmat(*rpy.T)
+    assert R.shape == (30, 3, 3)
+    for k, (r, p, y) in enumerate(rpy):
+        np.testing.assert_allclose(R[k], rot_z(y) @ rot_y(p) @ rot_x(r), atol=1e-15)
+    np.testing.assert_allclose(rb.rpy_to_rotmat(0.0, 0.0, rpy[:, 2]), [rot_z(y) for y in rpy[:, 2]], atol=1e-15)
+    assert rb.rpy_to_rotmat(*rpy.reshape(5, 6, 3).T).shape == (6, 5, 3, 3)
+
+
 def test_rpy_edge_cases():
     # yaw = pi stays pi (not -pi)
     assert rb.rotmat_to_rpy(rb.rpy_to_rotmat(0.0, 0.0, math.pi))[2] == pytest.approx(math.pi, abs=1e-12)
@@ -335,6 +346,21 @@ def test_wrap_angle():
     np.testing.assert_allclose(k, np.round(k), atol=1e-12)
     np.testing.assert_array_equal(rb.wrap_angle(np.array([pi, -pi, 0.0])), [pi, pi, 0.0])
     np.testing.assert_allclose([rb.wrap_angle(float(v)) for v in a[:100]], w[:100], atol=0)
+
+
+def test_wrap_angle_is_the_one_convention():
+    """The blocks that had their own wrap gave -pi for pi (the [-pi, pi) convention): the
+    bearing of a target straight behind, a yaw command half a turn round. Every wrap is
+    now (-pi, pi], also for numpy scalars of any kind (a Python float comes back)."""
+    from gaitflow.blocks.locomotion import metrics, planning, vision
+    pi = math.pi
+    for mod in (metrics, planning, vision):
+        assert not hasattr(mod, "_wrap") and mod.wrap_angle is rb.wrap_angle
+    for a in (np.float32(-pi), np.float64(-pi), np.int64(-3), np.float32(3 * pi)):
+        w = rb.wrap_angle(a)
+        assert type(w) is float and -pi < w <= pi
+    assert rb.wrap_angle(np.float64(-pi)) == pi and rb.wrap_angle(np.int64(-3)) == -3.0
+    assert rb.wrap_angle(np.float32(2 * pi)) == pytest.approx(0.0, abs=1e-6)
 
 
 # ------------------------------------------------------------------------------------------------

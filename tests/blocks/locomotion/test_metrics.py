@@ -152,20 +152,6 @@ def test_static_stability_counts_two_feet_as_outside_and_only_walk_samples():
     assert out["static_stability_fraction"] is None
 
 
-def test_point_in_support():
-    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
-    assert lm.point_in_support(np.array([0.5, 0.5]), sq)
-    assert lm.point_in_support(np.array([0.5, 0.5]), sq[::-1])     # either winding
-    assert lm.point_in_support(np.array([1.0, 0.5]), sq)           # on an edge
-    assert not lm.point_in_support(np.array([1.01, 0.5]), sq)
-    assert not lm.point_in_support(np.array([0.5, 0.5]), sq[:2])   # two feet
-    line = np.array([[0, 0], [1, 1], [2, 2]], float)               # collinear: no area
-    assert not lm.point_in_support(np.array([1.0, 1.0]), line)
-    tri = np.array([[0, 0], [2, 0], [0, 2], [0.5, 0.5]], float)    # interior point ignored
-    assert lm.point_in_support(np.array([0.9, 0.9]), tri)
-    assert not lm.point_in_support(np.array([1.1, 1.1]), tri)
-
-
 # ---- trot --------------------------------------------------------------------------------
 def test_trot_duty_and_diagonal_lag():
     out = run(*walk_run(offsets=TROT, duty=0.5, gait_index=1.0))
