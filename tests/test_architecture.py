@@ -288,3 +288,20 @@ def test_an_upward_import_is_found(tmp_path):
         "solvers/s.py": "from gaitflow.viz import plots\n",
         "viz/plots.py": ""})
     assert [u.split(":")[0] for u in up] == ["blocks/kernels/a.py", "solvers/s.py"], up
+
+
+# ---------------------------------------------------------------- the tests' own layout
+
+def test_test_folders_mirror_the_source():
+    """tests/<folder> is the source folder of that name (tests/cli: gaitflow/cli); whole
+    diagrams live in tests/evals. A test file is a test of the code beside its mirror."""
+    tests = Path(__file__).resolve().parent
+    stray = []
+    for path in sorted(tests.rglob("test_*.py")):
+        rel = path.parent.relative_to(tests)
+        if rel.parts[:1] == ("evals",) or rel == Path("."):
+            continue
+        source = ROOT / ("gaitflow" if rel.parts[0] == "cli" else "") / rel
+        if not source.is_dir():
+            stray.append(str(path.relative_to(tests)))
+    assert not stray, f"test files with no source folder to mirror: {stray}"

@@ -18,6 +18,7 @@ from gaitflow.diagrams.model.yamlio import load_file
 ROOT = Path(__file__).resolve().parents[2]
 TEACHING = ROOT / "diagrams" / "teaching"
 LOCATED = re.compile(r"^(?P<file>[^:\n]+):(?P<line>\d+):(?P<col>\d+): error: ")
+pytestmark = pytest.mark.slow     # every test here starts interpreters (python -m gaitflow)
 
 
 def gaitflow(*args, cwd=None, timeout=120) -> subprocess.CompletedProcess:

@@ -190,6 +190,7 @@ def test_a_bad_experiment_is_reported_where_it_is_wrong(tmp_path, name):
     assert words in text
 
 
+@pytest.mark.slow
 def test_the_shipped_experiments_are_valid():
     sizes = {}
     for path in sorted(EXPERIMENTS.glob("*.yaml")):
@@ -214,6 +215,7 @@ def reference(tmp_path_factory):
     return run_sweep(exp, tmp / "out", backend="inline", progress=False)
 
 
+@pytest.mark.slow
 def test_the_table_has_a_row_per_run_sorted_and_typed(reference, tmp_path):
     assert reference.counts == {"ok": 20} and reference.executed == 20
     table = read_table(reference.out_dir)
@@ -233,6 +235,7 @@ def test_the_table_has_a_row_per_run_sorted_and_typed(reference, tmp_path):
     assert project(again.rows) == project(table.rows)
 
 
+@pytest.mark.slow
 def test_csv_where_there_is_no_pyarrow(reference, tmp_path, monkeypatch):
     full = {(r["u"], r["w"]): r for r in read_table(reference.out_dir).rows}
     monkeypatch.setattr(table_mod, "have_pyarrow", lambda: False)
@@ -246,6 +249,7 @@ def test_csv_where_there_is_no_pyarrow(reference, tmp_path, monkeypatch):
         assert isinstance(row["attempts"], int) and row["message"] == ""
 
 
+@pytest.mark.slow
 def test_process_pool_gives_the_same_table_and_survives_faults(reference, tmp_path):
     """A run that raises, one that hangs past its time limit, one whose worker dies:
     each is written as failed, retried once, and the rest go on. One more dies on
@@ -286,6 +290,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_keeps_its_rows_and_resume_skips_them(reference, tmp_path):
     path = gains(tmp_path)
     out = tmp_path / "out"
@@ -313,6 +318,7 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resume_skips_them(reference, tm
     assert (third.skipped, third.executed) == (20, 0)
 
 
+@pytest.mark.slow
 def test_a_dog_sweep_collects_locomotion_metrics(tmp_path):
     path = write(tmp_path, f"""
         base: {ROOT / 'diagrams' / 'dog_walk.yaml'}
@@ -358,6 +364,7 @@ def cluster(request):
 
 
 @needs_dask
+@pytest.mark.slow
 def test_a_sweep_on_a_dask_cluster_gives_the_in_process_table(reference, tmp_path, cluster):
     c, client = cluster
     assert c.scheduler_address.startswith("tcp://127.0.0.1:")
@@ -371,6 +378,7 @@ def test_a_sweep_on_a_dask_cluster_gives_the_in_process_table(reference, tmp_pat
 
 @needs_dask
 @pytest.mark.parametrize("cluster", [0], indirect=True)
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_no_point(reference, tmp_path, cluster):
     """Point 4 hangs on its first attempt; the worker running it is killed (SIGKILL)
     while the sweep goes on. The scheduler reports the task lost, the sweep writes it
@@ -411,6 +419,7 @@ def gaitflow(*args, timeout=240) -> subprocess.CompletedProcess:
 LOCATED = re.compile(r"^(?P<file>[^:\n]+):(?P<line>\d+):(?P<col>\d+): error: ")
 
 
+@pytest.mark.slow
 def test_command_line_sweep_and_plots(tmp_path):
     path = gains(tmp_path, u=(0.5, 0.707), w_num=3, extra="""
         plots:
@@ -438,6 +447,7 @@ def test_command_line_sweep_and_plots(tmp_path):
     assert m and m["file"] == str(path) and int(m["line"]) == 6, bad.stderr
 
 
+@pytest.mark.slow
 def test_plots_pool_seeds_and_count_booleans_as_fractions(tmp_path):
     from gaitflow.sweeps.table import SweepTable
     from gaitflow.viz.sweep_plots import plot_heatmap, plot_line, plot_variants

@@ -186,6 +186,7 @@ def test_feasible_wrenches_are_matched(mode, n_stance):
             assert_in_pyramid(result.forces, normals, mu)
 
 
+@pytest.mark.slow
 def test_paper_mode_cost_equals_linprog():
     rng = np.random.default_rng(20)
     distributor = make("paper")
@@ -211,6 +212,7 @@ def test_paper_mode_cost_equals_linprog():
     assert unmatched > 100
 
 
+@pytest.mark.slow
 def test_friction_mode_optimum_equals_linprog_and_forces_stay_in_their_pyramids():
     rng = np.random.default_rng(30)
     distributor = make("friction")
@@ -325,6 +327,7 @@ def test_a_reused_basis_gives_the_fresh_answer_along_a_smooth_trajectory():
         assert distributor.basis_reuses > steps // 2, (mode, distributor.basis_reuses)
 
 
+@pytest.mark.slow
 def test_a_basis_that_no_longer_holds_is_not_reused():
     """The c.o.g. jumps by centimetres between calls: the old basis often stays primal
     feasible but stops being optimal (dual infeasible), and must then be re-solved."""
