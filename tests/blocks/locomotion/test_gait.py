@@ -1,0 +1,172 @@
+"""The gait automaton of Figure 4 (gait.GaitController) and the motion command
+(gait.MotionCommand), called step by step with exact answers.
+
+The dog stands still (c_dot = 0), so the stride frequency is the walk's 0.5 Hz; with a
+sample period of 1/256 s the phase clock advances 1/512 a step, exactly in binary, and
+each leg's phase is k/512 minus its offset: every transition falls on a known step.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gaitflow.blocks.framework.errors import DiagramError
+from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
+from gaitflow.blocks.locomotion.gait import JAMMED, LIFT, PLACE, STANCE
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.yamlio import load_file
+
+DOG = creature_to_dict(parse_creature(load_file(shipped.path("creatures", "dog.yaml"))))
+H = 1.0 / 256                                   # s, the gait block's period here
+STRIDE = 512                                    # steps: 0.5 Hz at rest
+LEGS = ("LF", "RF", "LH", "RH")                 # the creature file's order
+WALK_OFFSET = {"LF": 0.0, "RH": 0.25, "RF": 0.5, "LH": 0.75}   # the paper's lift order
+STILL = dict(c=np.array([0.0, 0.0, 0.5]), c_dot=np.zeros(3), rpy=np.zeros(3), omega=np.zeros(3),
+             v_d=np.zeros(2), slip=np.zeros(4, bool), f_cmd=np.zeros((4, 3)))
+
+
+@pytest.fixture
+def gait(blocks):
+    def make(**params):
+        blk = blocks.build("gait.GaitController", {k: v for k, v in STILL.items()},
+                           creature=DOG, period=H, **params)
+        return blocks.Stepper(blk)
+    return make
+
+
+def expected_state(psi: float) -> int:
+    """Figure 4 at rest in the walk (duty 0.75): stance, then lift until the middle of the
+    swing (psi 0.875), then move to the set-down point until the next stance begins."""
+    return STANCE if psi < 0.75 else LIFT if psi < 0.875 else PLACE
+
+
+def test_every_leg_runs_4_1_2_4_on_time_in_the_papers_order(gait):
+    g = gait()
+    transitions = {leg: [] for leg in LEGS}
+    before = list(g.state.d["state"])
+    for _ in range(2 * STRIDE):
+        d = g.update(**STILL)
+        k = g.k
+        for i, leg in enumerate(LEGS):
+            psi = (k / STRIDE - WALK_OFFSET[leg]) % 1.0
+            assert d["psi"][i] == psi
+            assert d["state"][i] == expected_state(psi), (leg, k)
+            if d["state"][i] != before[i]:
+                transitions[leg].append((k, before[i], d["state"][i]))
+        assert sum(st != STANCE for st in d["state"]) <= 1     # the walk: one foot up at a time
+        before = list(d["state"])
+    # LF: offset 0, lifts at psi 0.75 (k = 384), reaches the middle of its swing at 448, down at 512
+    assert transitions["LF"][:3] == [(384, STANCE, LIFT), (448, LIFT, PLACE), (512, PLACE, STANCE)]
+    assert transitions["RF"][:3] == [(128, STANCE, LIFT), (192, LIFT, PLACE), (256, PLACE, STANCE)]
+    assert transitions["LH"][:3] == [(256, STANCE, LIFT), (320, LIFT, PLACE), (384, PLACE, STANCE)]
+    # RH starts lifted (its phase is 0.75 at t = 0)
+    assert transitions["RH"][:3] == [(64, LIFT, PLACE), (128, PLACE, STANCE), (512, STANCE, LIFT)]
+    lifts = sorted((k, leg) for leg, ts in transitions.items() for k, a, b in ts if b == LIFT)
+    assert [leg for _, leg in lifts[:4]] == ["RF", "LH", "LF", "RH"]     # LF -> RH -> RF -> LH, cyclic
+    assert g.events == [] and int(g.output(**STILL)[6]) == 0            # no jams
+
+
+def test_outputs_follow_the_automaton(gait):
+    g = gait()
+    for _ in range(416):                      # LF half way between lift-off (384) and mid-swing (448)
+        g.update(**STILL)
+    contact, p_feet, leg_state, leg_phase, gait_index, freq, jams, v_body_d = g.output(**STILL)
+    np.testing.assert_array_equal(leg_state, [LIFT, STANCE, STANCE, STANCE])
+    np.testing.assert_array_equal(contact, leg_state == STANCE)
+    np.testing.assert_array_equal(leg_phase, [(416 / STRIDE - WALK_OFFSET[leg]) % 1.0 for leg in LEGS])
+    assert gait_index == 0.0 and freq == 0.5 and jams == 0
+    # the swing foot is a quarter into its swing: lifted swing_height * (1 - cos(pi / 4)) / 2 ...
+    assert p_feet[0, 2] == pytest.approx(DOG["swing_height"] * 0.5 * (1 - math.cos(math.pi / 4)), rel=1e-12)
+    np.testing.assert_array_equal(p_feet[1:, 2], 0.0)   # ... the stance feet on the flat ground
+    # a stance foot rests at its stance offset under its hip (at rest, no velocity correction)
+    hip = np.array(DOG["legs"][1]["hip"][:2]) + np.array(DOG["legs"][1]["stance_offset"])
+    np.testing.assert_allclose(p_feet[1, :2], hip, atol=1e-15)
+
+
+@pytest.mark.parametrize("jump, jams", [
+    ((0.35, 0.0), False),     # the feet end 0.35 m behind their hips: inside reach.backward 0.36
+    ((0.37, 0.0), True),      # 0.37 m: out of range
+    ((-0.37, 0.0), True),     # ahead of the hips, past reach.forward 0.36
+    ((0.0, 0.15), False),     # sideways, inside reach.lateral 0.16
+    ((0.0, -0.17), True),
+])
+def test_a_hip_leaving_its_range_jams_the_stance_legs_and_they_recover(gait, jump, jams):
+    """4 -> 3 when a planted foot leaves the hip's operational range; 3 -> 4 after
+    jam_recovery_time (exactly 32 steps), the foot put back under its hip."""
+    g = gait(jam_recovery_time=32 * H)
+    for _ in range(100):                      # LF, RF and LH stand; RH moves to its set-down point
+        g.update(**STILL)
+    moved = dict(STILL, c=np.array([jump[0], jump[1], 0.5]))
+    d = g.update(**moved)
+    if not jams:
+        assert d["state"] == [STANCE, STANCE, STANCE, PLACE] and g.events == []
+        return
+    assert d["state"] == [JAMMED, JAMMED, JAMMED, PLACE] and d["jams"] == 3
+    assert g.events == [{"t": 100 * H, "block": "blk", "message": "jammed: LF, RF, LH"}]
+    for _ in range(31):                       # lifted, moving back toward the centre; RH sets down at 128
+        d = g.update(**moved)
+        assert d["state"][:3] == [JAMMED] * 3
+        assert not g.output(**moved)[0][:3].any()
+    assert d["state"][3] == STANCE
+    d = g.update(**moved)                     # the 32nd step: safe again
+    assert d["state"] == [STANCE] * 4 and d["jams"] == 3
+    _, p_feet, *_ = g.output(**moved)
+    offsets = np.array([np.array(leg["hip"][:2]) + leg["stance_offset"] for leg in DOG["legs"]])
+    np.testing.assert_allclose(p_feet[:, :2], offsets + jump, atol=1e-12)
+    np.testing.assert_array_equal(p_feet[:, 2], 0.0)
+    # and the automaton runs on: RF, whose lift was due at 128, lifts at once
+    assert g.update(**moved)["state"] == [STANCE, LIFT, STANCE, STANCE]
+
+
+def test_a_jam_in_mid_stride_lifts_only_the_feet_that_were_down(gait):
+    g = gait(jam_recovery_time=32 * H)
+    for _ in range(416):                      # LF in the air (lift), the others down
+        g.update(**STILL)
+    d = g.update(**dict(STILL, c=np.array([0.0, 0.2, 0.5])))
+    assert d["state"] == [LIFT, JAMMED, JAMMED, JAMMED] and d["jams"] == 3
+    assert g.events[0]["message"] == "jammed: RF, LH, RH"
+
+
+# ---- the motion command -----------------------------------------------------------------
+@pytest.fixture
+def command(blocks):
+    def make(**params):
+        return blocks.build("gait.MotionCommand", {}, **params)
+    return make
+
+
+def call(blk, t):
+    return blk.output(t, (), None, None)
+
+
+def test_motion_command_interpolates_its_tables_and_their_slopes(command):
+    blk = command(speed=[[0.0, 0.0], [2.0, 1.0]], heading=[[0.0, 0.0], [1.0, 0.5], [3.0, 0.5]])
+    v_d, yaw_d, speed, a_d, yaw_rate_d = call(blk, 0.5)
+    v, yaw, dv, dyaw = 0.25, 0.25, 0.5, 0.5
+    assert (speed, yaw_d, yaw_rate_d) == (v, yaw, dyaw)
+    np.testing.assert_allclose(v_d, [v * math.cos(yaw), v * math.sin(yaw)], rtol=1e-15)
+    np.testing.assert_allclose(a_d, [dv * math.cos(yaw) - v * dyaw * math.sin(yaw),
+                                     dv * math.sin(yaw) + v * dyaw * math.cos(yaw)], rtol=1e-15)
+    # a_d is the time derivative of v_d (central difference, inside one segment of each table)
+    eps = 1e-6
+    np.testing.assert_allclose(a_d, (call(blk, 0.5 + eps)[0] - call(blk, 0.5 - eps)[0]) / (2 * eps), atol=1e-8)
+    # at a knot the slope is the next segment's; beyond the tables' ends values hold, slopes are 0
+    assert call(blk, 1.0)[4] == 0.0 and call(blk, 1.0)[1] == 0.5
+    v_d, yaw_d, speed, a_d, yaw_rate_d = call(blk, 5.0)
+    assert (speed, yaw_d, yaw_rate_d) == (1.0, 0.5, 0.0)
+    np.testing.assert_array_equal(a_d, [0.0, 0.0])
+    assert call(blk, -1.0)[2] == 0.0
+
+
+def test_motion_command_limits_the_turn_rate_of_its_feed_forward(command):
+    blk = command(speed=[[0.0, 1.0]], heading=[[0.0, 0.0], [0.1, math.pi / 2]], max_turn_rate=1.5)
+    v_d, yaw_d, speed, a_d, yaw_rate_d = call(blk, 0.05)
+    assert yaw_d == pytest.approx(math.pi / 4, abs=1e-15) and yaw_rate_d == 1.5   # the table turns at 15.7 rad/s
+    np.testing.assert_allclose(a_d, [-1.5 * math.sin(yaw_d), 1.5 * math.cos(yaw_d)], rtol=1e-14)
+
+
+def test_motion_command_refuses_tables_that_go_back_in_time(command):
+    with pytest.raises(DiagramError, match="times increasing"):
+        command(speed=[[1.0, 0.0], [0.5, 1.0]])
