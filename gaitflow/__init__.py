@@ -16,7 +16,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "simulate": "gaitflow.solvers.simulate", "Result": "gaitflow.solvers.simulate",
+    "Result": "gaitflow.solvers.simulate", "Run": "gaitflow.viz.results",
     "linearize": "gaitflow.solvers.linearize", "loop_transfer": "gaitflow.solvers.linearize",
     "root_locus": "gaitflow.solvers.linearize",
     "StateSpace": "gaitflow.solvers.lti", "margins": "gaitflow.solvers.lti",
@@ -33,6 +33,14 @@ def load(file: str, *overrides: str, duration: float | None = None, **params):
     return load_diagram(file, changes, duration)
 
 
+def simulate(diagram, **kw):
+    """Run a diagram (``gaitflow.solvers.simulate.simulate``); the Result it gives can
+    draw itself: ``.plot([...])``, ``.plot_xy(x, y)``."""
+    from gaitflow.solvers.simulate import simulate as run
+    from gaitflow.viz.results import Run
+    return Run.of(run(diagram, **kw))
+
+
 def __getattr__(name: str):
     if name in _EXPORTS:
         import importlib
@@ -40,4 +48,4 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'gaitflow' has no attribute {name!r}")
 
 
-__all__ = ["load", *_EXPORTS]
+__all__ = ["load", "simulate", *_EXPORTS]

@@ -1,13 +1,35 @@
 """Plots of runs held in memory (a notebook's ``result.plot([...])``): several signals of
 one run, one signal of several runs overlaid, and XY plots. Each returns the matplotlib
-Figure, which Jupyter shows."""
+Figure, which Jupyter shows. :class:`Run` is the Result that ``gaitflow.simulate`` returns:
+a :class:`~gaitflow.solvers.simulate.Result` that can draw itself."""
 from __future__ import annotations
 
 from collections.abc import Sequence
 
 import numpy as np
 
+from gaitflow.solvers.simulate import Result
 from gaitflow.viz.mpl import pyplot
+
+
+class Run(Result):
+    """A Result with pictures: ``run.plot([...])`` and ``run.plot_xy(x, y)``."""
+
+    label: str | None = None
+
+    @classmethod
+    def of(cls, result: Result) -> Run:
+        run = cls.__new__(cls)
+        run.__dict__.update(vars(result))
+        return run
+
+    def plot(self, signals, *, others=(), **kw):
+        """Signals against time (``others``: more runs overlaid): a matplotlib Figure."""
+        return plot_results([self, *others] if others else self, signals, **kw)
+
+    def plot_xy(self, x: str, y: str, *, others=(), **kw):
+        """y against x (a phase portrait): a matplotlib Figure."""
+        return plot_xy([self, *others] if others else self, x, y, **kw)
 
 
 def _runs(results) -> list:
