@@ -1,4 +1,4 @@
-"""Time the persistent ForceDistributor against a fresh scipy linprog per step (Section 5).
+"""Time the persistent force distributor (kernels.force_distributor.ForceLP) against a fresh scipy linprog per step (Section 5).
 
 Run: /work/venv/bin/python benchmarks/force_lp.py [--rounds 5] [--steps 300]
      [--problems recorded|random|both]
@@ -32,7 +32,8 @@ import time
 import numpy as np
 from scipy.optimize import linprog
 
-from gaitflow.blocks.kernels.force_lp import ForceDistributor, friction_program_matrices, paper_program_matrices
+from gaitflow.blocks.kernels.force_distributor import ForceLP
+from gaitflow.blocks.kernels.force_program import friction_program_matrices, paper_program_matrices
 from gaitflow.blocks.locomotion import forces
 from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.simulate import one_blas_thread, simulate
@@ -92,7 +93,7 @@ def recorded_sequence(diagram_name, steps):
     """
     calls = []
 
-    class Recording(ForceDistributor):
+    class Recording(ForceLP):
         def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None):
             calls.append((np.array(F_req, float), np.array(T_req, float), np.array(d_W, float),
                           np.array(contact, bool), np.array(normals, float)))
@@ -153,7 +154,7 @@ def table(title, sequences, rounds):
           f"{'ratio':>8s}{'mean ratio':>12s}{'reused':>8s}{'max rel gap':>13s}")
     for mode in ("friction", "paper"):
         for n_stance in (2, 3, 4):
-            distributor = ForceDistributor(4, mode, f_max=F_MAX_N, weights=WEIGHTS, mu=MU,
+            distributor = ForceLP(4, mode, f_max=F_MAX_N, weights=WEIGHTS, mu=MU,
                                            tangential_weight=TANGENTIAL_WEIGHT,
                                            balance_weight=BALANCE_WEIGHT)
             ours, built, solved, gaps, reused = [], [], [], [], 0

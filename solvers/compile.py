@@ -10,7 +10,12 @@ of two functions, then compiled:
 * ``deriv(t, X, S, H)``: dX/dt only, evaluating just the continuous-rate blocks that
   feed continuous state; what discrete blocks output is read, held, from ``H``.
 
-Signals are local variables. Blocks that offer a source template (``emit_output``,
+Signals are local variables named after their block and port (``kd__y`` is output
+``y`` of block ``kd``; see :func:`signal_names`), so the generated code reads like the
+diagram (``gaitflow compile FILE`` prints it). A called block gets its inputs as an
+instance of its ``Inputs`` namedtuple (read by port name, ``u.c_dot``), made with
+``tuple.__new__`` from the tuple of signals: one C call more than a bare tuple.
+Blocks that offer a source template (``emit_output``,
 ``emit_derivative``: gains, sums, integrators, ...) are inlined with their parameters
 folded in as constants; the others are called. That is how a chain of simple blocks
 costs tens of nanoseconds a block instead of a Python method call each. The text
@@ -22,7 +27,9 @@ about blocks.
 from __future__ import annotations
 
 import copy
+import keyword
 import math
+import re
 import zlib
 from dataclasses import dataclass
 
@@ -188,10 +195,11 @@ class CompiledSystem:
 
     def _wire(self) -> None:
         d = self.diagram
+        signal = signal_names(self.blocks)
         self.var = {}
         for i, blk in enumerate(self.blocks):
             for j, port in enumerate(blk.output_ports):
-                self.var[Endpoint(blk.name, port.name)] = f"v{i}_{j}"
+                self.var[Endpoint(blk.name, port.name)] = signal[(i, j)]
         self.inputs_of: list[list[str]] = []
         self.sources_of: list[list[Endpoint]] = []
         by_dst = {c.dst: c.src for c in d.connections}
@@ -201,7 +209,7 @@ class CompiledSystem:
             for port in blk.input_ports:
                 src = by_dst.get(Endpoint(blk.name, port.name))
                 if src is None:   # an optional input left unwired reads its default
-                    name = f"_in{i}_{port.name}"
+                    name = signal[(i, port.name)]
                     value = np.asarray(port.default)
                     self.defaults[name] = float(value) if value.shape == () and port.dtype == "float" else value
                     names.append(name)
@@ -216,18 +224,27 @@ class CompiledSystem:
             if self.group_of[i] is not None:
                 for port in blk.output_ports:
                     self.held_slot[self.var[Endpoint(blk.name, port.name)]] = len(self.held_slot)
+        # what is logged: (name, endpoint, shape); an endpoint names an output or a
+        # declared discrete state; log_exprs holds its expression in the generated code
         self.log_points: list[tuple[str, Endpoint, tuple]] = []
-        for ep in d.log:
-            self.log_points.append((str(ep), ep, d.signal_shape(ep)))
-        for i, blk in enumerate(self.blocks):
-            if getattr(blk, "records", False) and self.sources_of[i]:
-                src = self.sources_of[i][0]
-                self.log_points.append((f"{blk.name}.u", src, d.signal_shape(src)))
         self.log_dtypes = []
-        for _, ep, _ in self.log_points:
+        self.log_exprs: list[str] = []
+        dtypes = {"float": float, "int": np.int64, "bool": bool}
+        logged = [(str(ep), ep) for ep in d.log] + [   # a Recorder logs its input as name.u
+            (f"{blk.name}.u", self.sources_of[i][0]) for i, blk in enumerate(self.blocks)
+            if getattr(blk, "records", False) and self.sources_of[i]]
+        for name, ep in logged:
             blk = d.blocks[ep.block]
-            port = [p for p in blk.output_ports if p.name == ep.port][0]
-            self.log_dtypes.append({"float": float, "int": np.int64, "bool": bool}[port.dtype])
+            port = [p for p in blk.output_ports if p.name == ep.port]
+            if port:
+                shape, dtype, expr = d.signal_shape(ep), port[0].dtype, self.var[ep]
+            else:   # a declared discrete state, as it is before this step's update
+                state = [st for st in blk.state_decls if st.name == ep.port][0]
+                shape, dtype = blk.state_shapes[state.name], state.dtype
+                expr = f"S[{self.index[blk.name]}].d[{state.name!r}]"
+            self.log_points.append((name, ep, shape))
+            self.log_dtypes.append(dtypes[dtype])
+            self.log_exprs.append(expr)
         # continuous-rate blocks needed by the state derivatives
         needed, stack = set(), [i for i, sl in enumerate(self.state_slices) if sl is not None]
         while stack:
@@ -251,9 +268,13 @@ class CompiledSystem:
             return f"xs[{a}]"
         return f"X[{a}:{b}]"
 
+    def _outs(self, i: int) -> list[str]:
+        blk = self.blocks[i]
+        return [self.var[Endpoint(blk.name, port.name)] for port in blk.output_ports]
+
     def _emit_outputs(self, i: int, e: _Emitter, inline: bool) -> list[str]:
         blk = self.blocks[i]
-        ys = [f"v{i}_{j}" for j in range(len(blk.output_ports))]
+        ys = self._outs(i)
         direct = {k for j in range(len(blk.output_ports)) for k in blk.feeds_through(j)}
         # inputs no output depends on directly may not be computed yet: pass None
         us = [v if k in direct else "None" for k, v in enumerate(self.inputs_of[i])]
@@ -264,7 +285,7 @@ class CompiledSystem:
                 return list(lines)
         sl = self.state_slices[i]
         xe = "None" if sl is None else f"X[{sl[0]}:{sl[1]}]"
-        call = f"_O{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), {xe}, S[{i}])"
+        call = f"_O{i}(t, {_inputs(i, us)}, {xe}, S[{i}])"
         if not ys:
             return [call]
         return [f"{', '.join(ys)}, = {call}"]
@@ -278,12 +299,14 @@ class CompiledSystem:
             lines = blk.emit_derivative(e, "t", us, self._state_expr(i), target)
             if lines is not None:
                 return list(lines)
-        return [f"DX[{a}:{b}] = _D{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), X[{a}:{b}], S[{i}])"]
+        return [f"DX[{a}:{b}] = _D{i}(t, {_inputs(i, us)}, X[{a}:{b}], S[{i}])"]
 
     def _generate(self) -> None:
-        ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite, **self.defaults}
+        ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite, "_new": tuple.__new__,
+              **self.defaults}
         e = _Emitter(ns)
         for i, blk in enumerate(self.blocks):
+            ns[f"_In{i}"] = blk.Inputs
             ns[f"_O{i}"] = blk.output
             if blk.derivative is not None:
                 ns[f"_D{i}"] = blk.derivative
@@ -294,6 +317,7 @@ class CompiledSystem:
         for variant, checked in (("major", False), ("major_checked", True)):
             sources[variant] = "\n".join(_without_unread_scalars(self._major_source(e, variant, checked))) + "\n"
         sources["deriv"] = "\n".join(_without_unread_scalars(self._deriv_source(e))) + "\n"
+        self.sources = sources   # the generated text of each function, by name
         self.source = "\n\n".join(sources.values())
         self.namespace = ns
         for name, text in sources.items():
@@ -313,7 +337,7 @@ class CompiledSystem:
         lines.append("    xs = X.tolist()")
         for i, blk in enumerate(self.blocks):
             g = self.group_of[i]
-            outs = [f"v{i}_{j}" for j in range(len(blk.output_ports))]
+            outs = self._outs(i)
             body = self._emit_outputs(i, e, inline=True)
             if checked:
                 body += [f"if not _fin({v}): raise _NonFinite({blk.name!r}, {p.name!r}, {v})"
@@ -329,14 +353,14 @@ class CompiledSystem:
                 self._track(variant, lines, [f"{v} = H[{self.held_slot[v]}]" for v in outs], blk.name, "        ")
         if self.log_points:
             lines.append("    if r >= 0:")
-            for k, (_, ep, _) in enumerate(self.log_points):
-                lines.append(f"        R[{k}][r] = {self.var[ep]}")
+            for k, expr in enumerate(self.log_exprs):
+                lines.append(f"        R[{k}][r] = {expr}")
         for i, blk in enumerate(self.blocks):
             if blk.update is not None and self.group_of[i] is not None:
                 us = self.inputs_of[i]
                 self._track(variant, lines, [
                     f"if uh[{self.group_of[i]}]:",
-                    f"    S[{i}].d = _U{i}(t, ({', '.join(us)}{',' if len(us) == 1 else ''}), None, S[{i}])"],
+                    f"    S[{i}].d = _U{i}(t, {_inputs(i, us)}, None, S[{i}])"],
                     blk.name)
         lines.extend(self._deriv_lines(e, variant, checked))
         return lines
@@ -361,7 +385,7 @@ class CompiledSystem:
         lines = ["def deriv(t, X, S, H):", "    xs = X.tolist()"]
         for i in sorted({self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}):
             if self.group_of[i] is not None:   # discrete blocks: their held outputs
-                outs = [f"v{i}_{j}" for j in range(len(self.blocks[i].output_ports))]
+                outs = self._outs(i)
                 lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
         feeding = {self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}
         for i in self.minor_blocks:
@@ -394,6 +418,41 @@ class CompiledSystem:
             if sl is not None and sl[0] <= k < sl[1]:
                 return self.blocks[i].name
         return "?"
+
+
+def signal_names(blocks: list[Block]) -> dict[tuple[int, int | str], str]:
+    """Names of the generated code's signals: ``(i, j)`` -> output j of block i,
+    ``block__port``; ``(i, port name)`` -> the default an unwired optional input of
+    block i reads, ``block__port__default``. Characters that cannot be in an identifier
+    become ``_`` (a subsystem's ``walk.ctl`` gives ``walk_ctl__y``); a name taken already
+    gets ``_2``, ``_3``, ... Every name holds ``__``, which the compiler's own names
+    (``_np``, ``_O3``, ``t``, ``X``, ...) do not, so none shadows them."""
+    taken: set[str] = set()
+
+    def unique(text: str) -> str:
+        name = re.sub(r"\W", "_", text, flags=re.ASCII)
+        if name[0].isdigit():
+            name = "b_" + name
+        base, k = name, 2
+        while name in taken or keyword.iskeyword(name) or (name.startswith("__") and name.endswith("__")):
+            name, k = f"{base}_{k}", k + 1
+        taken.add(name)
+        return name
+
+    names: dict[tuple[int, int | str], str] = {}
+    for i, blk in enumerate(blocks):
+        for j, port in enumerate(blk.output_ports):
+            names[(i, j)] = unique(f"{blk.name}__{port.name}")
+    for i, blk in enumerate(blocks):
+        for port in blk.input_ports:
+            if port.optional:
+                names[(i, port.name)] = unique(f"{blk.name}__{port.name}__default")
+    return names
+
+
+def _inputs(i: int, us: list[str]) -> str:
+    """Source of block i's inputs: its Inputs namedtuple made from the signals' tuple."""
+    return f"_new(_In{i}, ({', '.join(us)}{',' if len(us) == 1 else ''}))"
 
 
 def locate_exception(system: CompiledSystem, exc: BaseException) -> str | None:

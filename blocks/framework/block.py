@@ -8,21 +8,36 @@ times, side by side, with nothing left over from the last run.
 Method contract (all optional but ``output``):
 
 * ``output(t, u, x, s) -> tuple``: one value per output port, in declared order.
-  ``u`` is the tuple of input values, ``x`` the block's continuous state (a view, or
+  ``u`` holds the input values, read by port name (``u.c_dot``) or by position
+  (``u[4]``): it is an instance of the block's :attr:`Block.Inputs`, a namedtuple
+  whose fields are the input ports. ``x`` is the block's continuous state (a view, or
   None), ``s`` the block's :class:`BlockState` (discrete state, cache, random stream).
 * ``derivative(t, u, x, s) -> array``: dx/dt of the continuous state.
-* ``update(t, u, x, s) -> dict``: the new discrete state, called at sample hits.
+* ``update(t, u, x, s) -> dict``: the new discrete state, called at sample hits; its
+  keys and shapes are the declared :attr:`Block.discrete_states`.
 * ``emit_output`` / ``emit_derivative``: optional source-code templates the
   compiler inlines instead of calling the method (see solvers.compile).
+
+Values are never changed in place. A block must not mutate an input it is handed,
+nor an output after it has returned it: the executor hands the *same object* to every
+reader, and holds a sampled block's outputs between its hits, so a reader sees one
+object, unchanged, until its source's next hit. Caches rely on it: the rigid body
+remembers its feet's wrench for the force and position arrays last given
+(``is``, not ``==``), and the force distributor skips re-reading ``mu`` and ``normal``
+when it is handed the same read-only arrays again. A block that must change an array
+it got copies it first; a block that returns an array it keeps (a cache) returns it
+read-only (``setflags(write=False)``), which makes a violation fail loudly.
 """
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
+from functools import cache
 from typing import Any, ClassVar
 
 import numpy as np
 
-from gaitflow.blocks.framework.params import Param, ParamSet
+from gaitflow.blocks.framework.params import Param, ParamError, ParamSet
 
 Shape = tuple[int, ...]
 DTYPES = ("float", "int", "bool")
@@ -44,6 +59,32 @@ class Port:
     @property
     def optional(self) -> bool:
         return self.default is not None
+
+
+@dataclass(frozen=True)
+class State:
+    """A declared discrete state variable: a key of the dict that
+    ``initial_discrete_state`` and ``update`` return. ``shape`` entries are ints or
+    names of int parameters, as a port's; ``None`` as the whole shape means it is sized
+    by the block's signals (taken from the initial value). A diagram may log it as
+    ``block.name`` (the value in effect at each logged step, before that step's update)."""
+
+    name: str
+    shape: tuple[int | str, ...] | None = ()
+    dtype: str = "float"
+    unit: str = "1"
+    doc: str = ""
+
+
+_DTYPE_KINDS = {"float": "f", "int": "iu", "bool": "b"}
+
+
+@cache
+def input_tuple(type_name: str, names: tuple[str, ...]) -> type:
+    """The namedtuple class of a block's inputs, one field per input port (a name that
+    is not a valid field name, e.g. a keyword, is reachable by position only)."""
+    cls_name = "".join(part[:1].upper() + part[1:] for part in type_name.replace(".", "_").split("_")) or "Block"
+    return namedtuple(f"{cls_name}Inputs", names, rename=True)
 
 
 @dataclass(frozen=True)
@@ -88,18 +129,45 @@ class Block:
     #: True when the outputs depend on the time itself (sources); a block that does not
     #: may run at the rate of its inputs (see solvers.compile, inherited sample times).
     uses_time: ClassVar[bool] = False
+    #: The keys of the discrete state (``initial_discrete_state``, ``update``).
+    discrete_states: ClassVar[tuple[State, ...]] = ()
 
     def __init__(self, name: str, p: ParamSet):
         self.name = name
         self.p = p
         self.input_ports, self.output_ports = self.declare_ports()
+        self.state_decls: tuple[State, ...] = tuple(self.declare_states())
+        self._check_names()
         self.in_shapes: list[Shape] | None = None
         self.out_shapes: list[Shape] | None = None
+        self.state_shapes: dict[str, Shape] = {}
+
+    @property
+    def Inputs(self) -> type:
+        """The namedtuple class the executor hands the inputs in, one field per input
+        port (shared by every block of one type and ports; a property, so a block still
+        pickles by value)."""
+        return input_tuple(self.type_name or type(self).__name__, tuple(p.name for p in self.input_ports))
 
     # ---- declarations -------------------------------------------------------------
     def declare_ports(self) -> tuple[tuple[Port, ...], tuple[Port, ...]]:
         """Ports of this instance; override when they depend on parameters."""
         return type(self).inputs, type(self).outputs
+
+    def declare_states(self) -> tuple[State, ...]:
+        """Discrete states of this instance; override when they depend on parameters."""
+        return type(self).discrete_states
+
+    def _check_names(self) -> None:
+        ports = {port.name for port in self.input_ports + self.output_ports}
+        seen: set[str] = set()
+        for st in self.state_decls:
+            if st.name in ports:
+                raise ParamError(f"{self.type_name}: discrete state {st.name!r} has the name of a port",
+                                 "ports and discrete states must have different names")
+            if st.name in seen:
+                raise ParamError(f"{self.type_name}: discrete state {st.name!r} is declared twice")
+            seen.add(st.name)
 
     def output_shapes(self, in_shapes: list[Shape]) -> list[Shape | None]:
         """Shapes of inherited outputs from the input shapes (default: broadcast)."""
@@ -110,7 +178,7 @@ class Block:
         return [self._fixed_shape(port) if port.shape is not None else base
                 for port in self.output_ports]
 
-    def _fixed_shape(self, port: Port) -> Shape:
+    def _fixed_shape(self, port: Port | State) -> Shape:
         return tuple(int(self.dim(d)) if isinstance(d, str) else int(d) for d in port.shape)
 
     def dim(self, name: str) -> int:
@@ -121,9 +189,43 @@ class Block:
         return None if port.shape is None else self._fixed_shape(port)
 
     def bind_shapes(self, in_shapes: list[Shape], out_shapes: list[Shape]) -> None:
-        """Called once by the diagram builder when every size is known."""
+        """Called once by the diagram builder when every size is known; checks the
+        initial discrete state against the declared one."""
         self.in_shapes = list(in_shapes)
         self.out_shapes = list(out_shapes)
+        self.state_shapes = self.check_discrete_state(self.initial_discrete_state())
+
+    def check_discrete_state(self, d: dict | None) -> dict[str, Shape]:
+        """The shape of each declared state in ``d``; a ParamError unless ``d`` has
+        exactly the declared keys, each of its declared shape and dtype."""
+        decls = self.state_decls
+        if d is None:
+            if decls:
+                raise ParamError(f"{self.type_name} declares discrete state {', '.join(st.name for st in decls)} "
+                                 f"but its initial_discrete_state is None")
+            return {}
+        if not isinstance(d, dict):
+            raise ParamError(f"{self.type_name}: initial_discrete_state must return a dict, got {type(d).__name__}")
+        declared = [st.name for st in decls]
+        missing = [n for n in declared if n not in d]
+        extra = [str(k) for k in d if k not in declared]
+        if missing or extra:
+            raise ParamError(f"{self.type_name}: initial discrete state does not match the declaration"
+                             + (f"; missing {', '.join(missing)}" if missing else "")
+                             + (f"; undeclared {', '.join(extra)}" if extra else ""),
+                             f"declared: {', '.join(declared) or 'none'} (Block.discrete_states)")
+        shapes = {}
+        for st in decls:
+            value = np.asarray(d[st.name])
+            want = tuple(value.shape) if st.shape is None else self._fixed_shape(st)
+            if tuple(value.shape) != want:
+                raise ParamError(f"{self.type_name}: discrete state {st.name!r} has shape {tuple(value.shape)}, "
+                                 f"declared {want}")
+            if value.dtype.kind not in _DTYPE_KINDS[st.dtype]:
+                raise ParamError(f"{self.type_name}: discrete state {st.name!r} is {value.dtype}, "
+                                 f"declared {st.dtype}")
+            shapes[st.name] = want
+        return shapes
 
     def initial_continuous_state(self) -> np.ndarray | None:
         """Start value of the continuous state (its size is the state's size)."""

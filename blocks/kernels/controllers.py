@@ -12,7 +12,7 @@ Every controlled variable is given the closed loop of eq. (3)::
   a controller state z with ``z_dot = -2 u w z + w^2 (v^d - v)`` (:func:`single_integral_derivative`)
   and output ``a = z`` (:func:`single_integral_output`). Against an ideal integrator v_dot = a this is
   exactly eq. 3.
-* :class:`BodyController` / :func:`body_control` combine the six sub-controllers and convert the
+* :class:`BodyControlLaw` / :func:`body_control` combine the six sub-controllers and convert the
   accelerations into the required force and torque (eq. 2) for the force distributor:
   ``F^r = m (a - g_vec)`` (so F_z^r = m (a_z + 9.81), gravity compensation) and
   ``T^r = R (I_B alpha_B + omega_B x I_B omega_B)`` in WORLD axes about the c.o.g. (the frame that
@@ -46,7 +46,7 @@ __all__ = [
     "closed_loop_step_response",
     "ControllerGains",
     "BodyControlOutput",
-    "BodyController",
+    "BodyControlLaw",
     "body_control",
 ]
 
@@ -161,7 +161,7 @@ class BodyControlOutput:
     omega_dot_B: np.ndarray
 
 
-class BodyController:
+class BodyControlLaw:
     """The six decoupled ideal controllers of Section 4 and the conversion to F^r, T^r (eq. 2).
 
     Controlled variables (paper Section 4): the horizontal velocities v_x, v_y (single-integral
@@ -315,10 +315,10 @@ def body_control(*, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_heig
                  u=U_DEFAULT, w=W_DEFAULT, gravity=GRAVITY, velocity_frame: str = "world",
                  compensate_gyroscopic: bool = True, ground_rate: float = 0.0,
                  rpy_rate_d=None, rpy_acc_d=None) -> BodyControlOutput:
-    """One-shot functional form of :class:`BodyController` (builds the controller each call; a block
-    should build a :class:`BodyController` once). ``u`` and ``w`` are a float, a 6-sequence in
+    """One-shot functional form of :class:`BodyControlLaw` (builds the controller each call; a block
+    should build a :class:`BodyControlLaw` once). ``u`` and ``w`` are a float, a 6-sequence in
     :data:`AXES` order, or a mapping axis -> value."""
-    ctl = BodyController(mass, inertia_B, ControllerGains.make(u, w), gravity=gravity,
+    ctl = BodyControlLaw(mass, inertia_B, ControllerGains.make(u, w), gravity=gravity,
                          velocity_frame=velocity_frame, compensate_gyroscopic=compensate_gyroscopic)
     return ctl.compute(v_d_xy=v_d_xy, yaw_d=yaw_d, height_d=height_d, c=c, c_dot=c_dot, rpy=rpy,
                        omega_B=omega_B, ground_height=ground_height, z_xy=z_xy, roll_d=roll_d,

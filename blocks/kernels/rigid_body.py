@@ -41,7 +41,7 @@ the stages of a Runge-Kutta step. The derivative is written to be correct for a 
 rotation matrix uses the 2/|q|^2 form, so the torque transform stays a pure rotation.
 
 Speed: the derivative is evaluated several times per step at 1 kHz, so it is written with plain Python
-floats (numpy's per-call overhead is about 1 us per operation on 3-vectors). :class:`RigidBody`
+floats (numpy's per-call overhead is about 1 us per operation on 3-vectors). :class:`RigidBodyDynamics`
 precomputes the inverse inertia; :func:`state_derivative` takes the inertia per call and inverts it
 with scalar cofactors. Both return a numpy array (the integrator needs one).
 """
@@ -62,7 +62,7 @@ __all__ = [
     "IDX_W",
     "make_state",
     "state_derivative",
-    "RigidBody",
+    "RigidBodyDynamics",
     "wrench_from_feet",
     "normalize_quaternion_in_state",
     "quat_multiply",
@@ -207,7 +207,7 @@ def state_derivative(x, force_W, torque_W_about_cog, mass, inertia_B, gravity=GR
     torque_W_about_cog : (3,) net external torque about the c.o.g. in world axes [N m].
     mass : body mass [kg].
     inertia_B : (3, 3) full inertia tensor about the c.o.g. in body axes [kg m^2] (not validated here;
-        use :class:`RigidBody` for validation and a precomputed inverse).
+        use :class:`RigidBodyDynamics` for validation and a precomputed inverse).
     gravity : (3,) gravitational acceleration in world axes [m/s^2], default (0, 0, -9.81).
     out : optional (13,) float array to write into (avoids an allocation).
     """
@@ -220,7 +220,7 @@ def state_derivative(x, force_W, torque_W_about_cog, mass, inertia_B, gravity=GR
     return out
 
 
-class RigidBody:
+class RigidBodyDynamics:
     """A rigid body with fixed mass and body-frame inertia (validated once, inverse precomputed).
 
     ``derivative(x, force_W, torque_W)`` is :func:`state_derivative` for this body, about twice as fast

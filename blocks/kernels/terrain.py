@@ -25,7 +25,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter
 
 __all__ = [
-    "Terrain",
+    "TerrainModel",
     "Flat",
     "Ramp",
     "RampUpDown",
@@ -60,7 +60,7 @@ def _require(condition: bool, message: str) -> None:
 # --------------------------------------------------------------------------------------------
 
 
-class Terrain(ABC):
+class TerrainModel(ABC):
     """A ground elevation G(x, y) (§6). Subclasses give ``height`` and ``gradient``."""
 
     @abstractmethod
@@ -91,13 +91,13 @@ class Terrain(ABC):
         return self.height(np.array(xs, dtype=float), np.array(ys, dtype=float)).tolist()
 
     def __add__(self, other):
-        if not isinstance(other, Terrain):
+        if not isinstance(other, TerrainModel):
             return NotImplemented
         return TerrainSum((self, other))
 
 
 @dataclass(frozen=True)
-class Flat(Terrain):
+class Flat(TerrainModel):
     """Level ground G = z0."""
 
     z0: float = 0.0
@@ -146,7 +146,7 @@ def _check_ramp(angle_rad: float, x_start: float, x_end: float) -> None:
 
 
 @dataclass(frozen=True)
-class Ramp(Terrain):
+class Ramp(TerrainModel):
     """Level at z0, then a slope of ``angle_rad`` between ``x_start`` and ``x_end``, then a
     plateau (§8, Fig. 6). Distances are measured along the horizontal rise direction
     ``direction_rad`` (0: rising along +x, so they are plain x). A negative angle descends."""
@@ -174,7 +174,7 @@ class Ramp(Terrain):
 
 
 @dataclass(frozen=True)
-class RampUpDown(Terrain):
+class RampUpDown(TerrainModel):
     """Up a ramp, across a plateau, and down again (§8, Fig. 6 "walking up and down a ramp").
 
     Rises at ``angle_rad`` from ``x_start`` to ``x_end``, stays level for ``plateau_length``,
@@ -226,7 +226,7 @@ def _raised_cosine_slope(phase, width: float):
 
 
 @dataclass(frozen=True, init=False)
-class Bump(Terrain):
+class Bump(TerrainModel):
     """A smooth raised-cosine bump (§8, Fig. 6 "walking over a bump").
 
     ``Bump(height, width, center_x, center_y=0.0, y_width=None)``:
@@ -270,7 +270,7 @@ class Bump(Terrain):
 
 
 @dataclass(frozen=True)
-class Sinusoidal(Terrain):
+class Sinusoidal(TerrainModel):
     """Rolling ground G = z0 + amplitude cos(2 pi x / wavelength_x) cos(2 pi y / wavelength_y).
 
     An infinite wavelength drops that factor (default for y: waves along x only). The origin is
@@ -301,7 +301,7 @@ class Sinusoidal(Terrain):
 
 
 @dataclass(frozen=True, eq=False)
-class HeightGrid(Terrain):
+class HeightGrid(TerrainModel):
     """Sampled elevation (§6: "G(x, y) with respect to a 2D grid"), bilinearly interpolated.
 
     ``heights[i, j]`` is G at (x0 + i dx, y0 + j dy): the first axis is x, the second y; at
@@ -367,7 +367,7 @@ class HeightGrid(Terrain):
 
 
 @dataclass(frozen=True)
-class RandomRough(Terrain):
+class RandomRough(TerrainModel):
     """Seeded random rough ground, stored as a :class:`HeightGrid` (``grid``).
 
     White noise on a grid over ``extent`` = (x_min, x_max, y_min, y_max) with spacing at most
@@ -428,10 +428,10 @@ class RandomRough(Terrain):
 
 
 @dataclass(frozen=True)
-class TerrainSum(Terrain):
+class TerrainSum(TerrainModel):
     """The sum of several terrains, e.g. ``Ramp(...) + RandomRough(...)`` (rough ramp)."""
 
-    parts: tuple[Terrain, ...]
+    parts: tuple[TerrainModel, ...]
 
     def __post_init__(self):
         _require(len(self.parts) > 0, "TerrainSum needs at least one part")
@@ -556,7 +556,7 @@ def ground_reaction_legs(f_legs, normals, mus) -> tuple[list, list]:
 class Ground:
     """The ground of §6: a terrain G(x, y) and a friction field mu(x, y)."""
 
-    terrain: Terrain
+    terrain: TerrainModel
     friction: FrictionField
 
     def clearance(self, points_W) -> np.ndarray:

@@ -55,7 +55,7 @@ class Integrator(_LinearStateBlock):
         return (float(x[0]) if shape == () else x.reshape(shape),)
 
     def derivative(self, t, u, x, s):
-        return self.p.k * np.ravel(u[0])
+        return self.p.k * np.ravel(u.u)
 
     def emit_output(self, e, t, u, x, y):
         return [f"{y[0]} = {x}"]
@@ -82,7 +82,7 @@ class FirstOrder(_LinearStateBlock):
         return (float(x[0]) if shape == () else x.reshape(shape),)
 
     def derivative(self, t, u, x, s):
-        return (self.p.k * np.ravel(u[0]) - x) / self.p.T
+        return (self.p.k * np.ravel(u.u) - x) / self.p.T
 
     def emit_output(self, e, t, u, x, y):
         return [f"{y[0]} = {x}"]
@@ -112,7 +112,7 @@ class SecondOrder(Block):
 
     def derivative(self, t, u, x, s):
         p = self.p
-        return np.array([x[1], p.w * p.w * (p.k * u[0] - x[0]) - 2.0 * p.D * p.w * x[1]])
+        return np.array([x[1], p.w * p.w * (p.k * u.u - x[0]) - 2.0 * p.D * p.w * x[1]])
 
 
 @register("continuous.StateSpace")
@@ -154,12 +154,12 @@ class StateSpace(Block):
         A, B, C, D = self._abcd
         y = C @ x
         if self.feedthrough:   # without D the executor may pass u as None (not computed yet)
-            y = y + D @ np.atleast_1d(u[0])
+            y = y + D @ np.atleast_1d(u.u)
         return (float(y[0]) if y.size == 1 and self.output_ports[0].shape == () else y,)
 
     def derivative(self, t, u, x, s):
         A, B, C, D = self._abcd
-        return A @ x + B @ np.atleast_1d(u[0])
+        return A @ x + B @ np.atleast_1d(u.u)
 
 
 @register("continuous.TransferFunction")

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 
@@ -49,7 +49,7 @@ class ZeroOrderHold(Block):
     def output(self, t, u, x, s):
         if t < 0.5 * self.p.offset:
             return (self._start(),)
-        v = u[0]
+        v = u.u
         return (v.copy() if isinstance(v, np.ndarray) else v,)
 
     def emit_output(self, e, t, u, x, y):
@@ -65,6 +65,7 @@ class UnitDelay(Block):
     params = (_PERIOD, _OFFSET, Param("y_start", "array", 0.0, "output before the first update"))
     inputs = (Port("u", None, doc="input"),)
     outputs = (Port("y", None, doc="u delayed by one sample"),)
+    discrete_states = (State("last", None, doc="the input at the previous hit (y_start before the first)"),)
     feedthrough = False
 
     def output_shapes(self, in_shapes):
@@ -75,11 +76,11 @@ class UnitDelay(Block):
         return SampleTime(self.p.period, self.p.offset)
 
     def initial_discrete_state(self):
-        return {"y": np.broadcast_to(self.p.y_start, self.out_shapes[0]).astype(float).copy()}
+        return {"last": np.broadcast_to(self.p.y_start, self.out_shapes[0]).astype(float).copy()}
 
     def output(self, t, u, x, s):
-        y = s.d["y"]
+        y = s.d["last"]
         return (float(y) if y.shape == () else y.copy(),)
 
     def update(self, t, u, x, s):
-        return {"y": np.array(u[0], dtype=float)}
+        return {"last": np.array(u.u, dtype=float)}

@@ -28,7 +28,7 @@ class Gain(Block):
         return [tuple(np.broadcast_shapes(in_shapes[0], self.p.k.shape))]
 
     def output(self, t, u, x, s):
-        return (self.p.k * u[0],)
+        return (self.p.k * u.u,)
 
     def emit_output(self, e, t, u, x, y):
         return [f"{y[0]} = {e.const(_scalar_or_array(self.p.k))} * {u[0]}"]
@@ -103,7 +103,7 @@ class Saturation(Block):
         super().__init__(name, p)
 
     def output(self, t, u, x, s):
-        v = u[0]
+        v = u.u
         if isinstance(v, np.ndarray):
             return (np.clip(v, self.p.lower, self.p.upper),)
         return (min(max(v, self.p.lower), self.p.upper),)
@@ -151,7 +151,7 @@ class Demux(Block):
         return (Port("u", (sum(sizes),), doc="vector input"),), outs
 
     def output(self, t, u, x, s):
-        v, out, i = np.ravel(u[0]), [], 0
+        v, out, i = np.ravel(u.u), [], 0
         for n in self.p.sizes.ravel().astype(int):
             out.append(float(v[i]) if n == 1 else v[i:i + n].copy())
             i += n
@@ -179,7 +179,7 @@ class Selector(Block):
 
     def output(self, t, u, x, s):
         idx = self.p.indices.ravel().astype(int)
-        v = np.ravel(u[0])
+        v = np.ravel(u.u)
         return (float(v[idx[0]]) if idx.size == 1 else v[idx],)
 
 

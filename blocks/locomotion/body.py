@@ -14,8 +14,8 @@ import numpy as np
 from gaitflow.blocks.framework.block import Block, Port
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.kernels.rigid_body import RigidBody as _RigidBodyKernel
 from gaitflow.blocks.kernels.rigid_body import (
+    RigidBodyDynamics,
     quat_to_rotmat,
     rotmat_to_rpy,
     rpy_to_quat,
@@ -58,7 +58,7 @@ class RigidBody(Block):
 
     def __init__(self, name, p):
         try:
-            self._kernel = _RigidBodyKernel(p.mass, p.inertia, p.gravity)
+            self._kernel = RigidBodyDynamics(p.mass, p.inertia, p.gravity)
         except ValueError as exc:
             raise ParamError(str(exc)) from None
         super().__init__(name, p)
@@ -92,7 +92,7 @@ class RigidBody(Block):
         return _WrenchMemo()
 
     def derivative(self, t, u, x, s):
-        F, M, F_total, t_ext = s.cache.wrench(*u)
+        F, M, F_total, t_ext = s.cache.wrench(u.f_feet, u.p_feet, u.f_ext, u.t_ext)
         xs = x.tolist()
         c0, c1, c2 = xs[0], xs[1], xs[2]
         T = (M[0] - (c1 * F[2] - c2 * F[1]) + t_ext[0], M[1] - (c2 * F[0] - c0 * F[2]) + t_ext[1],

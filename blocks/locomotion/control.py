@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.kernels.controllers import BodyController as _BodyControllerKernel
-from gaitflow.blocks.kernels.controllers import ControllerGains
+from gaitflow.blocks.kernels.controllers import BodyControlLaw, ControllerGains
 from gaitflow.blocks.kernels.rigid_body import wrap_angle
 
 _U = Param("u", "float", 0.707, "damping ratio of the closed loop (eq. 3)", bounds=(0.0, None))
@@ -34,10 +33,10 @@ class DoubleIntegralController(Block):
 
     def output(self, t, u, x, s):
         p = self.p
-        err = u[0] - u[1]
+        err = u.s_d - u.s
         if p.angle:
             err = wrap_angle(err)
-        return (p.w * p.w * err - 2.0 * p.u * p.w * u[2],)
+        return (p.w * p.w * err - 2.0 * p.u * p.w * u.s_dot,)
 
     def emit_output(self, e, t, u, x, y):
         if self.p.angle:
@@ -68,7 +67,7 @@ class SingleIntegralController(Block):
 
     def derivative(self, t, u, x, s):
         p = self.p
-        return np.array([-2.0 * p.u * p.w * x[0] + p.w * p.w * (u[0] - u[1])])
+        return np.array([-2.0 * p.u * p.w * x[0] + p.w * p.w * (u.v_d - u.v)])
 
     def emit_output(self, e, t, u, x, y):
         return [f"{y[0]} = {x}"]
@@ -126,7 +125,7 @@ class BodyController(Block):
     def __init__(self, name, p):
         try:
             gains = ControllerGains.make(_as_gain(p.u), _as_gain(p.w))
-            self._kernel = _BodyControllerKernel(p.mass, p.inertia, gains, velocity_frame=p.velocity_frame,
+            self._kernel = BodyControlLaw(p.mass, p.inertia, gains, velocity_frame=p.velocity_frame,
                                                  compensate_gyroscopic=p.compensate_gyroscopic)
         except ValueError as exc:
             raise ParamError(str(exc)) from None
@@ -138,21 +137,26 @@ class BodyController(Block):
     def initial_continuous_state(self):
         return None if self.p.period > 0 else np.zeros(2)
 
+    def declare_states(self):
+        if self.p.period <= 0:
+            return ()
+        return (State("z", (2,), unit="m/s^2", doc="the velocity controllers' state (x, y), forward Euler"),)
+
     def initial_discrete_state(self):
         return {"z": np.zeros(2)} if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        yaw_rate_d = u[11]
+        yaw_rate_d = u.yaw_rate_d
         force, torque = self._kernel.wrench(
-            v_d_xy=u[0], yaw_d=u[1], height_d=u[2], c=u[3], c_dot=u[4], rpy=u[5], omega_B=u[6],
-            ground_height=u[7], z_xy=s.d["z"] if x is None else x, roll_d=u[8], pitch_d=u[9],
+            v_d_xy=u.v_d, yaw_d=u.yaw_d, height_d=u.height_d, c=u.c, c_dot=u.c_dot, rpy=u.rpy, omega_B=u.omega,
+            ground_height=u.ground_height, z_xy=s.d["z"] if x is None else x, roll_d=u.roll_d, pitch_d=u.pitch_d,
             rpy_rate_d=None if yaw_rate_d == 0.0 else (0.0, 0.0, yaw_rate_d))
-        a_d = u[10]
+        a_d = u.a_d
         m = self._kernel.mass
         return np.array((force[0] + m * a_d[0], force[1] + m * a_d[1], force[2])), np.array(torque)
 
     def _z_dot(self, u, z):
-        return np.array(self._kernel.velocity_integrator_rate(u[0], u[4], float(u[5][2]), z))
+        return np.array(self._kernel.velocity_integrator_rate(u.v_d, u.c_dot, float(u.rpy[2]), z))
 
     def derivative(self, t, u, x, s):
         return self._z_dot(u, x)

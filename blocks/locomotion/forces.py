@@ -5,7 +5,7 @@ from __future__ import annotations
 from gaitflow.blocks.framework.block import Block, Port, SampleTime
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.kernels.force_lp import ForceDistributor as _Kernel
+from gaitflow.blocks.kernels.force_distributor import ForceLP
 
 STATUS_CODES = {"optimal": 0}   # anything else: 1, the last good forces are held
 
@@ -50,7 +50,7 @@ class ForceDistributor(Block):
 
     def __init__(self, name, p):
         try:  # check the parameters now; the solver itself is made per run (make_cache)
-            _Kernel(1, p.mode, f_max=p.f_max, weights=p.weights, tangential_weight=p.tangential_weight,
+            ForceLP(1, p.mode, f_max=p.f_max, weights=p.weights, tangential_weight=p.tangential_weight,
                     balance_weight=p.balance_weight)
         except ValueError as exc:
             raise ParamError(str(exc)) from None
@@ -67,12 +67,11 @@ class ForceDistributor(Block):
 
     def make_cache(self):
         p = self.p
-        return _Kernel(self.in_shapes[2][0], p.mode, f_max=p.f_max, weights=p.weights,
+        return ForceLP(self.in_shapes[2][0], p.mode, f_max=p.f_max, weights=p.weights,
                        tangential_weight=p.tangential_weight, balance_weight=p.balance_weight)
 
     def output(self, t, u, x, s):
-        F_r, T_r, p_feet, c, contact, mu, normal = u
-        res = s.cache.solve(F_r, T_r, p_feet - c, contact, mu=mu, normals=normal)
+        res = s.cache.solve(u.F_r, u.T_r, u.p_feet - u.c, u.contact, mu=u.mu, normals=u.normal)
         code = STATUS_CODES.get(res.status, 1)
         if code:
             s.note(t, f"LP {res.status}: holding the last good forces")

@@ -23,7 +23,7 @@ from bisect import bisect_right
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
@@ -72,6 +72,18 @@ class GaitController(Block):
               Param("start_gait", "int", 0, "index of the gait to start in", bounds=(0, None)),
               Param("k_sway", "float", 2.0, "lateral sway toward the next support triangle, per second "
                     "(static gaits, duty > 0.5; 0: none)", "1/s", bounds=(0.0, None)))
+    discrete_states = (State("phi", doc="phase clock, 0..1"),
+                       State("beta", doc="gait index, fractional while blending"),
+                       State("target", doc="gait index being blended to"),
+                       State("state", ("n_legs",), "int", doc="automaton state of each leg (Figure 4)"),
+                       State("foot", ("n_legs", 3), unit="m", doc="foot positions, world"),
+                       State("start", ("n_legs", 3), unit="m", doc="where each foot left the ground"),
+                       State("mid", ("n_legs", 3), unit="m", doc="centre of each swing"),
+                       State("jam_left", ("n_legs",), unit="s", doc="time a jammed leg still recovers"),
+                       State("jam_count", doc="jams so far"),
+                       State("freq", unit="Hz", doc="stride frequency"),
+                       State("psi", ("n_legs",), doc="phase of each leg in its stride"),
+                       State("v_body", (2,), unit="m/s", doc="desired body velocity (v_d plus sway)"))
     inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
               Port("c_dot", (3,), unit="m/s", doc="c.o.g. velocity, world"),
               Port("rpy", (3,), unit="rad", doc="roll, pitch, yaw"),
@@ -165,18 +177,18 @@ class GaitController(Block):
         return {"phi": 0.0, "beta": beta, "target": beta,
                 "state": [STANCE if q < duty else LIFT for q in psi], "foot": feet,
                 "start": [list(q) for q in feet], "mid": [list(q) for q in feet],
-                "jam_left": [0.0] * c.n_legs, "jams": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0]}
+                "jam_left": [0.0] * c.n_legs, "jam_count": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0]}
 
     def output(self, t, u, x, s):
         d = s.d
         state = np.array(d["state"], dtype=np.int64)
         return (state == STANCE, np.array(d["foot"]), state, np.array(d["psi"]), d["beta"], d["freq"],
-                int(d["jams"]), np.array(d["v_body"]))
+                int(d["jam_count"]), np.array(d["v_body"]))
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
         with four to six legs that is several times faster than numpy on tiny arrays)."""
-        c, c_dot, rpy, omega_B, v_d, slip, f_cmd = u
+        c, c_dot, rpy, omega_B, v_d, slip, f_cmd = u.c, u.c_dot, u.rpy, u.omega, u.v_d, u.slip, u.f_cmd
         p, d = self.p, s.d
         h = p.period
         cx, cy, _ = c.tolist()
@@ -210,7 +222,7 @@ class GaitController(Block):
         start = list(d["start"])   # entries are replaced, never changed in place
         mid = list(d["mid"])
         jam_left = [j - h for j in d["jam_left"]]
-        jams = d["jams"]
+        jams = d["jam_count"]
         jammed_now = []
         psi = [(phi - o) % 1.0 for o in offsets]
         neutral, set_down = [], []
@@ -286,7 +298,7 @@ class GaitController(Block):
         return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
                 "start": start, "mid": mid,
                 "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
-                "jams": jams, "freq": freq, "psi": psi, "v_body": v_body}
+                "jam_count": jams, "freq": freq, "psi": psi, "v_body": v_body}
 
     def _place_swing_feet(self, foot, queries):
         """Feet in the air between two ground points, lifted swing_height * shape above the

@@ -67,7 +67,7 @@ def _num(args: dict, key: str, what: str):
         raise ParamError(f"{what}: {key} must be a number, got {value!r}") from None
 
 
-def make_terrain(spec: dict) -> _t.Terrain:
+def make_terrain(spec: dict) -> _t.TerrainModel:
     """A terrain object from its mapping (see the module docstring)."""
     kind, args = _check_keys(spec, _TERRAIN_KEYS, "terrain")
     what = f"terrain {kind}"
@@ -164,7 +164,7 @@ class Terrain(Block):
     def output(self, t, u, x, s):
         height, normal, mu = s.cache
         if height is None or mu is None:
-            fx, fy = u[0][:, 0], u[0][:, 1]
+            fx, fy = u.p_feet[:, 0], u.p_feet[:, 1]
             if height is None:
                 height, normal = self._terrain.height(fx, fy), self._terrain.normal(fx, fy)
             if mu is None:
@@ -207,9 +207,8 @@ class BodyClearance(Block):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        c, R = u
-        cx, cy, cz = c.tolist()
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        cx, cy, cz = u.c.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = u.R.tolist()
         corners = [(cx + r00 * bx + r01 * by + r02 * bz, cy + r10 * bx + r11 * by + r12 * bz,
                     cz + r20 * bx + r21 * by + r22 * bz) for bx, by, bz in self._corners_list]
         hx = self._half_length
@@ -247,10 +246,10 @@ class Contact(Block):
         return [(n, 3), (n,)]
 
     def output(self, t, u, x, s):
-        f_cmd, normal, mu, contact = u
+        mu, contact = u.mu, u.contact
         n = len(contact)
         mus = mu.tolist() if isinstance(mu, np.ndarray) and mu.shape == (n,) else np.broadcast_to(mu, (n,)).tolist()
-        f, slip = _t.ground_reaction_legs(f_cmd.tolist(), normal.tolist(), mus)
+        f, slip = _t.ground_reaction_legs(u.f_cmd.tolist(), u.normal.tolist(), mus)
         down = contact.tolist()
         return (np.array([f_l if c else [0.0, 0.0, 0.0] for f_l, c in zip(f, down)]),
                 np.array([s and c for s, c in zip(slip, down)]))

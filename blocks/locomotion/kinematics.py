@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
@@ -155,8 +155,7 @@ class LegKinematics(Block):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        p, c, R = u
-        return self.solve(np.asarray(p, float), np.asarray(c, float), np.asarray(R, float))
+        return self.solve(np.asarray(u.p_feet, float), np.asarray(u.c, float), np.asarray(u.R, float))
 
     def solve(self, p_W: np.ndarray, c: np.ndarray, R: np.ndarray):
         """joints (n, 4), points (n, 4, 3), reach_error (n) for feet p_W (see the class).
@@ -345,6 +344,8 @@ class HeadNeckTail(Block):
                Port("head_position", (3,), unit="m", doc="the eyes, world"),
                Port("gaze", (3,), doc="unit vector the head looks along, world"),
                Port("points", (5, 3), unit="m", doc="neck base, head joint, nose, tail base, tail tip, world"))
+    discrete_states = (State("noise", unit="rad", doc="the head's random yaw (Ornstein-Uhlenbeck)"),
+                       State("look_angles", (2,), unit="rad", doc="yaw and elevation the head is turned to"))
     feedthrough = {"angles": (), "head_position": ("c", "R"), "gaze": ("c", "R"), "points": ("c", "R")}
     uses_time = True
 
@@ -367,7 +368,7 @@ class HeadNeckTail(Block):
         return SampleTime(self.p.period)
 
     def initial_discrete_state(self):
-        return {"noise": np.zeros(()), "look": np.zeros(2)}
+        return {"noise": np.zeros(()), "look_angles": np.zeros(2)}
 
     def look_angles(self, c, R, target) -> np.ndarray:
         """Yaw and elevation of target seen from the head joint, body frame, clamped."""
@@ -379,19 +380,18 @@ class HeadNeckTail(Block):
                          min(max(pitch, -p.head_pitch_limit), p.head_pitch_limit)])
 
     def update(self, t, u, x, s):
-        c, R, look, target = u
         noise = self._a_noise * float(s.d["noise"]) + self._s_noise * s.rng.standard_normal()
-        want = self.look_angles(np.asarray(c, float), np.asarray(R, float), target) if look else np.zeros(2)
-        prev = s.d["look"]
-        return {"noise": np.array(noise), "look": prev + self._b_look * (want - prev)}
+        want = self.look_angles(np.asarray(u.c, float), np.asarray(u.R, float), u.target) if u.look else np.zeros(2)
+        prev = s.d["look_angles"]
+        return {"noise": np.array(noise), "look_angles": prev + self._b_look * (want - prev)}
 
     def output(self, t, u, x, s):
         """Angles, eyes, gaze and points on plain floats (a few 3-vectors: numpy's
         per-call cost would dominate)."""
-        c = np.asarray(u[0], float).tolist()
-        R = np.asarray(u[1], float).tolist()
+        c = np.asarray(u.c, float).tolist()
+        R = np.asarray(u.R, float).tolist()
         p, geo = self.p, self._geo
-        look = s.d["look"]
+        look = s.d["look_angles"]
         hy = min(max(float(look[0]) + float(s.d["noise"]), -p.head_yaw_limit), p.head_yaw_limit)
         hp = float(look[1])
         ty = p.tail_amplitude * math.sin(2.0 * math.pi * p.tail_frequency * t)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param
 from gaitflow.blocks.framework.registry import register
 
@@ -53,21 +53,28 @@ class Pursuit(Block):
                Port("look", (), "bool", doc="the head should look at look_at"),
                Port("look_at", (3,), unit="m", doc="where the head should look"),
                Port("searching", (), "bool", doc="the target is lost: searching"))
+    discrete_states = (State("speed_cmd", unit="m/s", doc="commanded speed"),
+                       State("heading_cmd", unit="rad", doc="commanded heading (NaN before the first hit)"),
+                       State("last", (3,), unit="m", doc="where the target was last seen, world"),
+                       State("unseen", unit="s", doc="time since the target was last seen"),
+                       State("rate", unit="rad/s", doc="commanded turn rate"),
+                       State("accel", unit="m/s^2", doc="commanded acceleration"),
+                       State("search_dir", doc="direction of the search turn (+1 left, -1 right)"))
     feedthrough = False
 
     def sample_time(self):
         return SampleTime(self.p.period)
 
     def initial_discrete_state(self):
-        return {"speed": np.array(0.0), "yaw_d": np.array(np.nan), "last": np.zeros(3), "unseen": np.array(1e9),
+        return {"speed_cmd": np.array(0.0), "heading_cmd": np.array(np.nan), "last": np.zeros(3), "unseen": np.array(1e9),
                 "rate": np.array(0.0), "accel": np.array(0.0), "search_dir": np.array(1.0)}
 
     def output(self, t, u, x, s):
         d = s.d
-        speed = float(d["speed"])
-        yaw_d = float(d["yaw_d"])
+        speed = float(d["speed_cmd"])
+        yaw_d = float(d["heading_cmd"])
         if math.isnan(yaw_d):
-            yaw_d = float(u[3][2]) if u[3] is not None else 0.0
+            yaw_d = float(u.rpy[2]) if u.rpy is not None else 0.0
         cy, sy = math.cos(yaw_d), math.sin(yaw_d)
         rate, accel = float(d["rate"]), float(d["accel"])
         searching = float(d["unseen"]) > self.p.memory
@@ -77,14 +84,14 @@ class Pursuit(Block):
 
     def update(self, t, u, x, s):
         p, d, h = self.p, s.d, self.p.period
-        visible, estimate, c, rpy = u
-        yaw = float(rpy[2])
-        yaw_d = float(d["yaw_d"])
+        visible, estimate, c = u.visible, u.estimate, u.c
+        yaw = float(u.rpy[2])
+        yaw_d = float(d["heading_cmd"])
         if math.isnan(yaw_d):
             yaw_d = yaw
         unseen = 0.0 if visible else float(d["unseen"]) + h
         last = np.asarray(estimate, float) if visible else d["last"]
-        speed = float(d["speed"])
+        speed = float(d["speed_cmd"])
         search_dir = float(d["search_dir"])
         if unseen <= p.memory:
             dx, dy = last[0] - c[0], last[1] - c[1]
@@ -102,6 +109,6 @@ class Pursuit(Block):
         yaw_d = _wrap(yaw_d + rate * h)
         accel = max(-p.max_decel, min(p.max_accel, (want - speed) / h))
         speed = max(speed + accel * h, 0.0)
-        return {"speed": np.array(speed), "yaw_d": np.array(yaw_d), "last": np.asarray(last, float).copy(),
+        return {"speed_cmd": np.array(speed), "heading_cmd": np.array(yaw_d), "last": np.asarray(last, float).copy(),
                 "unseen": np.array(unseen), "rate": np.array(rate), "accel": np.array(accel),
                 "search_dir": np.array(search_dir)}

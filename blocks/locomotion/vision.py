@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
@@ -60,6 +60,10 @@ class _VisionBase(Block):
     def sample_time(self):
         return SampleTime(self.p.period)
 
+    def declare_states(self):
+        return (State("fifo", (self._delay + 1, _FIELDS),
+                      doc="samples not yet reported, oldest first: visible, bearing, elevation, distance, estimate"),)
+
     def initial_discrete_state(self):
         return {"fifo": np.zeros((self._delay + 1, _FIELDS))}
 
@@ -68,7 +72,7 @@ class _VisionBase(Block):
         return bool(v[0] > 0.5), float(v[1]), float(v[2]), float(v[3]), v[4:7].copy()
 
     def update(self, t, u, x, s):
-        head, gaze, target = u
+        head, gaze, target = u.head_position, u.gaze, u.target
         seen = self.measure(t, head, gaze, target, s)
         row = np.zeros(_FIELDS)
         if seen is not None:

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
@@ -46,6 +46,10 @@ class Ball(Block):
     outputs = (Port("position", (3,), unit="m", doc="centre of the ball, world"),
                Port("velocity", (3,), unit="m/s", doc="velocity of the ball, world"),
                Port("catches", (), "int", doc="times the dog has caught the ball"))
+    discrete_states = (State("p", (3,), unit="m", doc="centre of the ball, world"),
+                       State("v", (3,), unit="m/s", doc="velocity of the ball, world"),
+                       State("n_caught", doc="times the dog has caught the ball"),
+                       State("since", unit="s", doc="time since the last catch"))
     feedthrough = False
 
     def __init__(self, name, p):
@@ -60,20 +64,20 @@ class Ball(Block):
 
     def initial_discrete_state(self):
         x, y = self.p.start
-        return {"p": self._on_ground(x, y), "v": np.zeros(3), "catches": np.array(0.0),
+        return {"p": self._on_ground(x, y), "v": np.zeros(3), "n_caught": np.array(0.0),
                 "since": np.array(1e9)}
 
     def output(self, t, u, x, s):
         d = s.d
-        return d["p"], d["v"], int(d["catches"])
+        return d["p"], d["v"], int(d["n_caught"])
 
     def update(self, t, u, x, s):
         p, h = self.p, self.p.period
         d = s.d
         px, py = float(d["p"][0]), float(d["p"][1])
         vx, vy = float(d["v"][0]), float(d["v"][1])
-        catches, since = float(d["catches"]), float(d["since"]) + h
-        dog = u[0]
+        catches, since = float(d["n_caught"]), float(d["since"]) + h
+        dog = u.dog
         if math.hypot(dog[0] - px, dog[1] - py) < p.catch_radius and since >= p.cooldown:
             catches += 1
             since = 0.0
@@ -99,7 +103,7 @@ class Ball(Block):
             py, vy = min(max(py, y_min), y_max), -0.5 * vy
         pos = self._on_ground(px, py)
         vz = float(gx) * vx + float(gy) * vy
-        return {"p": pos, "v": np.array([vx, vy, vz]), "catches": np.array(catches), "since": np.array(since)}
+        return {"p": pos, "v": np.array([vx, vy, vz]), "n_caught": np.array(catches), "since": np.array(since)}
 
     def _kick(self, px, py, dog, rng):
         """Velocity that rolls the ball roll_distance away, away from the dog give or take

@@ -347,9 +347,12 @@ class DiagramBuilder:
                     errors.append(GaitflowError(f"log: no block named {ep.block!r}", loc, did_you_mean(ep.block, blocks)))
                 continue
             names = [p.name for p in blocks[ep.block].output_ports]
-            if ep.port not in names:
-                errors.append(GaitflowError(f"log: block {ep.block!r} has no output {ep.port!r}", loc,
-                                            did_you_mean(ep.port, names) or f"its outputs: {', '.join(names)}"))
+            states = [st.name for st in blocks[ep.block].state_decls]   # a declared discrete state logs too
+            if ep.port not in names + states:
+                errors.append(GaitflowError(f"log: block {ep.block!r} has no output {'or discrete state ' * bool(states)}"
+                                            f"{ep.port!r}", loc, did_you_mean(ep.port, names + states)
+                                            or f"its outputs: {', '.join(names)}"
+                                            + (f"; its discrete states: {', '.join(states)}" if states else "")))
                 continue
             if ep not in out:
                 out.append(ep)

@@ -47,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_sweep_parsers(sub)   # sweep, sweep-plot
     from gaitflow.cli.render import add_parsers as _add_viz_parsers
     _add_viz_parsers(sub)     # render, graph
+    from gaitflow.cli.compile import add_parser as _add_compile_parser
+    _add_compile_parser(sub)  # compile
     return p
 
 
@@ -54,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
-                "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph}[args.command](args)
+                "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
+                "compile": _compile}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -166,6 +169,11 @@ def _sweep_plot(args) -> int:
 def _render(args) -> int:
     from gaitflow.cli.render import render
     return render(args)
+
+
+def _compile(args) -> int:
+    from gaitflow.cli.compile import compile_command
+    return compile_command(args)
 
 
 def _graph(args) -> int:

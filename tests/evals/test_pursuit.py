@@ -101,8 +101,8 @@ def test_geometric_vision_field_of_view_range_and_latency():
     s = BlockState(sensor.initial_discrete_state(), None, np.random.default_rng(0))
     seen = []
     for k, target in enumerate([[-5, 0, 0.1], [-5, 0, 0.1], [5, 0, 0.1], [5, 0, 0.1], [5, 0, 0.1]]):
-        s.d = sensor.update(k * 0.033, (head, gaze, np.array(target, float)), None, s)
-        seen.append(sensor.output(k * 0.033, (None, None, None), None, s)[0])
+        s.d = sensor.update(k * 0.033, sensor.Inputs(head, gaze, np.array(target, float)), None, s)
+        seen.append(sensor.output(k * 0.033, sensor.Inputs(None, None, None), None, s)[0])
     assert seen == [False, False, False, False, True]
 
 
@@ -114,8 +114,8 @@ def test_vision_noise_is_seeded():
         s = BlockState(sensor.initial_discrete_state(), None, np.random.default_rng(seed))
         out = []
         for k in range(50):
-            s.d = sensor.update(k * 0.033, (head, gaze, ball), None, s)
-            out.append(sensor.output(0, (None,) * 3, None, s)[1])
+            s.d = sensor.update(k * 0.033, sensor.Inputs(head, gaze, ball), None, s)
+            out.append(sensor.output(0, sensor.Inputs(*(None,) * 3), None, s)[1])
         return np.array(out)
 
     a, b, c = draws(1), draws(1), draws(2)

@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param
 from gaitflow.blocks.framework.registry import all_blocks, register
@@ -23,19 +23,20 @@ class Noise(Block):
 
     params = (Param("period", "float", 0.01, "sample period", "s"),)
     outputs = (Port("y", (), doc="the last sample"),)
+    discrete_states = (State("sample", doc="the last sample"),)
     feedthrough = False
 
     def sample_time(self):
         return SampleTime(self.p.period)
 
     def initial_discrete_state(self):
-        return {"y": np.array(0.0)}
+        return {"sample": np.array(0.0)}
 
     def output(self, t, u, x, s):
-        return (float(s.d["y"]),)
+        return (float(s.d["sample"]),)
 
     def update(self, t, u, x, s):
-        return {"y": np.array(s.rng.standard_normal())}
+        return {"sample": np.array(s.rng.standard_normal())}
 
 
 if "test.Noise" not in all_blocks():
@@ -261,7 +262,7 @@ def test_contexts_start_from_the_declared_start_values():
     np.testing.assert_array_equal(fresh.x, system.x0)
     assert fresh.held == [None] * len(fresh.held)
     d_state = fresh.states[system.index["d"]].d
-    np.testing.assert_array_equal(d_state["y"], 0.0)
+    np.testing.assert_array_equal(d_state["last"], 0.0)
 
 
 # ---- NaN and infinity ----------------------------------------------------------------

@@ -233,7 +233,7 @@ def test_gain_validation():
     g = ctl.ControllerGains.make(u={"yaw": 1.0}, w=(1, 2, 3, 4, 5, 6))
     assert g.u == (0.707,) * 5 + (1.0,) and g.w == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
     with pytest.raises(ValueError):
-        ctl.BodyController(M, I_DIAG, velocity_frame="body")
+        ctl.BodyControlLaw(M, I_DIAG, velocity_frame="body")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -242,8 +242,8 @@ def test_gain_validation():
 
 def _closed_loop(compensate_gyroscopic, t_end=5.0):
     """Required wrench applied directly to the rigid body (an ideal force distributor)."""
-    body = rb.RigidBody(M, I_FULL)
-    c = ctl.BodyController(M, I_FULL, compensate_gyroscopic=compensate_gyroscopic)
+    body = rb.RigidBodyDynamics(M, I_FULL)
+    c = ctl.BodyControlLaw(M, I_FULL, compensate_gyroscopic=compensate_gyroscopic)
     start = dict(rpy=(0.05, -0.1, 3.0), c=(0.0, 0.0, 0.5))
     target = dict(roll=0.15, pitch=0.2, yaw=-2.9, height=0.6, vx=1.0, vy=-0.5)
 

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from gaitflow.blocks.kernels.force_lp import (
+from gaitflow.blocks.kernels.force_distributor import ForceLP
+from gaitflow.blocks.kernels.force_program import (
     OCTAGON_K,
-    ForceDistributor,
     friction_program_matrices,
     paper_program_matrices,
     tangent_basis,
@@ -90,7 +90,7 @@ def friction_matrices(F_req, T_req, d_W, contact, normals, mu, f_max=F_MAX):
 
 def make(mode, **kwargs):
     kwargs.setdefault("f_max", F_MAX)
-    return ForceDistributor(N_LEGS, mode, weights=WEIGHTS, tangential_weight=TANGENTIAL_WEIGHT,
+    return ForceLP(N_LEGS, mode, weights=WEIGHTS, tangential_weight=TANGENTIAL_WEIGHT,
                             balance_weight=BALANCE_WEIGHT, **kwargs)
 
 
@@ -242,7 +242,7 @@ def test_standing_dog_puts_its_static_share_on_each_leg():
                                 [mass * g, 0.0])
     static_share = np.repeat(axle_load, 2)
     np.testing.assert_allclose(static_share[:2].sum() / (mass * g), 0.6)
-    result = ForceDistributor(N_LEGS, f_max=2 * mass * g).solve(
+    result = ForceLP(N_LEGS, f_max=2 * mass * g).solve(
         [0.0, 0.0, mass * g], [0.0, 0.0, 0.0], d_W, np.ones(N_LEGS, dtype=bool))
     assert result.status == "optimal" and result.residual < 1e-6
     np.testing.assert_allclose(result.forces[:, 2], static_share, rtol=0.01)
@@ -253,7 +253,7 @@ def test_standing_on_four_feet_minimises_the_largest_leg_load():
     """Any stance: the max normal force is the least possible for an exact vertical match."""
     rng = np.random.default_rng(35)
     mass_g = 30.0 * 9.81
-    distributor = ForceDistributor(N_LEGS, f_max=2 * mass_g)
+    distributor = ForceLP(N_LEGS, f_max=2 * mass_g)
     checked = 0
     for _ in range(60):
         d_W = D_RECTANGLE_W + rng.normal(0, 0.05, (N_LEGS, 3)) * [1, 1, 0]  # level feet
@@ -425,7 +425,7 @@ def test_tiny_force_limit_is_optimal_with_a_large_residual():
 def test_bad_parameters_are_rejected(kwargs):
     kwargs.setdefault("f_max", F_MAX)
     with pytest.raises(ValueError):
-        ForceDistributor(N_LEGS, **kwargs)
+        ForceLP(N_LEGS, **kwargs)
 
 
 def test_works_beside_an_existing_multithread_scheduler():
@@ -433,8 +433,8 @@ def test_works_beside_an_existing_multithread_scheduler():
         "import highspy, numpy as np\n"
         "h = highspy._Highs(); h.setOptionValue('output_flag', False)\n"
         "h.addVars(1, np.array([0.0]), np.array([1.0])); h.run()\n"  # default threads
-        "from gaitflow.blocks.kernels.force_lp import ForceDistributor\n"
-        "r = ForceDistributor(2, f_max=100.0).solve([0, 0, 10.0], [0, 0, 0],\n"
+        "from gaitflow.blocks.kernels.force_distributor import ForceLP\n"
+        "r = ForceLP(2, f_max=100.0).solve([0, 0, 10.0], [0, 0, 0],\n"
         "    [[0.1, 0.1, -0.5], [-0.1, -0.1, -0.5]], [True, True])\n"
         "print(r.status, round(r.residual, 9))\n")
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
@@ -462,3 +462,24 @@ def test_ground_given_as_the_same_read_only_arrays_is_taken_once_and_stays_valid
     warm = distributor.solve(F_req, T_req, d_W, contact, slippery, normals)
     assert_same_answer("friction", warm, make("friction").solve(F_req, T_req, d_W, contact, slippery, normals),
                        contact, normals, slippery)
+
+
+def test_the_private_highs_class_the_distributor_uses_is_still_there():
+    """The distributor builds highspy's private ``_Highs`` (the public ``Highs`` adds
+    per-run Python callbacks). This fails if highspy renames it, if ``Highs`` stops being
+    the same solver, or if a method the distributor calls on it goes."""
+    import inspect
+    import re
+
+    import highspy
+
+    from gaitflow.blocks.kernels import force_distributor
+
+    assert issubclass(highspy.Highs, highspy._Highs)
+    source = inspect.getsource(force_distributor)
+    assert "highspy._Highs()" in source
+    called = set(re.findall(r"\bhighs\.(\w+)\(", source)) | set(re.findall(r"self\._highs\.(\w+)\(", source))
+    called |= {"changeCoeff"}   # bound to a local name before its loop
+    assert {"run", "addCols", "addRows", "changeRowsBounds", "getSolution"} <= called
+    missing = sorted(name for name in called if not callable(getattr(highspy._Highs, name, None)))
+    assert not missing, f"highspy._Highs has no {missing}"

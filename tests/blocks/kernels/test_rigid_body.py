@@ -57,7 +57,7 @@ OMEGA_SYM = np.array([0.7, -0.4, 2.0])
 
 
 def free_flight(inertia, omega0, h, t_end=10.0):
-    body = rb.RigidBody(MASS, inertia, gravity=NO_GRAVITY)
+    body = rb.RigidBodyDynamics(MASS, inertia, gravity=NO_GRAVITY)
     x0 = rb.make_state(c=(0.1, -0.2, 0.5), q=rb.rpy_to_quat(0.2, -0.1, 0.3), v=(0.3, -0.1, 0.2),
                        omega_B=omega0)
     x1 = rk4(lambda x: body.derivative(x, ZERO3, ZERO3), x0, h, int(round(t_end / h)))
@@ -97,7 +97,7 @@ def test_free_body_conserves_momenta_and_energy(inertia, omega0):
 def test_asymmetric_body_really_tumbles():
     """The intermediate-axis rotation is unstable: omega must move far from its start in 10 s,
     otherwise the conservation test above would be trivial."""
-    body = rb.RigidBody(MASS, I_ASYM, gravity=NO_GRAVITY)
+    body = rb.RigidBodyDynamics(MASS, I_ASYM, gravity=NO_GRAVITY)
     x = rb.make_state(omega_B=OMEGA_ASYM)
     e2 = _Q0[:, 1]
     min_proj = 1.0
@@ -126,7 +126,7 @@ def test_free_body_error_scales_as_h4():
 
 
 def test_spherical_body_spins_uniformly():
-    body = rb.RigidBody(MASS, np.eye(3) * 0.6, gravity=NO_GRAVITY)
+    body = rb.RigidBodyDynamics(MASS, np.eye(3) * 0.6, gravity=NO_GRAVITY)
     w = np.array([0.0, 0.0, 1.0])
     x0 = rb.make_state(omega_B=w)
     x1 = rk4(lambda s: body.derivative(s, ZERO3, ZERO3), x0, 1e-3, 2000)
@@ -142,7 +142,7 @@ def test_spherical_body_spins_uniformly():
 def test_constant_force_gives_parabola():
     g = np.array([0.0, 0.0, -9.81])
     F = np.array([12.0, -6.0, 150.0])
-    body = rb.RigidBody(MASS, I_ASYM, gravity=g)
+    body = rb.RigidBodyDynamics(MASS, I_ASYM, gravity=g)
     c0, v0 = np.array([0.5, 1.0, 0.6]), np.array([1.0, 0.0, 0.5])
     x0 = rb.make_state(c=c0, q=rb.rpy_to_quat(0.1, 0.2, 0.3), v=v0, omega_B=(0.3, 0.1, -0.2))
     a = F / MASS + g
@@ -156,7 +156,7 @@ def test_constant_force_gives_parabola():
 def test_constant_torque_about_principal_axis():
     """A world z torque on a level body with diagonal inertia: yaw(t) = 0.5 (T/I_zz) t^2."""
     I = np.diag([0.4, 1.8, 2.0])
-    body = rb.RigidBody(MASS, I)
+    body = rb.RigidBodyDynamics(MASS, I)
     T = np.array([0.0, 0.0, 0.5])
     x1 = rk4(lambda s: body.derivative(s, ZERO3, T), rb.make_state(), 1e-3, 1500)
     t = 1.5
@@ -180,7 +180,7 @@ def test_derivative_matches_numpy_reference():
         wdot = np.linalg.solve(I_ASYM, R.T @ T - np.cross(w, I_ASYM @ w))
         np.testing.assert_allclose(d[10:13], wdot, rtol=1e-10, atol=1e-12)
         # the class and the function agree, and `out` works
-        body = rb.RigidBody(MASS, I_ASYM, gravity=g)
+        body = rb.RigidBodyDynamics(MASS, I_ASYM, gravity=g)
         out = np.empty(13)
         assert body.derivative(x, F, T, out=out) is out
         np.testing.assert_allclose(out, d, rtol=1e-12, atol=1e-13)
@@ -248,15 +248,15 @@ def test_normalize_quaternion_in_state():
 
 def test_rigid_body_validates_parameters():
     with pytest.raises(ValueError):
-        rb.RigidBody(-1.0, np.eye(3))
+        rb.RigidBodyDynamics(-1.0, np.eye(3))
     with pytest.raises(ValueError):
-        rb.RigidBody(1.0, [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]])   # not symmetric
+        rb.RigidBodyDynamics(1.0, [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]])   # not symmetric
     with pytest.raises(ValueError):
-        rb.RigidBody(1.0, np.diag([1.0, -1.0, 1.0]))           # not positive definite
+        rb.RigidBodyDynamics(1.0, np.diag([1.0, -1.0, 1.0]))           # not positive definite
     with pytest.raises(ValueError):
-        rb.RigidBody(1.0, np.diag([1.0, 1.0, 3.0]))            # violates triangle inequality
+        rb.RigidBodyDynamics(1.0, np.diag([1.0, 1.0, 3.0]))            # violates triangle inequality
     with pytest.raises(ValueError):
-        rb.RigidBody(1.0, np.eye(2))
+        rb.RigidBodyDynamics(1.0, np.eye(2))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -372,7 +372,7 @@ def test_derivative_is_fast():
     machine, but still catches a return to numpy-per-operation code (~30-60 us)."""
     x = rb.make_state(c=(0, 0, 0.5), q=rb.rpy_to_quat(0.1, 0.2, 0.3), v=(1, 0, 0), omega_B=(0.1, 0.2, 0.3))
     F, T = np.array([1.0, 2.0, 300.0]), np.array([0.1, 0.2, 0.3])
-    body = rb.RigidBody(MASS, I_ASYM)
+    body = rb.RigidBodyDynamics(MASS, I_ASYM)
     n = 2000
     t_fun = min(timeit.repeat(lambda: rb.state_derivative(x, F, T, MASS, I_ASYM), number=n, repeat=5)) / n
     t_cls = min(timeit.repeat(lambda: body.derivative(x, F, T), number=n, repeat=5)) / n

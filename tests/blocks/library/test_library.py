@@ -40,7 +40,7 @@ def state(blk, seed: int = 0) -> BlockState:
 
 
 def out(blk, t=0.0, u=(), x=None):
-    return blk.output(t, tuple(u), x, state(blk))
+    return blk.output(t, blk.Inputs(*u), x, state(blk))
 
 
 # ---- sources -------------------------------------------------------------------------
@@ -222,11 +222,11 @@ def test_integrator():
     x0 = blk.initial_continuous_state()
     np.testing.assert_array_equal(x0, [0.25])
     assert out(blk, u=[2.0], x=np.array([1.5])) == (1.5,)
-    np.testing.assert_array_equal(blk.derivative(0.0, (2.0,), x0, None), [6.0])
+    np.testing.assert_array_equal(blk.derivative(0.0, blk.Inputs(2.0,), x0, None), [6.0])
     np.testing.assert_array_equal(blk.position_mask(), [False])
     pos = make("continuous.Integrator", [(2,)], y_start=[1.0, 2.0], role="position")
     np.testing.assert_array_equal(pos.position_mask(), [True, True])
-    np.testing.assert_array_equal(pos.derivative(0.0, (np.array([3.0, 4.0]),), pos.initial_continuous_state(), None),
+    np.testing.assert_array_equal(pos.derivative(0.0, pos.Inputs(np.array([3.0, 4.0]),), pos.initial_continuous_state(), None),
                                   [3.0, 4.0])
     np.testing.assert_array_equal(out(pos, u=[None], x=np.array([5.0, 6.0]))[0], [5.0, 6.0])
 
@@ -241,7 +241,7 @@ def test_first_order():
     x0 = blk.initial_continuous_state()
     np.testing.assert_array_equal(x0, [1.0])
     # (k u - y) / T = (6 - 1) / 0.5
-    np.testing.assert_allclose(blk.derivative(0.0, (3.0,), x0, None), [10.0])
+    np.testing.assert_allclose(blk.derivative(0.0, blk.Inputs(3.0,), x0, None), [10.0])
     assert out(blk, u=[3.0], x=np.array([0.75])) == (0.75,)
 
 
@@ -250,7 +250,7 @@ def test_second_order():
     x0 = blk.initial_continuous_state()
     np.testing.assert_array_equal(x0, [1.0, 2.0])
     # y'' = w^2 (k u - y) - 2 D w y' = 9 (3 - 1) - 2 0.5 3 2 = 12
-    np.testing.assert_allclose(blk.derivative(0.0, (1.5,), x0, None), [2.0, 12.0])
+    np.testing.assert_allclose(blk.derivative(0.0, blk.Inputs(1.5,), x0, None), [2.0, 12.0])
     assert out(blk, u=[1.5], x=x0) == (1.0,)
     assert blk.feedthrough is False
 
@@ -260,7 +260,7 @@ def test_state_space():
                x_start=[1, 2])
     x0 = blk.initial_continuous_state()
     np.testing.assert_array_equal(x0, [1.0, 2.0])
-    np.testing.assert_allclose(blk.derivative(0.0, (4.0,), x0, None), [2.0, -2.0 - 6.0 + 4.0])
+    np.testing.assert_allclose(blk.derivative(0.0, blk.Inputs(4.0,), x0, None), [2.0, -2.0 - 6.0 + 4.0])
     (y,) = out(blk, u=[4.0], x=x0)
     assert y == pytest.approx(1.0 + 2.0 + 0.5 * 4.0)
     assert blk.feedthrough is True
@@ -273,7 +273,7 @@ def test_state_space_vector_ports():
     assert blk.port_shape(blk.input_ports[0]) == (2,) and blk.port_shape(blk.output_ports[0]) == (3,)
     (y,) = out(blk, u=[np.zeros(2)], x=np.array([1.0, 2.0]))
     np.testing.assert_allclose(y, [1.0, 2.0, 3.0])
-    np.testing.assert_allclose(blk.derivative(0.0, (np.array([5.0, 6.0]),), np.array([1.0, 2.0]), None), [4.0, 2.0])
+    np.testing.assert_allclose(blk.derivative(0.0, blk.Inputs(np.array([5.0, 6.0]),), np.array([1.0, 2.0]), None), [4.0, 2.0])
 
 
 def test_state_space_refuses_sizes_that_disagree():
@@ -307,7 +307,7 @@ def test_transfer_function_output_and_derivative():
     (y,) = out(blk, u=[1.0], x=x)
     A, B, C, D = blk._abcd
     assert y == pytest.approx(float((C @ x)[0]))
-    ydot = float((C @ blk.derivative(0.0, (1.0,), x, None))[0])
+    ydot = float((C @ blk.derivative(0.0, blk.Inputs(1.0,), x, None))[0])
     assert ydot == pytest.approx(-3.0 * y + 2.0 * 1.0)
 
 
@@ -347,14 +347,14 @@ def test_zero_order_hold_with_an_offset_holds_y_start_until_its_first_hit():
 def test_unit_delay_state_and_update():
     blk = make("discrete.UnitDelay", [()], period=0.1, y_start=7.0)
     s = state(blk)
-    assert blk.output(0.0, (None,), None, s) == (7.0,)
-    s.d = blk.update(0.0, (3.0,), None, s)
-    assert blk.output(0.1, (None,), None, s) == (3.0,)
-    s.d = blk.update(0.1, (4.0,), None, s)
-    assert blk.output(0.2, (None,), None, s) == (4.0,)
+    assert blk.output(0.0, blk.Inputs(None,), None, s) == (7.0,)
+    s.d = blk.update(0.0, blk.Inputs(3.0,), None, s)
+    assert blk.output(0.1, blk.Inputs(None,), None, s) == (3.0,)
+    s.d = blk.update(0.1, blk.Inputs(4.0,), None, s)
+    assert blk.output(0.2, blk.Inputs(None,), None, s) == (4.0,)
     assert blk.feedthrough is False and blk.sample_time().period == 0.1
     vec = make("discrete.UnitDelay", [(2,)], y_start=1.0)
-    np.testing.assert_array_equal(vec.output(0.0, (None,), None, state(vec))[0], [1.0, 1.0])
+    np.testing.assert_array_equal(vec.output(0.0, vec.Inputs(None,), None, state(vec))[0], [1.0, 1.0])
 
 
 @pytest.mark.parametrize("type_name, in_shapes, params", [
@@ -373,7 +373,7 @@ def test_outputs_without_direct_feedthrough_do_not_read_the_inputs(type_name, in
     x = blk.initial_continuous_state()
     if x is not None:
         x = np.asarray(x, float) + 0.5
-    (y,) = blk.output(0.0, (None,) * len(blk.input_ports), x, state(blk))
+    (y,) = blk.output(0.0, blk.Inputs(*(None,) * len(blk.input_ports)), x, state(blk))
     assert np.all(np.isfinite(y))
 
 
@@ -381,9 +381,9 @@ def test_blocks_keep_no_state_between_calls():
     """The same inputs give the same outputs, however often and in whatever order."""
     blk = make("continuous.SecondOrder", [()], w=2.0)
     x = np.array([0.3, -0.1])
-    first = blk.derivative(0.0, (1.0,), x, None)
-    blk.derivative(5.0, (-4.0,), np.array([9.0, 9.0]), None)
-    np.testing.assert_array_equal(blk.derivative(0.0, (1.0,), x, None), first)
+    first = blk.derivative(0.0, blk.Inputs(1.0,), x, None)
+    blk.derivative(5.0, blk.Inputs(-4.0,), np.array([9.0, 9.0]), None)
+    np.testing.assert_array_equal(blk.derivative(0.0, blk.Inputs(1.0,), x, None), first)
     np.testing.assert_array_equal(x, [0.3, -0.1])
 
 
@@ -451,7 +451,7 @@ def test_inlined_outputs_match_direct_calls():
         for name, ins in [("gain", ["sine.y"]), ("vgain", ["sine.y"]), ("sum", ["step.y", "sine.y", "const.y"]),
                           ("prod", ["const.y", "sine.y", "step.y"]), ("sat", ["sine.y"]), ("vsat", ["vgain.y"])]:
             u = tuple(sig[i][k] for i in ins)
-            want = blocks[name].output(float(t), u, None, None)[0]
+            want = blocks[name].output(float(t), blocks[name].Inputs(*u), None, None)[0]
             np.testing.assert_allclose(sig[f"{name}.y"][k], want, rtol=1e-14, atol=1e-14, err_msg=f"{name} t={t}")
         for name in ("step", "sine", "const", "vconst"):
             np.testing.assert_allclose(sig[f"{name}.y"][k], blocks[name].output(float(t), (), None, None)[0],
@@ -540,7 +540,7 @@ def test_terrain_block_gives_the_ground_under_each_foot(terrain, friction):
     for feet in ([[0.3, 0.1, 0.0], [0.3, -0.1, 0.0], [-0.3, 0.1, 0.0], [-0.3, -0.1, 0.0]],
                  [[1.5, 0.1, 0.1], [0.5, -0.1, 0.0], [0.45, 0.2, 0.0], [-2.0, 0.0, 0.3]]):
         feet = np.array(feet)
-        height, normal, mu = blk.output(0.0, (feet,), None, s)
+        height, normal, mu = blk.output(0.0, blk.Inputs(feet,), None, s)
         np.testing.assert_allclose(height, ground.height(feet[:, 0], feet[:, 1]))
         np.testing.assert_allclose(normal, ground.normal(feet[:, 0], feet[:, 1]))
         np.testing.assert_allclose(mu, mu_field.mu(feet[:, 0], feet[:, 1]))
@@ -561,7 +561,7 @@ def test_body_clearance_is_the_lowest_corner_above_the_ground(terrain):
     for _ in range(20):
         c = np.array([rng.uniform(-1.0, 3.0), rng.uniform(-0.5, 0.5), rng.uniform(0.3, 0.9)])
         R = quat_to_rotmat(rpy_to_quat(*rng.normal(0.0, 0.2, 3)))
-        below, clearance, pitch = blk.output(0.0, (c, R), None, state(blk))
+        below, clearance, pitch = blk.output(0.0, blk.Inputs(c, R), None, state(blk))
         corners = c + np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half @ R.T
         assert clearance == pytest.approx(np.min(corners[:, 2] - ground.height(corners[:, 0], corners[:, 1])),
                                           abs=1e-12)

@@ -128,7 +128,7 @@ def test_reachable_feet_round_trip(name):
     for _ in range(200):
         c, R = random_pose(rng)
         feet = feet_in_range(cr, rng, c, R)
-        joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
         assert joints.shape == (len(feet), 4) and points.shape == (len(feet), 4, 3) and err.shape == (len(feet),)
         np.testing.assert_allclose(fk(cr, joints, c, R)[:, 3], feet, atol=1e-9)
         np.testing.assert_allclose(points, fk(cr, joints, c, R), atol=1e-9)
@@ -155,7 +155,7 @@ def test_two_segment_legs_recover_the_angles():
                           for i, leg in enumerate(cr["legs"])])
         keep = [i for i in front if below[i] > 0.05]
         feet = fk(cr, q, c, R)[:, 3]
-        joints, _, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        joints, _, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
         np.testing.assert_allclose(joints[keep], q[keep], atol=1e-9)
         assert np.all(err[keep] == 0.0)
         checked += len(keep)
@@ -170,7 +170,7 @@ def test_segment_lengths_preserved(name):
     c, R = random_pose(rng)
     for scale in (0.3, 0.8, 1.5, 4.0):          # folded, natural, stretched, far out of reach
         feet = c + (feet_in_range(cr, rng, c, R) - c) * scale
-        _, points, _ = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        _, points, _ = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
         for i, leg in enumerate(cr["legs"]):
             segs = list(leg["segments"]) + [0.0] * (3 - len(leg["segments"]))
             np.testing.assert_allclose(np.linalg.norm(np.diff(points[i], axis=0), axis=1), segs, atol=1e-12)
@@ -185,7 +185,7 @@ def test_bend_direction():
     c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
     for _ in range(100):
         feet = feet_in_range(DOG, rng, c, R)
-        joints, points, _ = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        joints, points, _ = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
         hip, knee, tip = points[:, 0], points[:, 1], points[:, 3]
         x_line = hip[:, 0] + (tip[:, 0] - hip[:, 0]) * (knee[:, 2] - hip[:, 2]) / (tip[:, 2] - hip[:, 2])
         assert np.all(knee[:2, 0] < x_line[:2] - 0.01), "front knee must point backward"
@@ -205,7 +205,7 @@ def test_paw_segment_rule():
     for _ in range(50):
         R = rot(rng.uniform(-0.1, 0.1), rng.uniform(-0.2, 0.2), rng.uniform(-3, 3))
         feet = feet_in_range(DOG, rng, c, R, down=(0.75, 0.9))
-        joints, points, err = vertical.output(0.0, (feet, c, R), None, new_state(vertical))
+        joints, points, err = vertical.output(0.0, vertical.Inputs(feet, c, R), None, new_state(vertical))
         assert np.all(err == 0.0)
         for i in (2, 3):
             if abs(joints[i, 0]) == 1.3:     # hip at its limit: the paw gives way (see _hip_at_limit)
@@ -219,7 +219,7 @@ def test_paw_segment_rule():
     blk = legs_block(DOG)
     for dx in (-0.2, -0.1, 0.0, 0.1, 0.15):
         feet = DOG_FEET_BELOW + [dx, 0.0, 0.0]
-        joints, points, err = blk.output(0.0, (feet, c, np.eye(3)), None, new_state(blk))
+        joints, points, err = blk.output(0.0, blk.Inputs(feet, c, np.eye(3)), None, new_state(blk))
         assert np.all(np.abs(joints[2:, 0]) < 1.3) and np.all(err[2:] == 0.0)
         for i in (2, 3):
             hip, paw_joint, tip = points[i, 0], points[i, 2], points[i, 3]
@@ -241,7 +241,7 @@ def test_joint_limits_hold_for_any_foot(name):
     for _ in range(300):
         c, R = random_pose(rng)
         feet = c + rng.normal(0.0, 0.6, (n, 3))
-        joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
         assert np.isfinite(joints).all() and np.isfinite(points).all() and np.isfinite(err).all()
         assert np.all(joints >= lo - 1e-12) and np.all(joints <= hi + 1e-12)
         # whatever was reached, reach_error is the distance to it
@@ -257,7 +257,7 @@ def test_hip_pitch_limit_clamps():
     c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
     hips = np.array([leg["hip"] for leg in DOG["legs"]]) + c
     feet = hips + np.array([[-0.3, 0.0, -0.25]] * 2 + [[0.45, 0.0, -0.05]] * 2)
-    joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+    joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
     np.testing.assert_allclose(joints[:, 0], [-1.3, -1.3, 1.3, 1.3])
     assert np.all(err[:2] > 0.03)
     np.testing.assert_array_equal(err[2:], 0.0)
@@ -273,19 +273,19 @@ def test_unreachable_feet_stretch_the_leg():
     hips = np.array([leg["hip"] for leg in DOG["legs"]]) + c
     lengths = np.array([sum(leg["segments"]) for leg in DOG["legs"]])
     # straight below, 1 m down: the leg hangs straight, short by 1 m - its length
-    joints, points, err = blk.output(0.0, (hips - [0, 0, 1.0], c, R), None, new_state(blk))
+    joints, points, err = blk.output(0.0, blk.Inputs(hips - [0, 0, 1.0], c, R), None, new_state(blk))
     np.testing.assert_allclose(err, 1.0 - lengths, atol=1e-12)
     np.testing.assert_allclose(joints, 0.0, atol=1e-12)
     np.testing.assert_allclose(points[:, 3], hips - np.c_[np.zeros((4, 2)), lengths], atol=1e-12)
     # far forward and down, in the leg's reach cone: stretched straight toward the foot
     target = hips + [0.5, 0.0, -0.7]
-    joints, points, err = blk.output(0.0, (target, c, R), None, new_state(blk))
+    joints, points, err = blk.output(0.0, blk.Inputs(target, c, R), None, new_state(blk))
     direction = (target - hips) / np.linalg.norm(target - hips, axis=1)[:, None]
     np.testing.assert_allclose(points[:, 3], hips + lengths[:, None] * direction, atol=1e-9)
     np.testing.assert_allclose(err, np.linalg.norm(target - hips, axis=1) - lengths, atol=1e-9)
     # degenerate: the foot at the hip, or above it
     for feet in (hips, hips + [0.0, 0.0, 0.3], hips + [0.0, 0.4, 0.0]):
-        joints, points, err = blk.output(0.0, (feet, c, R), None, new_state(blk))
+        joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
         assert np.isfinite(joints).all() and np.isfinite(points).all()
         assert np.all(err > 0)
 
@@ -333,15 +333,15 @@ def test_leg_kinematics_is_fast():
     rng = np.random.default_rng(8)
     c, R = random_pose(rng)
     u, s = (feet_in_range(HEX, rng, c, R), c, R), new_state(blk)
-    best = min(timeit.repeat(lambda: blk.output(0.0, u, None, s), number=200, repeat=5)) / 200
+    best = min(timeit.repeat(lambda: blk.output(0.0, blk.Inputs(*u), None, s), number=200, repeat=5)) / 200
     assert best < 1e-3
 
 
 # ---- head, neck, tail --------------------------------------------------------------------
 def step(blk, s, t, u):
     """One sample hit as the executor runs it: outputs, then the update."""
-    y = blk.output(t, u, None, s)
-    s.d = blk.update(t, u, None, s)
+    y = blk.output(t, blk.Inputs(*u), None, s)
+    s.d = blk.update(t, blk.Inputs(*u), None, s)
     return y
 
 
@@ -357,12 +357,12 @@ def test_head_looks_at_a_target_within_its_limits():
         # a target 1-4 m away, up to 1.0 rad to either side and 0.4 rad up or down
         yaw, elev, dist = rng.uniform(-1.0, 1.0), rng.uniform(-0.4, 0.4), rng.uniform(1.0, 4.0)
         s = new_state(blk)
-        head0 = blk.output(0.0, (c, R, False, np.zeros(3)), None, s)[1]
+        head0 = blk.output(0.0, blk.Inputs(c, R, False, np.zeros(3)), None, s)[1]
         target = head0 + R @ (dist * np.array([math.cos(elev) * math.cos(yaw), math.cos(elev) * math.sin(yaw),
                                                math.sin(elev)]))
         u = (c, R, True, target)
         step(blk, s, 0.0, u)
-        angles, head, gaze, points = blk.output(0.02, u, None, s)
+        angles, head, gaze, points = blk.output(0.02, blk.Inputs(*u), None, s)
         assert np.linalg.norm(gaze) == pytest.approx(1.0)
         assert math.degrees(angle_between(gaze, target - head)) < 0.01
         assert abs(angles[1]) < 1.2 and abs(angles[2]) < 0.6
@@ -376,7 +376,7 @@ def test_head_is_clamped_outside_its_limits():
         s = new_state(blk)
         u = (c, R, True, c + R @ np.array(target_B))
         step(blk, s, 0.0, u)
-        angles, _, gaze, _ = blk.output(0.02, u, None, s)
+        angles, _, gaze, _ = blk.output(0.02, blk.Inputs(*u), None, s)
         yaw, pitch = want
         assert angles[1] == pytest.approx(yaw, abs=1e-12)
         if pitch is not None:
@@ -392,20 +392,20 @@ def test_head_without_look_faces_forward_and_turns_smoothly():
     angles, _, gaze, _ = step(blk, s, 0.0, (c, R, False, np.zeros(3)))
     np.testing.assert_allclose(gaze, R[:, 0], atol=1e-12)
     assert angles[0] == pytest.approx(DOG["head"]["neck_pitch"]) and angles[1] == 0 and angles[2] == 0
-    joint = blk.output(0.0, (c, R, False, np.zeros(3)), None, s)[3][1]
+    joint = blk.output(0.0, blk.Inputs(c, R, False, np.zeros(3)), None, s)[3][1]
     target = joint + R @ np.array([1.0, 1.0, 0.0])              # 45 degrees to the left of the head joint
     step(blk, s, 0.0, (c, R, True, target))
-    first = blk.output(0.02, (c, R, True, target), None, s)[0][1]
+    first = blk.output(0.02, blk.Inputs(c, R, True, target), None, s)[0][1]
     assert first == pytest.approx(math.atan2(1.0, 1.0) * (1 - math.exp(-0.2)), rel=0.05)
     for k in range(60):
         step(blk, s, 0.02 * k, (c, R, True, target))
-    assert blk.output(1.2, (c, R, True, target), None, s)[0][1] == pytest.approx(math.pi / 4, abs=0.03)
+    assert blk.output(1.2, blk.Inputs(c, R, True, target), None, s)[0][1] == pytest.approx(math.pi / 4, abs=0.03)
 
 
 def test_head_geometry():
     blk = head_block(head_noise=0.0, eye_fraction=0.4)
     c, R = np.array([0.3, 0.1, 0.5]), rot(0.0, 0.2, -0.5)
-    _, head, gaze, points = blk.output(0.1, (c, R, False, np.zeros(3)), None, new_state(blk))
+    _, head, gaze, points = blk.output(0.1, blk.Inputs(c, R, False, np.zeros(3)), None, new_state(blk))
     h, t = DOG["head"], DOG["tail"]
     np.testing.assert_allclose(points[0], c + R @ np.array(h["neck_base"]))
     assert np.linalg.norm(points[1] - points[0]) == pytest.approx(h["neck_length"])
@@ -484,7 +484,7 @@ def test_head_block_declarations():
     assert blk.out_shapes == [(5,), (3,), (3,), (5, 3)]
     # a creature without head or tail data still works (defaults from the body size)
     plain = dict(HEX, head={}, tail={})
-    angles, head, gaze, points = head_block(plain).output(0.0, (np.zeros(3), np.eye(3), False, np.zeros(3)),
+    angles, head, gaze, points = head_block(plain).output(0.0, head_block(plain).Inputs(np.zeros(3), np.eye(3), False, np.zeros(3)),
                                                           None, new_state(head_block(plain)))
     assert np.isfinite(points).all()
     with pytest.raises(ParamError, match="neck_length"):

@@ -1,0 +1,245 @@
+"""The force-distribution program (paper Section 5, eqs. 4-7): its dense form and the
+scipy ``linprog`` oracle. The persistent solver is :mod:`.force_distributor`.
+
+The dynamic controllers ask for a net force ``F_req`` and torque ``T_req`` about the
+centre of gravity (c.o.g.). The program finds leg forces whose net wrench matches that
+request as well as possible in the weighted L1 sense of eq. (6).
+
+Conventions (docs/design.md §2): ``f_feet_W[l]`` is the force the ground exerts on the
+body through leg l, world frame, N; ``d_W[l]`` runs from the c.o.g. to the tip of leg l,
+world frame, m. Net force F = sum_l f_l (eq. 4); net torque T = sum_l d_l x f_l, which is
+the paper's eq. (5) written with the d x f sign convention (the paper prints F_l x d_l,
+the same torque with the opposite sign convention for d or F).
+
+Both programs have the columns ``[f_1 .. f_n (world xyz each) | mode columns | e+ | e-]``
+and the six wrench rows A_k(f) + e+_k - e-_k = R_k with e+, e- >= 0 (the paper's slack
+variables), so that C = sum_k c^k (e+_k + e-_k) is eq. (6) at an optimum.
+
+* ``"paper"``: eqs. (4)-(7) exactly. Eq. (7), F_l <= F_max, is read component-wise
+  in both directions: every world component of f_l lies in [-F_max, F_max] (``f_max``
+  is a scalar or one limit per world axis). No unilateral or friction constraint.
+* ``"friction"`` (default): the same L1 wrench cost, and each foot's force is also
+  written in its ground frame (unit normal n_l, tangents t1_l, t2_l, see
+  :func:`tangent_basis`): f_l = n_l fn_l + t1_l (p1_l - m1_l) + t2_l (p2_l - m2_l)
+  (three tie rows per leg), with 0 <= fn_l <= f_max (unilateral, bounded normal force)
+  and p, m >= 0. The Coulomb cone of eq. (8) is linearised as the regular octagon
+  inscribed in it (vertices on the cone along +-t1, +-t2 and the diagonals):
+  (p1 + m1) + k (p2 + m2) <= mu fn and k (p1 + m1) + (p2 + m2) <= mu fn, k = sqrt 2 - 1.
+  Every force it allows is inside the cone, so the ground (eq. 9) never clips it, and
+  along either tangent axis it allows exactly mu fn. Two small secondary costs make the distribution balanced:
+  ``tangential_weight * sum (p + m)``, the L1 tangential magnitude, stops legs from
+  pulling against each other; ``balance_weight * z`` with z >= fn_l for every leg
+  minimises the largest normal force. A statically indeterminate stance (4 legs, 3
+  equations Fz, Tx, Ty) has a one-parameter family of exact vertical distributions; any
+  L1 cost is flat along it (a simplex may return either end, one leg unloaded), and the
+  min-max term picks its most even member, which for a left/right-symmetric stance is the equal
+  left/right split per axle.
+"""
+
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MODES = ("paper", "friction")
+N_WRENCH = 6
+LOCAL_COLS_PER_LEG = 5  # fn, p1, m1, p2, m2
+FRICTION_ROWS_PER_LEG = 6  # tie x, y, z; two octagon facets; peak normal force
+OCTAGON_K = math.sqrt(2.0) - 1.0   # facets of the regular octagon with vertices on the cone
+INF = math.inf   # = highspy.kHighsInf: no bound
+# The six non-zero entries of d x f per leg: (torque row, force component, sign,
+# d component), e.g. T_x = d_y f_z - d_z f_y.
+TORQUE_ENTRIES = ((3, 2, 1.0, 1), (3, 1, -1.0, 2), (4, 0, 1.0, 2),
+                   (4, 2, -1.0, 0), (5, 1, 1.0, 0), (5, 0, -1.0, 1))
+TORQUE_D = [d for _, _, _, d in TORQUE_ENTRIES]
+TORQUE_SIGN = np.array([sign for _, _, sign, _ in TORQUE_ENTRIES])
+
+
+def net_wrench(f_feet_W, d_W) -> np.ndarray:
+    """[F, T] of eqs. (4)-(5) with T = sum d_l x f_l; shape (6,)."""
+    f_feet_W = np.asarray(f_feet_W, dtype=float)
+    d_W = np.asarray(d_W, dtype=float)
+    return np.concatenate([f_feet_W.sum(axis=0), np.cross(d_W, f_feet_W).sum(axis=0)])
+
+
+def tangent_basis(normals_W):
+    """Unit normals and the two pyramid tangents of the ground plane at each foot.
+
+    n = normals / |normals|; t1 = the world x axis (the initial heading) projected onto
+    the ground plane and normalised (the world y axis when n is within ~0.06 deg of x);
+    t2 = n x t1. Returns (n_W, t1_W, t2_W), each (n_legs, 3), orthonormal and
+    right-handed per foot.
+    """
+    frames = [ground_frame(normal) for normal in np.asarray(normals_W, dtype=float).tolist()]
+    return tuple(np.array(axis, dtype=float).reshape(-1, 3) for axis in zip(*frames))
+
+
+def ground_frame(normal):
+    """(n, t1, t2) of :func:`tangent_basis` for one foot, as tuples of floats.
+
+    Plain float arithmetic: the distributor calls it per touchdown, where numpy's
+    per-call overhead would dominate.
+    """
+    x, y, z = normal
+    length = math.sqrt(x * x + y * y + z * z)
+    nx, ny, nz = x / length, y / length, z / length
+    ax, ay, az = 1.0 - nx * nx, -nx * ny, -nx * nz  # e_x - n_x n
+    if math.sqrt(ax * ax + ay * ay + az * az) < 1e-3:
+        ax, ay, az = -ny * nx, 1.0 - ny * ny, -ny * nz  # e_y - n_y n
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / length, ay / length, az / length
+    return ((nx, ny, nz), (ax, ay, az),
+            (ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax))
+
+
+def leg_ground_coefficients(mu, normal):
+    """The 17 friction-mode coefficients of one leg that depend on the ground.
+
+    Entries 0-14: tie rows x, y, z against columns fn, p1, m1, p2, m2 (-n, -t1, t1, -t2,
+    t2), row-major; entries 15-16: -mu against fn in the two pyramid rows.
+    """
+    n, t1, t2 = ground_frame(normal)
+    values = []
+    for axis in range(3):
+        values += [-n[axis], -t1[axis], t1[axis], -t2[axis], t2[axis]]
+    return values + [-mu, -mu]
+
+
+def ground_coefficients(mu, normals_W):
+    """(n_legs, 17): :func:`leg_ground_coefficients` of every leg."""
+    normals_W = np.asarray(normals_W, dtype=float).reshape(-1, 3)
+    mu = np.broadcast_to(np.asarray(mu, dtype=float), (len(normals_W),))
+    return np.array([leg_ground_coefficients(m, normal)
+                     for m, normal in zip(mu.tolist(), normals_W.tolist())]).reshape(-1, 17)
+
+
+def ground_entries(n_legs):
+    """(row, col) of the 17 coefficients of :func:`ground_coefficients`, per leg."""
+    entries = []
+    for leg in range(n_legs):
+        row0 = N_WRENCH + FRICTION_ROWS_PER_LEG * leg
+        col0 = 3 * n_legs + LOCAL_COLS_PER_LEG * leg
+        entries.append([(row0 + axis, col0 + k) for axis in range(3) for k in range(5)]
+                       + [(row0 + 3, col0), (row0 + 4, col0)])
+    return entries
+
+
+def _f_max_axes(f_max) -> np.ndarray:
+    f_max_axes = np.broadcast_to(np.asarray(f_max, dtype=float), (3,)).copy()
+    if not (np.all(np.isfinite(f_max_axes)) and np.all(f_max_axes >= 0)):
+        raise ValueError(f"f_max must be finite and >= 0, got {f_max!r}")
+    return f_max_axes
+
+
+def stance_bounds(mode, f_max):
+    """Lower and upper bounds of one stance leg's columns: f (3), then fn, p1..m2."""
+    if mode == "paper":
+        f_max_axes = _f_max_axes(f_max)
+        return -f_max_axes, f_max_axes
+    return (np.array([-INF] * 3 + [0.0] * 5),
+            np.array([INF] * 3 + [f_max] + [INF] * 4))
+
+
+def dense_program(mode, F_req, T_req, d_W, contact, weights, f_max, mu=None, normals_W=None,
+             tangential_weight=0.0, balance_weight=0.0):
+    """Dense row-bounded form of the program: cost, A, row_lo, row_hi, col_lo, col_hi."""
+    d_W = np.asarray(d_W, dtype=float)
+    n_legs = d_W.shape[0]
+    contact = np.asarray(contact, dtype=bool).reshape(n_legs)
+    friction = mode == "friction"
+    local0 = 3 * n_legs
+    z = local0 + LOCAL_COLS_PER_LEG * n_legs
+    e_plus = z + 1 if friction else local0
+    n_cols = e_plus + 2 * N_WRENCH
+    n_rows = N_WRENCH + (FRICTION_ROWS_PER_LEG * n_legs if friction else 0)
+
+    A = np.zeros((n_rows, n_cols))
+    cost = np.zeros(n_cols)
+    col_lo, col_hi = np.zeros(n_cols), np.zeros(n_cols)
+    row_lo, row_hi = np.zeros(n_rows), np.zeros(n_rows)
+
+    row_lo[:N_WRENCH] = row_hi[:N_WRENCH] = np.concatenate(
+        [np.asarray(F_req, float).reshape(3), np.asarray(T_req, float).reshape(3)])
+    A[:3, :local0] = np.tile(np.eye(3), n_legs)
+    for leg in range(n_legs):
+        for row, f_comp, sign, d_comp in TORQUE_ENTRIES:
+            A[row, 3 * leg + f_comp] = sign * d_W[leg, d_comp]
+    A[:N_WRENCH, e_plus:e_plus + N_WRENCH] = np.eye(N_WRENCH)
+    A[:N_WRENCH, e_plus + N_WRENCH:] = -np.eye(N_WRENCH)
+    cost[e_plus:] = np.tile(np.asarray(weights, dtype=float).reshape(N_WRENCH), 2)
+    col_hi[e_plus:] = INF
+
+    stance_lo, stance_hi = stance_bounds(mode, f_max)
+    leg_cols = leg_columns(n_legs, friction)
+    col_lo[leg_cols[contact]] = stance_lo
+    col_hi[leg_cols[contact]] = stance_hi
+    if not friction:
+        return cost, A, row_lo, row_hi, col_lo, col_hi
+
+    ground = ground_coefficients(mu, normals_W)
+    for leg, entries in enumerate(ground_entries(n_legs)):
+        for (row, col), value in zip(entries, ground[leg]):
+            A[row, col] = value
+        row0 = N_WRENCH + FRICTION_ROWS_PER_LEG * leg
+        col0 = local0 + LOCAL_COLS_PER_LEG * leg
+        A[row0:row0 + 3, 3 * leg:3 * leg + 3] = np.eye(3)  # tie: f - (local sum) = 0
+        # the octagon inscribed in the cone: |f1| + k |f2| <= mu fn and k |f1| + |f2| <= mu fn
+        A[row0 + 3, col0 + 1:col0 + 3] = 1.0
+        A[row0 + 3, col0 + 3:col0 + 5] = OCTAGON_K
+        A[row0 + 4, col0 + 1:col0 + 3] = OCTAGON_K
+        A[row0 + 4, col0 + 3:col0 + 5] = 1.0
+        A[row0 + 5, col0] = 1.0  # fn - z <= 0
+        A[row0 + 5, z] = -1.0
+        row_lo[row0 + 3:row0 + 6] = -INF
+        cost[col0 + 1:col0 + 5] = tangential_weight
+    cost[z] = balance_weight
+    col_hi[z] = INF
+    return cost, A, row_lo, row_hi, col_lo, col_hi
+
+
+def leg_columns(n_legs, friction):
+    """(n_legs, k) columns that a leg's contact state bounds: f, then fn, p1..m2."""
+    leg = np.arange(n_legs)[:, None]
+    f_cols = 3 * leg + np.arange(3)
+    if not friction:
+        return f_cols
+    return np.hstack([f_cols, 3 * n_legs + LOCAL_COLS_PER_LEG * leg
+                      + np.arange(LOCAL_COLS_PER_LEG)])
+
+
+def _linprog_form(cost, A, row_lo, row_hi, col_lo, col_hi):
+    """Convert the row-bounded form to (c, A_ub, b_ub, A_eq, b_eq, bounds) of linprog."""
+    equality = row_lo == row_hi
+    upper = ~equality & np.isfinite(row_hi)
+    lower = ~equality & np.isfinite(row_lo)
+    A_ub = np.vstack([A[upper], -A[lower]])
+    b_ub = np.concatenate([row_hi[upper], -row_lo[lower]])
+    bounds = [(None if lo == -INF else lo, None if hi == INF else hi)
+              for lo, hi in zip(col_lo, col_hi)]
+    if not len(b_ub):
+        A_ub = b_ub = None
+    return cost, A_ub, b_ub, A[equality], row_lo[equality], bounds
+
+
+def paper_program_matrices(F_req, T_req, d_W, contact, weights, f_max):
+    """The paper-mode LP (eqs. 4-7) as scipy.optimize.linprog arguments.
+
+    Returns (c, A_ub, b_ub, A_eq, b_eq, bounds); A_ub and b_ub are None (eq. 7 lives in
+    the bounds). Variables: [f_1 .. f_n (world xyz each), e+ (6), e- (6)], the layout
+    :class:`ForceLP` uses; the optimal value is C of eq. (6).
+    """
+    return _linprog_form(*dense_program("paper", F_req, T_req, d_W, contact, weights, f_max))
+
+
+def friction_program_matrices(F_req, T_req, d_W, contact, weights, f_max, mu, normals_W,
+                              tangential_weight, balance_weight):
+    """The friction-mode LP as scipy.optimize.linprog arguments.
+
+    Returns (c, A_ub, b_ub, A_eq, b_eq, bounds). Variables: [f_1 .. f_n (world xyz),
+    (fn, p1, m1, p2, m2) per leg, z, e+ (6), e- (6)]; the optimal value is C plus the
+    secondary costs.
+    """
+    return _linprog_form(*dense_program("friction", F_req, T_req, d_W, contact, weights, f_max,
+                                   mu, normals_W, tangential_weight, balance_weight))
