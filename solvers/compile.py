@@ -285,7 +285,11 @@ class CompiledSystem:
                 return list(lines)
         sl = self.state_slices[i]
         xe = "None" if sl is None else f"X[{sl[0]}:{sl[1]}]"
-        call = f"_O{i}(t, {_inputs(i, us)}, {xe}, S[{i}])"
+        if all(v == "None" for v in us):   # nothing read yet: one shared instance, made once
+            e.ns[f"_Nothing{i}"] = blk.Inputs(*[None] * len(us))
+            call = f"_O{i}(t, _Nothing{i}, {xe}, S[{i}])"
+        else:
+            call = f"_O{i}(t, {_inputs(i, us)}, {xe}, S[{i}])"
         if not ys:
             return [call]
         return [f"{', '.join(ys)}, = {call}"]

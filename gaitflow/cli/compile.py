@@ -4,7 +4,8 @@
 
 Signals are named after their block and port (``kd__y``); a block that is not inlined
 is called as ``_O<i>`` (output), ``_D<i>`` (derivative) or ``_U<i>`` (update) with its
-inputs in its ``Inputs`` namedtuple ``_In<i>``; constants a template could not write as
+inputs in its ``Inputs`` namedtuple ``_In<i>`` (``_Nothing<i>`` when it reads none of
+them at that point: inputs without direct feedthrough); constants a template could not write as
 numbers are ``_c<k>``. A legend of those names heads the listing.
 """
 from __future__ import annotations
