@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 
@@ -49,7 +49,7 @@ class ZeroOrderHold(Block):
     def output(self, t, u, x, s):
         if t < 0.5 * self.p.offset:
             return (self._start(),)
-        v = u[0]
+        v = u.u
         return (v.copy() if isinstance(v, np.ndarray) else v,)
 
     def emit_output(self, e, t, u, x, y):
@@ -65,6 +65,7 @@ class UnitDelay(Block):
     params = (_PERIOD, _OFFSET, Param("y_start", "array", 0.0, "output before the first update"))
     inputs = (Port("u", None, doc="input"),)
     outputs = (Port("y", None, doc="u delayed by one sample"),)
+    discrete_states = (State("last", None, doc="the input at the previous hit (y_start before the first)"),)
     feedthrough = False
 
     def output_shapes(self, in_shapes):
@@ -75,14 +76,14 @@ class UnitDelay(Block):
         return SampleTime(self.p.period, self.p.offset)
 
     def initial_discrete_state(self):
-        return {"y": np.broadcast_to(self.p.y_start, self.out_shapes[0]).astype(float).copy()}
+        return {"last": np.broadcast_to(self.p.y_start, self.out_shapes[0]).astype(float).copy()}
 
     def output(self, t, u, x, s):
-        y = s.d["y"]
+        y = s.d["last"]
         return (float(y) if y.shape == () else y.copy(),)
 
     def update(self, t, u, x, s):
-        return {"y": np.array(u[0], dtype=float)}
+        return {"last": np.array(u.u, dtype=float)}
 
 
 class _Sampled(Block):
@@ -102,6 +103,7 @@ class StateSpace(_Sampled):
               Param("C", "array", doc="output matrix (p x n)"),
               Param("D", "array", 0.0, "feedthrough matrix (p x m), 0 for none"),
               Param("x_start", "array", 0.0, "start state"), _PERIOD, _OFFSET)
+    discrete_states = (State("x", None, doc="the state vector x[k]"),)
 
     def __init__(self, name, p):
         self._abcd = _abcd(p.A, p.B, p.C, p.D)
@@ -187,6 +189,7 @@ class Integrator(_Sampled):
               _PERIOD, _OFFSET)
     inputs = (Port("u", (), doc="input"),)
     outputs = (Port("y", (), doc="the integral"),)
+    discrete_states = (State("s", (), doc="y[k] less its direct share w u[k] of the current input"),)
 
     @property
     def feedthrough(self):
@@ -232,15 +235,18 @@ class PID(_Sampled):
               _PERIOD, _OFFSET)
     inputs = (Port("u_s", (), doc="set-point r"), Port("u_m", (), doc="measurement m"))
     outputs = (Port("y", (), doc="control output, limited to [y_min, y_max]"),)
+    discrete_states = (State("I", (), doc="the integral term"), State("D", (), doc="the filtered derivative term"),
+                       State("d", (), doc="c r - m at the previous hit"),
+                       State("started", (), "bool", doc="false before the first hit (no derivative kick)"))
 
     def initial_discrete_state(self):
-        return {"I": float(self.p.I_start), "D": 0.0, "d": None}
+        return {"I": float(self.p.I_start), "D": 0.0, "d": 0.0, "started": False}
 
     def _terms(self, u, d):
         p = self.p
         r, m = float(u[0]), float(u[1])
         dk = p.c * r - m
-        prev = dk if d["d"] is None else d["d"]          # no derivative kick at the first hit
+        prev = d["d"] if d["started"] else dk            # no derivative kick at the first hit
         D = (d["D"] + p.Kd * p.N * (dk - prev)) / (1.0 + p.N * p.period)
         v = p.Kp * (p.b * r - m) + d["I"] + D
         return r - m, dk, D, v, min(max(v, p.y_min), p.y_max)
@@ -257,4 +263,4 @@ class PID(_Sampled):
             di = 0.0
         else:
             di = p.Ki * e
-        return {"I": s.d["I"] + p.period * di, "D": D, "d": dk}
+        return {"I": s.d["I"] + p.period * di, "D": D, "d": dk, "started": True}

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import math
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+import numpy as np
+
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 
@@ -67,20 +69,21 @@ class RateLimiter(_Sampled):
               Param("y_start", "float", 0.0, "output before the first hit"), _PERIOD, _OFFSET)
     inputs = (_U,)
     outputs = (Port("y", (), doc="u with its rate limited"),)
+    discrete_states = (State("last", (), doc="the output at the previous hit"),)
 
     def initial_discrete_state(self):
-        return {"y": float(self.p.y_start)}
+        return {"last": float(self.p.y_start)}
 
     def _next(self, u, d):
         p = self.p
-        step = u[0] - d["y"]
-        return d["y"] + min(max(step, -p.falling * p.period), p.rising * p.period)
+        step = u[0] - d["last"]
+        return d["last"] + min(max(step, -p.falling * p.period), p.rising * p.period)
 
     def output(self, t, u, x, s):
         return (self._next(u, s.d),)
 
     def update(self, t, u, x, s):
-        return {"y": self._next(u, s.d)}
+        return {"last": self._next(u, s.d)}
 
 
 @register("nonlinear.Relay")
@@ -99,6 +102,7 @@ class Relay(_Sampled):
                     bounds=(0.0, None)), _OFFSET)
     inputs = (_U,)
     outputs = (Port("y", (), doc="on_value or off_value"),)
+    discrete_states = (State("on", (), "bool", doc="the relay is on"),)
 
     def __init__(self, name, p):
         if not p.u_off < p.u_on:
@@ -143,6 +147,8 @@ class TransportDelay(_Sampled):
               Param("y_start", "float", 0.0, "output until t >= delay"), _PERIOD, _OFFSET)
     inputs = (_U,)
     outputs = (Port("y", (), doc="u delayed"),)
+    discrete_states = (State("buf", None, doc="the last n + 1 samples of u, a ring"),
+                       State("k", (), "int", doc="hits so far"))
 
     MAX_SAMPLES = 10_000_000
 
@@ -160,16 +166,16 @@ class TransportDelay(_Sampled):
         return self._n == 0 or (self._n == 1 and self._frac > 0)
 
     def initial_discrete_state(self):
-        return {"buf": [float(self.p.y_start)] * (self._n + 1), "k": 0}
+        return {"buf": np.full(self._n + 1, float(self.p.y_start)), "k": 0}
 
     def output(self, t, u, x, s):
         if self._n == 0:
             return (float(u[0]),)
         buf, k = s.d["buf"], s.d["k"]       # slot j % (n + 1) holds u[j] for j = k - n ... k - 1
-        older = buf[(k + 1) % len(buf)]                                    # u[k - n]
+        older = float(buf[(k + 1) % len(buf)])                             # u[k - n]
         if not self._frac:
             return (older,)
-        newer = buf[(k + 2) % len(buf)] if self._n > 1 else float(u[0])   # u[k - n + 1]
+        newer = float(buf[(k + 2) % len(buf)]) if self._n > 1 else float(u[0])   # u[k - n + 1]
         return (older + self._frac * (newer - older),)
 
     def update(self, t, u, x, s):

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from gaitflow.blocks.framework.block import Block, Port, SampleTime
+from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 
@@ -180,6 +180,7 @@ class External(Block):
 
     uses_time = True          # changes without inputs: never folded into a constant
     params = (Param("value", "array", 0.0, "the value until it is set from outside (its shape is the signal's)"),)
+    discrete_states = (State("value", None, doc="the value in effect"),)
     feedthrough = False
 
     def declare_ports(self):

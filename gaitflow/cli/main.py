@@ -49,6 +49,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_viz_parsers(sub)     # render, graph
     from gaitflow.cli.analysis import add_parsers as _add_analysis_parsers
     _add_analysis_parsers(sub)   # linearize, analyze
+    from gaitflow.cli.compile import add_parser as _add_compile_parser
+    _add_compile_parser(sub)  # compile
     return p
 
 
@@ -57,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
                 "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
-                "linearize": _linearize, "analyze": _analyze}[args.command](args)
+                "linearize": _linearize, "analyze": _analyze,
+                "compile": _compile}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -144,6 +147,11 @@ def _sweep_plot(args) -> int:
 def _render(args) -> int:
     from gaitflow.cli.render import render
     return render(args)
+
+
+def _compile(args) -> int:
+    from gaitflow.cli.compile import compile_command
+    return compile_command(args)
 
 
 def _graph(args) -> int:

@@ -103,7 +103,7 @@ def test_a_hip_leaving_its_range_jams_the_stance_legs_and_they_recover(gait, jum
     if not jams:
         assert d["state"] == [STANCE, STANCE, STANCE, PLACE] and g.events == []
         return
-    assert d["state"] == [JAMMED, JAMMED, JAMMED, PLACE] and d["jams"] == 3
+    assert d["state"] == [JAMMED, JAMMED, JAMMED, PLACE] and d["jam_count"] == 3
     assert g.events == [{"t": 100 * H, "block": "blk", "message": "jammed: LF, RF, LH"}]
     for _ in range(31):                       # lifted, moving back toward the centre; RH sets down at 128
         d = g.update(**moved)
@@ -111,7 +111,7 @@ def test_a_hip_leaving_its_range_jams_the_stance_legs_and_they_recover(gait, jum
         assert not g.output(**moved)[0][:3].any()
     assert d["state"][3] == STANCE
     d = g.update(**moved)                     # the 32nd step: safe again
-    assert d["state"] == [STANCE] * 4 and d["jams"] == 3
+    assert d["state"] == [STANCE] * 4 and d["jam_count"] == 3
     _, p_feet, *_ = g.output(**moved)
     offsets = np.array([np.array(leg["hip"][:2]) + leg["stance_offset"] for leg in DOG["legs"]])
     np.testing.assert_allclose(p_feet[:, :2], offsets + jump, atol=1e-12)
@@ -125,7 +125,7 @@ def test_a_jam_in_mid_stride_lifts_only_the_feet_that_were_down(gait):
     for _ in range(416):                      # LF in the air (lift), the others down
         g.update(**STILL)
     d = g.update(**dict(STILL, c=np.array([0.0, 0.2, 0.5])))
-    assert d["state"] == [LIFT, JAMMED, JAMMED, JAMMED] and d["jams"] == 3
+    assert d["state"] == [LIFT, JAMMED, JAMMED, JAMMED] and d["jam_count"] == 3
     assert g.events[0]["message"] == "jammed: RF, LH, RH"
 
 
