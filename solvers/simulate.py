@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +22,7 @@ from gaitflow.blocks.framework.values import jsonable
 from gaitflow.diagrams.model.diagram import Diagram
 from gaitflow.solvers.compile import CompiledSystem, Context, NonFinite, locate_exception
 from gaitflow.solvers.integrators import ADAPTIVE, FIXED_STEP, SOLVERS
+from gaitflow.solvers.output import atomic_write  # noqa: F401  (its old home: viz and sweeps import it here)
 
 CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
 
@@ -69,15 +68,25 @@ class Result:
         }
 
     def save(self, out_dir: str | Path) -> Path:
-        """Write signals.npz, summary.json and diagram.yaml, each atomically."""
-        from gaitflow.diagrams.model.loader import diagram_to_yaml
+        """Write the run folder whole (solvers/output.py): signals.npz, summary.json and
+        diagram.yaml into a fresh folder, swapped into place with its commit record."""
+        from gaitflow.solvers.output import RunFolder
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        arrays = {"t": self.t, **{k: v for k, v in self.signals.items()}}
-        atomic_write(out / "signals.npz", lambda fh: np.savez_compressed(fh, **arrays), binary=True)
-        atomic_write(out / "diagram.yaml", lambda fh: fh.write(diagram_to_yaml(self.diagram)))
-        atomic_write(out / "summary.json", lambda fh: json.dump(self.summary(), fh, indent=2))
+        with RunFolder(out) as tmp:
+            self.write_files(tmp)
         return out
+
+    def write_files(self, folder: Path) -> list[Path]:
+        """signals.npz, summary.json and diagram.yaml into ``folder`` (a RunFolder's
+        temporary folder: the commit makes them visible together)."""
+        from gaitflow.diagrams.model.loader import diagram_to_yaml
+        folder = Path(folder)
+        arrays = {"t": self.t, **{k: v for k, v in self.signals.items()}}
+        np.savez_compressed(folder / "signals.npz", **arrays)
+        (folder / "diagram.yaml").write_text(diagram_to_yaml(self.diagram))
+        with open(folder / "summary.json", "w") as fh:
+            json.dump(self.summary(), fh, indent=2)
+        return [folder / "signals.npz", folder / "summary.json", folder / "diagram.yaml"]
 
 
 def _summarise_events(events: list, keep: int = 50) -> dict:
@@ -87,23 +96,6 @@ def _summarise_events(events: list, keep: int = 50) -> dict:
         key = f"{e['block']}: {e['message']}"
         counts[key] = counts.get(key, 0) + 1
     return {"total": len(events), "first": events[:keep], "counts": counts}
-
-
-def atomic_write(path: Path, write, binary: bool = False) -> None:
-    """Write through a temporary file in the same folder, then rename over path."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)   # as an ordinary new file (mkstemp makes it private)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def simulate(diagram: Diagram, *, duration: float | None = None, solver: str | None = None,

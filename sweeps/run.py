@@ -19,6 +19,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from gaitflow.blocks.framework.errors import GaitflowError, Loc
+from gaitflow.solvers.output import atomic_write, clean_stale
 from gaitflow.sweeps.backends import make_backend
 from gaitflow.sweeps.experiment import Experiment, Run, load_experiment
 from gaitflow.sweeps.table import ResultStore, count_status
@@ -108,6 +109,7 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
     if timeout <= 0:
         raise GaitflowError(f"--timeout must be positive, got {timeout:g}", Loc("<command line>"))
     out = Path(out_dir)
+    clean_stale(out)   # temporary files of a sweep that was killed (the journal has its rows)
     max_attempts = 1 + exp.retries
     runs = exp.runs()
     engine = make_backend(backend, workers, timeout, scheduler)
@@ -145,7 +147,6 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
             engine.start()
         store.open()
         if not (out / "experiment.yaml").exists() or not resume:
-            from gaitflow.solvers.simulate import atomic_write
             atomic_write(out / "experiment.yaml", lambda fh: fh.write(exp.text))
         store.manifest["workers"] = engine.workers
         store.write(status="running")

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from gaitflow.blocks.framework.errors import GaitflowError, Loc
 from gaitflow.blocks.framework.values import hashable, number_or_none
+from gaitflow.solvers.output import atomic_write
 
 JOURNAL = "runs.jsonl"
 MANIFEST = "sweep.json"
@@ -98,7 +99,6 @@ def column_kinds(rows: list[dict], columns: list[str]) -> dict[str, str]:
 
 def write_table(path: Path, rows: list[dict], columns: list[str], fmt: str) -> dict[str, str]:
     """Write rows (already sorted) atomically; returns the column kinds."""
-    from gaitflow.solvers.simulate import atomic_write
     kinds = column_kinds(rows, columns)
     if fmt == "parquet":
         import pyarrow as pa
@@ -248,7 +248,6 @@ class ResultStore:
         return sorted(self.rows.values(), key=lambda r: r["point_id"])
 
     def write(self, **manifest_changes) -> None:
-        from gaitflow.solvers.simulate import atomic_write
         rows = self.sorted_rows()
         kinds = write_table(self.table_path, rows, self.columns, self.fmt)
         self.manifest.update(manifest_changes)

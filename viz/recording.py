@@ -1,6 +1,6 @@
 """What a run recorded, read back for pictures: signals, summary and the flattened diagram.
 
-A run folder (written by ``Result.save``) holds ``signals.npz`` (``t`` and one array per
+A run folder (written whole by ``Result.save``, solvers/output.py) holds ``run.json`` (its commit record), ``signals.npz`` (``t`` and one array per
 logged ``block.port``, time first), ``summary.json`` and ``diagram.yaml``. This module
 reads the three files and nothing else; it never imports the executor. The creature
 and the ground come from the parameters the diagram recorded (the ``creature`` of the
@@ -140,12 +140,18 @@ class Recording:
         return dict(self.summary.get("metrics") or {})
 
 
-def load_recording(run_dir: str | Path) -> Recording:
-    """Read a run folder; a missing or unreadable file is a GaitflowError naming it."""
+def load_recording(run_dir: str | Path, committed: bool = True) -> Recording:
+    """Read a run folder; a missing or unreadable file is a GaitflowError naming it.
+
+    A folder without the commit record of solvers/output.py (what a killed run leaves)
+    is refused; ``committed=False`` is for the folder a run is still writing."""
+    from gaitflow.solvers.output import check_committed
     run_dir = Path(run_dir)
     sig = run_dir / "signals.npz"
-    if not sig.exists():
+    if not run_dir.is_dir() or not sig.exists():
         raise GaitflowError(f"{run_dir}: no signals.npz here", hint="give the folder a run wrote (gaitflow run ... --out DIR)")
+    if committed:
+        check_committed(run_dir)
     try:
         with np.load(sig) as data:
             arrays = {k: data[k] for k in data.files}
@@ -154,9 +160,14 @@ def load_recording(run_dir: str | Path) -> Recording:
     if "t" not in arrays:
         raise GaitflowError(f"{sig}: no time array 't'")
     summary: dict[str, Any] = {}
-    if (run_dir / "summary.json").exists():
-        summary = json.loads((run_dir / "summary.json").read_text())
     diagram: dict[str, Any] = {}
-    if (run_dir / "diagram.yaml").exists():
-        diagram = yaml.safe_load((run_dir / "diagram.yaml").read_text()) or {}
+    try:
+        if (run_dir / "summary.json").exists():
+            summary = json.loads((run_dir / "summary.json").read_text())
+        if (run_dir / "diagram.yaml").exists():
+            diagram = yaml.safe_load((run_dir / "diagram.yaml").read_text()) or {}
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise GaitflowError(f"{run_dir}: cannot read: {exc}") from None
+    if not isinstance(summary, dict) or not isinstance(diagram, dict):
+        raise GaitflowError(f"{run_dir}: summary.json or diagram.yaml is not a mapping")
     return Recording(run_dir, arrays.pop("t"), arrays, summary, diagram)

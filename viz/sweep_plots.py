@@ -235,4 +235,6 @@ def plot_experiment(out_dir: str | Path, specs: list[dict] | None = None) -> lis
     out_dir = Path(out_dir)
     table = read_table(out_dir)
     specs = specs if specs is not None else table.manifest.get("plots", [])
-    return [plot(table, spec, out_dir / "plots" / spec["file"]) for spec in specs]
+    from gaitflow.solvers.output import safe_name
+    # a file name from the experiment file: one plain name inside plots/, never a path
+    return [plot(table, spec, out_dir / "plots" / safe_name(spec["file"], "plot.png")) for spec in specs]

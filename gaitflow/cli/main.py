@@ -69,18 +69,20 @@ def main(argv: list[str] | None = None) -> int:
 def _run(args) -> int:
     from gaitflow.diagrams.model.loader import load_diagram
     from gaitflow.solvers.metrics import check_metrics
+    from gaitflow.solvers.output import RunFolder, output_dir
     from gaitflow.solvers.simulate import simulate
     diagram = load_diagram(args.file, args.set, args.duration)
     check_metrics(diagram)
+    out = output_dir(args.out, diagram.name, run=True)
     result = simulate(diagram, solver=args.solver, seed=args.seed, progress=None if not args.quiet else False)
-    out = Path(args.out or Path("runs") / diagram.name)
-    result.save(out)
-    written = [out / "signals.npz", out / "summary.json"]
-    if not args.no_plots:
-        from gaitflow.viz.plots import plot_signals
-        written += plot_signals(out)
-    from gaitflow.cli.render import after_run as _viz_after_run
-    written += _viz_after_run(args, out)   # --video, --gif, --plots
+    with RunFolder(out) as tmp:   # the folder appears whole, with its plots and video, or not at all
+        written = result.write_files(tmp)[:2]
+        if not args.no_plots:
+            from gaitflow.viz.plots import plot_signals
+            written += plot_signals(tmp)
+        from gaitflow.cli.render import after_run as _viz_after_run
+        written += _viz_after_run(args, tmp)   # --video, --gif, --plots
+    written = [out / p.relative_to(tmp) for p in written]
     if not args.quiet:
         s = result.summary()
         rtf = s["real_time_factor"]

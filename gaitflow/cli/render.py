@@ -1,4 +1,4 @@
-"""The pictures' part of the command line (wired in gaitflow/cli.py):
+"""The pictures' part of the command line (wired in gaitflow/cli/main.py):
 
     gaitflow run FILE --video --plots       # simulate, then video.mp4, filmstrip.png, plots/
     gaitflow render RUN_DIR                 # the same from a saved run, without simulating
@@ -80,12 +80,12 @@ def _overlays(text: str) -> tuple[str, ...]:
     return tuple(items)
 
 
-def pictures(args, run_dir: Path, out: Path, video: bool, gif: bool, filmstrip: bool, plots: str | None) -> list[Path]:
-    """Write the pictures asked for; returns the files written."""
+def pictures(args, run_dir: Path, out: Path, video: bool, gif: bool, filmstrip: bool, plots: str | None,
+             committed: bool = True) -> list[Path]:
+    """Write the pictures asked for into ``out`` (an existing folder); returns the files written."""
     from gaitflow.viz.recording import load_recording
     from gaitflow.viz.video import parse_size, write_filmstrip, write_video
-    rec = load_recording(run_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    rec = load_recording(run_dir, committed)
     size = parse_size(args.size)
     overlays = _overlays(args.overlays)
     written: list[Path] = []
@@ -110,18 +110,23 @@ def pictures(args, run_dir: Path, out: Path, video: bool, gif: bool, filmstrip: 
     return written
 
 
-def after_run(args, out: Path) -> list[Path]:
-    """What ``gaitflow run`` writes beyond the signals plot: --video, --gif, --plots."""
+def after_run(args, folder: Path) -> list[Path]:
+    """What ``gaitflow run`` writes beyond the signals plot: --video, --gif, --plots, into
+    the run's folder before it is committed."""
     if not (args.video or args.gif or args.plots):
         return []
-    return pictures(args, out, out, video=args.video, gif=args.gif, filmstrip=args.video, plots=args.plots)
+    return pictures(args, folder, folder, video=args.video, gif=args.gif, filmstrip=args.video, plots=args.plots,
+                    committed=False)
 
 
 def render(args) -> int:
+    from gaitflow.solvers.output import RunFolder, check_out
+    from gaitflow.viz.recording import load_recording
     run_dir = Path(args.run_dir)
     if not (run_dir / "signals.npz").exists():
         raise GaitflowError(f"{run_dir}: not a run folder (no signals.npz)",
                             hint="give the --out folder of a `gaitflow run`")
+    load_recording(run_dir)   # refuse an incomplete folder before any work
     if args.interactive:
         from gaitflow.viz.interactive import Player, has_display
         from gaitflow.viz.recording import load_recording
@@ -134,9 +139,12 @@ def render(args) -> int:
         return 0
     everything = not (args.video or args.gif or args.filmstrip or args.plots)
     args._everything = everything
-    out = Path(args.out) if args.out else run_dir
-    written = pictures(args, run_dir, out, video=args.video or everything, gif=args.gif,
-                       filmstrip=args.filmstrip or everything, plots="all" if everything else args.plots)
+    out = check_out(args.out) if args.out else run_dir
+    with RunFolder(out, keep=True) as tmp:   # the pictures join the folder together, at the end
+        written = pictures(args, tmp if out == run_dir else run_dir, tmp, video=args.video or everything,
+                           gif=args.gif, filmstrip=args.filmstrip or everything,
+                           plots="all" if everything else args.plots, committed=out != run_dir)
+    written = [out / p.relative_to(tmp) for p in written]
     print("wrote " + (", ".join(str(p) for p in written) if written else "nothing (no signals for these pictures)"))
     return 0
 
@@ -148,8 +156,10 @@ def graph(args) -> int:
     bad = [f for f in formats if f not in ("svg", "png", "pdf")]
     if bad or not formats:
         raise GaitflowError(f"--format: unknown format {bad[0] if bad else args.format!r}", hint="svg, png or pdf")
+    from gaitflow.solvers.output import RunFolder, output_dir
     diagram = load_diagram(args.file, args.set)
-    out = Path(args.out or Path("runs") / diagram.name)
-    written = write_graph(diagram, out, formats=tuple(formats))
+    out = output_dir(args.out, diagram.name, run=True)
+    with RunFolder(out, keep=True) as tmp:   # beside a run's files, if a run wrote the folder
+        written = [out / p.relative_to(tmp) for p in write_graph(diagram, tmp, formats=tuple(formats))]
     print("wrote " + ", ".join(str(p) for p in written))
     return 0

@@ -73,7 +73,8 @@ def sweep(args) -> int:
         if len(runs) > 5:
             print(f"  ... {len(runs) - 5} more")
         return 0
-    out = Path(args.out or Path("runs") / "sweeps" / exp.name)
+    from gaitflow.solvers.output import output_dir
+    out = output_dir(args.out, exp.name, "sweeps")
     report = run_sweep(exp, out, workers=args.workers, scheduler=args.scheduler, backend=args.backend,
                        resume=args.resume, rerun_failed=args.rerun_failed, timeout=args.timeout, fmt=args.format,
                        progress=False if args.quiet else None)

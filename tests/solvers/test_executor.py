@@ -376,7 +376,7 @@ def test_atomic_write_leaves_nothing_half_written(tmp_path):
 def test_result_save_writes_every_file(tmp_path):
     r = simulate(zoh_diagram())
     out = r.save(tmp_path / "run")
-    assert sorted(p.name for p in out.iterdir()) == ["diagram.yaml", "signals.npz", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["diagram.yaml", "run.json", "signals.npz", "summary.json"]
     with np.load(out / "signals.npz") as data:
         np.testing.assert_array_equal(data["zoh.y"], r["zoh.y"])
         np.testing.assert_array_equal(data["t"], r.t)
