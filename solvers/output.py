@@ -18,7 +18,9 @@ import json
 import os
 import re
 import shutil
+import signal
 import tempfile
+import threading
 from pathlib import Path
 
 from gaitflow.blocks.framework.errors import GaitflowError, Loc
@@ -230,6 +232,23 @@ def check_committed(run_dir: Path) -> dict:
     return files
 
 
+def sigterm_as_interrupt():
+    """From here on a SIGTERM (a batch system ending the job, ``kill``) raises
+    KeyboardInterrupt as Ctrl-C does, so that temporary files and folders are deleted on
+    the way out; returns the function that restores the previous handler."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:   # pragma: no cover - not the main interpreter
+        return lambda: None
+    return lambda: signal.signal(signal.SIGTERM, old)
+
+
 def atomic_write(path: Path, write, binary: bool = False) -> None:
     """Write one file through a hidden temporary file in the same folder, then rename
     over ``path``. The temporary file is deleted on every exit path a process survives;
@@ -248,4 +267,4 @@ def atomic_write(path: Path, write, binary: bool = False) -> None:
 
 
 __all__ = ["safe_name", "output_dir", "check_out", "clean_stale", "RunFolder", "check_committed",
-           "atomic_write", "RUNS", "COMMIT"]
+           "atomic_write", "sigterm_as_interrupt", "RUNS", "COMMIT"]

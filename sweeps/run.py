@@ -8,9 +8,7 @@ fell), failed (NaN) -- is data and is not retried. Rows are written as runs fini
 """
 from __future__ import annotations
 
-import signal
 import sys
-import threading
 import time
 from collections import deque
 from collections.abc import Callable
@@ -19,7 +17,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from gaitflow.blocks.framework.errors import GaitflowError, Loc
-from gaitflow.solvers.output import atomic_write, clean_stale
+from gaitflow.solvers.output import atomic_write, clean_stale, sigterm_as_interrupt
 from gaitflow.sweeps.backends import make_backend
 from gaitflow.sweeps.experiment import Experiment, Run, load_experiment
 from gaitflow.sweeps.table import ResultStore, count_status
@@ -141,7 +139,7 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
     status = "error"
     bar = None
     compute_s = 0.0
-    restore = _sigterm_as_interrupt()
+    restore = sigterm_as_interrupt()   # a batch system ending the job: the table is written, the workers stopped
     try:
         if todo:
             engine.start()
@@ -209,22 +207,6 @@ def _bar(total: int, done: int, enabled: bool | None):
         return None
     return tqdm(total=total, initial=done, unit="run", leave=False, file=sys.stderr,
                 disable=None if enabled is None else not enabled)
-
-
-def _sigterm_as_interrupt():
-    """A SIGTERM (a batch system ending the job) ends the sweep as Ctrl-C does: the
-    table is written, the workers stopped."""
-    if threading.current_thread() is not threading.main_thread():
-        return lambda: None
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except ValueError:   # pragma: no cover
-        return lambda: None
-    return lambda: signal.signal(signal.SIGTERM, old)
 
 
 __all__ = ["run_sweep", "SweepReport", "columns", "make_row"]

@@ -51,8 +51,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
+    restore = None
+    try:   # from the first import on: a Ctrl-C at any moment ends without a traceback
+        from gaitflow.solvers.output import sigterm_as_interrupt
+        restore = sigterm_as_interrupt()   # a kill ends like Ctrl-C: no temporary file is left behind
+        args = _parser().parse_args(argv)   # (inside: building the parser imports the viz options)
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
                 "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph}[args.command](args)
     except GaitflowError as exc:
@@ -64,6 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:   # output piped into e.g. head
         sys.stderr.close()
         return 0
+    finally:
+        if restore is not None:
+            restore()
 
 
 def _run(args) -> int:
