@@ -207,8 +207,9 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
             if bar is not None and n % 1000 == 0:
                 bar.update(1000 if n else 1)
     except NonFinite as exc:
-        t_bad = exc.time if exc.time is not None else _first_logged_nan(system, rec, rows, exc, h * log_every, n * h)
-        status, message = "failed", _nan_message(exc, t_bad)
+        if exc.time is None:   # an output checked every CHECK_EVERY steps: find its first bad step
+            exc = _first_nonfinite(system, solver, seed, n) or exc
+        status, message = "failed", _nan_message(exc, exc.time if exc.time is not None else n * h)
     except SimulationError as exc:
         status, message = "stopped", exc.format().removeprefix("error: ")
     except GaitflowError:
@@ -252,21 +253,44 @@ def _diagnose(system, ctx, integ, t, x, h, k1, x_next):
     raise NonFinite(system.state_owner(bad), "state", None)
 
 
-def _first_logged_nan(system, rec, rows, exc: NonFinite, dt_log: float, t_found: float) -> float:
-    """Outputs are checked every CHECK_EVERY steps: if the bad signal is logged, its log
-    tells when it first went non-finite."""
-    for (_, ep, _), arr in zip(system.log_points, rec):
-        if ep.block == exc.block and ep.port == exc.port and rows:
-            bad = np.flatnonzero(~np.isfinite(arr[:rows].reshape(rows, -1)).any(axis=1))
-            if bad.size:
-                return min(float(bad[0]) * dt_log, t_found)
-    return t_found
+def _first_nonfinite(system: CompiledSystem, solver: str, seed: int, n_found: int) -> NonFinite | None:
+    """Outputs that feed no state are checked every CHECK_EVERY steps (a check costs);
+    when one is found non-finite at step ``n_found``, the run is replayed from the start
+    in a fresh context (same seed, so the same values) with every step checked, logged
+    or not, up to that step: the NonFinite of the first step where it appears."""
+    h = system.step
+    integ = FIXED_STEP[solver](system.position_mask)
+    ctx = system.new_context(seed)
+    f = lambda t, x: system.deriv(t, x, ctx.states, ctx.held)  # noqa: E731
+    every_group = [True] * len(system.groups)
+    x = ctx.x
+    for n in range(n_found + 1):
+        t = n * h
+        uh = _hits(system, n)
+        try:
+            k1 = system.major_checked(t, x, ctx.states, ctx.held, every_group if n == 0 else uh, uh, [], -1)
+        except NonFinite as exc:
+            exc.time = t
+            return exc
+        x = integ.step(f, t, x, h, k1)
+        ctx.x, ctx.t = x, t + h
+    return None
 
 
 def _nan_message(exc: NonFinite, t: float) -> str:
     what = "a state" if exc.port in ("state", "derivative") else f"output '{exc.port}'"
     return (f"block '{exc.block}', t = {t:.6g} s: {what} became NaN or infinite "
             f"(check its inputs and parameters)")
+
+
+def _blow_up_message(system: CompiledSystem, solver: str, why: str, t: float, x: np.ndarray) -> str:
+    """An adaptive solver that gave up (its step shrank to nothing): the largest state
+    where it last evaluated, named by block and index within the block's states."""
+    k = int(np.argmax(np.abs(np.nan_to_num(np.asarray(x, float), nan=np.inf))))
+    block = system.state_owner(k)
+    start = next((sl[0] for sl in system.state_slices if sl is not None and sl[0] <= k < sl[1]), k)
+    return (f"block '{block}', t = {t:.6g} s: {solver} failed: {why} "
+            f"(state {k - start} of '{block}' reached {float(x[k]):.3g}; it grows without bound?)")
 
 
 def _block_evaluations(system: CompiledSystem, majors: int, minor_calls: int) -> int:
@@ -300,9 +324,11 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     t_eval = t_eval[t_eval <= duration + 1e-12]
     counter = [0]
     first_bad: list[NonFinite] = []   # the earliest non-finite output or derivative the solver met
+    last = [0.0, ctx.x]               # where the solver last evaluated: what blew up, if it fails
 
     def f(t, x):
         counter[0] += 1
+        last[:] = [t, x]
         dx = system.deriv(t, x, ctx.states, ctx.held)
         # the solver may first probe far past the trouble, then close in on it: keep the earliest
         if not math.isfinite(dx.sum()) and (not first_bad or t < first_bad[0].time):
@@ -317,10 +343,10 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     if system.n_x:
         sol = solve_ivp(f, (0.0, float(t_eval[-1])), ctx.x, method=solver, t_eval=t_eval,
                         rtol=system.diagram.settings.rtol, atol=system.diagram.settings.atol)
-        if not sol.success:
-            if not first_bad:
-                raise SimulationError(f"{solver} failed: {sol.message}", time=float(sol.t[-1]) if len(sol.t) else 0.0)
-            status, message = "failed", _nan_message(first_bad[0], first_bad[0].time)
+        if not sol.success:   # a run failure, with what was computed up to it
+            status = "failed"
+            message = (_nan_message(first_bad[0], first_bad[0].time) if first_bad
+                       else _blow_up_message(system, solver, sol.message, *last))
         t_eval = t_eval[:len(sol.t)]   # the points reached
         xs = sol.y.T
     else:

@@ -5,7 +5,25 @@ form compilers use, so editors can jump to the cause.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+
+#: quoted values longer than this are shown shortened (a 100 kB expression is not echoed whole)
+QUOTE_LIMIT = 200
+LINE_LIMIT = 2000
+_N = "{" + str(QUOTE_LIMIT + 1) + ",}"
+_QUOTED = re.compile(r"'(?:[^'\\\n]|\\.)" + _N + "'" + "|" + r'"(?:[^"\\\n]|\\.)' + _N + '"')
+
+
+def shorten(text: str, limit: int = QUOTE_LIMIT) -> str:
+    """``text`` with every quoted value over ``limit`` characters cut to its start, an
+    ellipsis and its length, and any line over LINE_LIMIT characters cut the same way."""
+    def cut(m: re.Match) -> str:
+        q, body = m.group(0)[0], m.group(0)[1:-1]
+        return f"{q}{body[:limit]}{q}... ({len(body)} chars)"
+    text = _QUOTED.sub(cut, str(text))
+    return "\n".join(line if len(line) <= LINE_LIMIT else f"{line[:LINE_LIMIT]}... ({len(line)} chars)"
+                     for line in text.split("\n"))
 
 
 @dataclass(frozen=True)
@@ -33,9 +51,9 @@ class GaitflowError(Exception):
 
     def format(self) -> str:
         where = f"{self.loc}: " if self.loc is not None else ""
-        text = f"{where}error: {self.message}"
+        text = f"{where}error: {shorten(self.message)}"
         if self.hint:
-            text += f"\n  hint: {self.hint}"
+            text += f"\n  hint: {shorten(self.hint)}"
         return text
 
     def __str__(self) -> str:
