@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.blocks.framework.errors import GaitflowError, Loc
 from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.blocks.framework.registry import lookup_metric, metric_names
 
@@ -27,8 +27,15 @@ def _entries(diagram) -> list[tuple[str, dict]]:
             (name, args), = item.items()
             out.append((str(name), dict(args or {})))
         else:
-            raise GaitflowError(f"metrics: expected a name or {{name: {{args}}}}, got {item!r}")
+            raise GaitflowError(f"metrics: expected a name or {{name: {{args}}}}, got {item!r}", _where(diagram))
     return out
+
+
+def _where(diagram) -> Loc:
+    """The metrics: entry in the file when the loader recorded it, else the diagram's file."""
+    locs = getattr(diagram, "locs", None) or {}
+    return locs.get("metrics") or Loc(str(diagram.source) if getattr(diagram, "source", None)
+                                      else f"<diagram {diagram.name}>")
 
 
 def check_metrics(diagram) -> None:
@@ -36,7 +43,7 @@ def check_metrics(diagram) -> None:
     known = metric_names()
     for name, _ in _entries(diagram):
         if name not in known:
-            raise GaitflowError(f"unknown metric {name!r}", None,
+            raise GaitflowError(f"unknown metric {name!r}", _where(diagram),
                                 hint=((did_you_mean(name, known) or "") + f" metrics: {', '.join(known)}").strip())
 
 

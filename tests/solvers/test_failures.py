@@ -81,3 +81,16 @@ def test_long_quoted_values_are_shortened_in_messages():
     assert text.startswith("d.yaml:3:7: error: cannot evaluate '1+1+")
     assert shorten("unknown metric 'speed'") == "unknown metric 'speed'"   # short values stay whole
     assert len(shorten("x" * 100_000)) < 2100                              # and so does an unquoted flood
+
+
+def test_an_unknown_metric_names_the_file(tmp_path):
+    from gaitflow.solvers.metrics import check_metrics
+    path = write(tmp_path, """
+        blocks:
+          c: {type: sources.Constant, params: {k: 1.0}}
+        log: [c.y]
+        metrics: [speeed]
+    """)
+    with pytest.raises(GaitflowError) as err:
+        check_metrics(load_diagram(path))
+    assert err.value.format().startswith(f"{path}") and "unknown metric 'speeed'" in err.value.format()
