@@ -1,8 +1,9 @@
-try:
+try:   # Ctrl-C at any moment from here on (imports, the command, its return): no traceback
     from gaitflow.cli import main
-except KeyboardInterrupt:   # Ctrl-C while Python starts the command line: no traceback
+    code = main()
+except KeyboardInterrupt:
     import sys
     print("interrupted", file=sys.stderr)
-    raise SystemExit(130) from None
+    code = 130
 
-raise SystemExit(main())
+raise SystemExit(code)
