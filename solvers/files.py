@@ -16,7 +16,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     picks the format by the suffix, such as ffmpeg, still can); renamed over ``path`` when
     the block ends, deleted if it raises."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
+    # the writer's pid in the name: solvers.output.clean_stale deletes it after a kill
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=f".tmp{path.suffix}")
     os.close(fd)
     tmp = Path(tmp)
     try:

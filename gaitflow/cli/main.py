@@ -55,8 +55,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
+    restore = None
+    try:   # from the first import on: a Ctrl-C at any moment ends without a traceback
+        from gaitflow.solvers.output import sigterm_as_interrupt
+        restore = sigterm_as_interrupt()   # a kill ends like Ctrl-C: no temporary file is left behind
+        args = _parser().parse_args(argv)   # (inside: building the parser imports the viz options)
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
                 "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
                 "linearize": _linearize, "analyze": _analyze,
@@ -70,23 +73,28 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:   # output piped into e.g. head
         sys.stderr.close()
         return 0
+    finally:
+        if restore is not None:
+            restore()
 
 
 def _run(args) -> int:
     from gaitflow.diagrams.model.loader import load_diagram
     from gaitflow.solvers.metrics import check_metrics
+    from gaitflow.solvers.output import RunFolder, output_dir
     from gaitflow.solvers.simulate import simulate
     diagram = load_diagram(args.file, args.set, args.duration)
     check_metrics(diagram)
+    out = output_dir(args.out, diagram.name, run=True)
     result = simulate(diagram, solver=args.solver, seed=args.seed, progress=None if not args.quiet else False)
-    out = Path(args.out or Path("runs") / diagram.name)
-    result.save(out)
-    written = [out / "signals.npz", out / "summary.json"]
-    if not args.no_plots:
-        from gaitflow.viz.plots import plot_signals
-        written += plot_signals(out)
-    from gaitflow.cli.render import after_run as _viz_after_run
-    written += _viz_after_run(args, out)   # --video, --gif, --plots
+    with RunFolder(out) as tmp:   # the folder appears whole, with its plots and video, or not at all
+        written = result.write_files(tmp)[:2]
+        if not args.no_plots:
+            from gaitflow.viz.plots import plot_signals
+            written += plot_signals(tmp)
+        from gaitflow.cli.render import after_run as _viz_after_run
+        written += _viz_after_run(args, tmp)   # --video, --gif, --plots
+    written = [out / p.relative_to(tmp) for p in written]
     if not args.quiet:
         s = result.summary()
         rtf = s["real_time_factor"]
