@@ -196,6 +196,7 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
     integ = FIXED_STEP[solver](system.position_mask)
     ctx = system.new_context(seed)
     events = EventTracker(system, ctx) if system.event_blocks else None
+    limit = system.diagram.settings.diverge_limit
     log_every = settings["log_every"]
     n_rows = n_steps // log_every + 1
     rec = [np.zeros((n_rows,) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
@@ -212,6 +213,8 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
             oh = every_group if n == 0 else uh
             r = rows if n % log_every == 0 else -1
             fn = major_checked if n % CHECK_EVERY == 0 else major
+            if fn is major_checked and x.size and float(np.max(np.abs(x))) > limit:
+                raise Diverged(system, x, limit, t)
             k1 = fn(t, x, ctx.states, ctx.held, oh, uh, rec, r)
             if r >= 0:
                 rows += 1
@@ -229,6 +232,8 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
             ctx.x, ctx.t = x, t + h
             if bar is not None and n % 1000 == 0:
                 bar.update(1000 if n else 1)
+    except Diverged as exc:
+        status, message = "diverged", str(exc)
     except NonFinite as exc:
         if exc.time is None:   # an output checked every CHECK_EVERY steps: find its first bad step
             exc = _first_nonfinite(system, solver, seed, n) or exc
@@ -252,6 +257,20 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
     return Result(system.diagram, t_log, signals, settings, 0.0, n, n + 1 + integ.nfev, status, message,
                   block_evaluations=evals, events=ctx.events,
                   zero_crossings=[] if events is None else events.log)
+
+
+class Diverged(Exception):
+    """A continuous state passed the diagram's ``simulation.diverge_limit``: the run grows
+    without bound (an unstable loop, or a step too large for the solver)."""
+
+    def __init__(self, system: CompiledSystem, x: np.ndarray, limit: float, t: float):
+        k = int(np.argmax(np.abs(x)))
+        owner = system.state_owner(k)
+        a = next(sl[0] for blk, sl in zip(system.blocks, system.state_slices) if blk.name == owner and sl)
+        super().__init__(f"block '{owner}', t = {t:.6g} s: state {k - a} reached {x[k]:.3g}, beyond "
+                         f"simulation.diverge_limit = {limit:g}: the run diverges (an unstable loop, or a "
+                         f"step too large for the solver)")
+        self.block, self.time = owner, t
 
 
 def _diagnose(system, ctx, integ, t, x, h, k1, x_next):
@@ -397,6 +416,11 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
         t_eval = t_eval[:len(reached)]   # the points reached
     else:
         xs = np.zeros((len(t_eval), 0))
+    limit = system.diagram.settings.diverge_limit
+    big = np.flatnonzero(np.abs(xs).max(axis=1) > limit) if xs.size else np.zeros(0, int)
+    if big.size and status == "ok":   # the first point past the limit: the run ends there
+        status, message = "diverged", str(Diverged(system, xs[big[0]], limit, float(t_eval[big[0]])))
+        t_eval, xs = t_eval[:big[0] + 1], xs[:big[0] + 1]
     rec = [np.zeros((len(t_eval),) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
     rows = len(t_eval)
     try:

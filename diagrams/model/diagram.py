@@ -65,6 +65,8 @@ class Settings:
     log_every: int = 1
     rtol: float = 1e-6
     atol: float = 1e-9
+    #: a continuous state larger than this in magnitude stops the run as diverged (inf: never)
+    diverge_limit: float = 1e10
 
     def replace(self, **changes) -> Settings:
         from dataclasses import replace

@@ -41,7 +41,7 @@ from gaitflow.diagrams.model.yamlio import MDict, MList, load_file, load_mapping
 TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
             "simulation", "ports", "metrics", "meta")
 BLOCK_KEYS = ("type", "diagram", "params", "doc")
-SIM_KEYS = ("duration", "step", "solver", "seed", "log_every", "rtol", "atol")
+SIM_KEYS = ("duration", "step", "solver", "seed", "log_every", "rtol", "atol", "diverge_limit")
 
 
 def find_diagram(name: str) -> Path:
@@ -509,7 +509,7 @@ def _settings(spec: MDict) -> Settings:
     sim = spec.get("simulation", MDict()) or MDict()
     values = {}
     kinds = {"duration": float, "step": float, "solver": str, "seed": int, "log_every": int,
-             "rtol": float, "atol": float}
+             "rtol": float, "atol": float, "diverge_limit": float}
     for key, value in sim.items():
         if key not in SIM_KEYS:
             raise GaitflowError(f"simulation: unknown setting {key!r}", sim.key_loc(key),
@@ -556,6 +556,8 @@ def check_settings(s: Settings, locs: dict[str, Loc]) -> None:
         fail("seed", f"must be between 0 and 2**63 - 1, got {s.seed}")
     if s.log_every < 1:
         fail("log_every", f"must be at least 1, got {s.log_every}")
+    if not s.diverge_limit > 0:   # NaN fails too
+        fail("diverge_limit", f"must be a positive number (.inf: never stop), got {s.diverge_limit!r}")
     for key, (lo, hi) in (("rtol", RTOL_RANGE), ("atol", ATOL_RANGE)):
         value = getattr(s, key)
         if not lo <= value <= hi:   # NaN fails too
@@ -676,7 +678,7 @@ def diagram_to_dict(diagram: Diagram) -> dict:
     if diagram.meta:
         out["meta"] = plain(diagram.meta)
     out["simulation"] = {"duration": s.duration, "step": s.step, "solver": s.solver, "seed": s.seed,
-                         "log_every": s.log_every, "rtol": s.rtol, "atol": s.atol}
+                         "log_every": s.log_every, "rtol": s.rtol, "atol": s.atol, "diverge_limit": s.diverge_limit}
     return out
 
 

@@ -47,7 +47,11 @@ def _load(args):
 
 
 def _out_dir(args, diagram) -> Path:
-    return Path(args.out) if args.out else Path("runs") / diagram.name / "analysis"
+    """``--out``, else runs/<diagram name>/analysis (a name a diagram cannot steer elsewhere)."""
+    from gaitflow.solvers.output import check_out, output_dir
+    if args.out:
+        return check_out(args.out)
+    return check_out(str(output_dir(None, diagram.name) / "analysis"))
 
 
 def _print_matrix(name, M, rows, cols) -> None:
