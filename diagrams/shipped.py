@@ -15,7 +15,7 @@ from pathlib import Path
 ROOT = Path(str(files("gaitflow.diagrams")))
 #: Where each kind of file lives under ROOT; diagrams are at the top and in teaching/.
 FOLDERS = {"diagram": (".", "teaching"), "creature": ("creatures",), "experiment": ("experiments",)}
-_BARE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]*$")
+_BARE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]{0,99}$")   # short: a name, not a path
 
 
 def is_bare_name(name: str) -> bool:

@@ -60,7 +60,7 @@ from gaitflow.blocks.framework.expr import ExpressionError, evaluate
 from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.blocks.framework.values import plain
 from gaitflow.diagrams import shipped
-from gaitflow.diagrams.model.yamlio import MDict, MList, load_mapping_file
+from gaitflow.diagrams.model.yamlio import MDict, MList, decode, load_mapping_file, read_bytes, regular_file
 
 TOP_KEYS = ("name", "description", "base", "duration", "set", "blocks", "connections", "remove", "axes",
             "combine", "variants", "seeds", "sample_seed", "metrics", "timeout_s", "retries", "plots")
@@ -400,16 +400,20 @@ def _merge_spec(into: MDict, part: MDict, env: dict) -> None:
 
 # ---- reading the file --------------------------------------------------------------------
 def find_experiment(name: str | Path) -> Path:
-    """A path as given, or the name of a shipped experiment (``slip_map``)."""
-    path = Path(name)
-    if path.is_file() or (path.exists() and not shipped.is_bare_name(str(name))):
-        return path
-    found = shipped.find(str(name), "experiment")
-    if found is not None:
-        return found
-    raise _err(f"no such experiment file: {name}", Loc(str(name)),
-               hint="give a path to a .yaml file, or a shipped experiment's name: "
-                    + ", ".join(shipped.names("experiment")))
+    """A path as given, or the bare name of a shipped experiment (``slip_map``)."""
+    name = str(name)
+    if shipped.is_bare_name(name):
+        found = shipped.find(name, "experiment")
+        if found is not None:
+            return found
+    try:
+        return regular_file(name, Loc(name[:200]), "experiment file")
+    except GaitflowError as exc:
+        if "no such" not in exc.message:
+            raise
+        raise _err(f"no such experiment file: {name[:200]}", Loc(name[:200]),
+                   hint="give a path to a .yaml file, or a shipped experiment's name: "
+                        + ", ".join(shipped.names("experiment"))) from None
 
 
 def load_experiment(path: str | Path, check: bool = True) -> Experiment:
@@ -431,7 +435,7 @@ def load_experiment(path: str | Path, check: bool = True) -> Experiment:
 
 def _parse(path: Path) -> Experiment:
     data = load_mapping_file(path, TOP_KEYS, "an experiment", "base:, axes:, metrics:, ...")
-    text = path.read_text(encoding="utf-8")
+    text = decode(read_bytes(path), str(path))
     if "base" not in data:
         raise _err("an experiment needs a base diagram (base: file.yaml)", data.here,
                    hint="paths are relative to the experiment file, or name a shipped diagram")
@@ -518,17 +522,17 @@ def _contribution(name: str, entry, root: Path, loc: Loc, top: bool = False) -> 
 
 
 def _find_base(text, root: Path, loc: Loc) -> Path:
-    if not isinstance(text, str) or not text:
-        raise _err("base: expected a diagram file name", loc)
-    candidate = root / text
-    if candidate.exists():
-        return candidate.resolve()
-    from gaitflow.diagrams.model.loader import find_diagram
-    try:
-        return find_diagram(text).resolve()
-    except GaitflowError:
-        raise _err(f"base: no such diagram {text!r}", loc,
-                   hint=f"paths are relative to {root}, or name a shipped diagram (dog_walk)") from None
+    """A path relative to the experiment file (a regular .yaml file), or the bare name of
+    a shipped diagram; a mistyped path is an error, never a shipped file of its stem."""
+    from gaitflow.diagrams.model.loader import file_reference
+    if isinstance(text, str) and shipped.is_bare_name(text):
+        found = shipped.find(text, "diagram")
+        if found is None:
+            raise _err(f"base: no shipped diagram {text!r}", loc,
+                       hint=did_you_mean(text, shipped.names("diagram"))
+                       or f"paths are relative to {root}, or name a shipped diagram (dog_walk)")
+        return found.resolve()
+    return file_reference(text, root, loc, "base").resolve()
 
 
 def _axes(data: MDict, root: Path) -> list[Axis]:

@@ -22,6 +22,7 @@ already wires replaces the base's connection.
 """
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -34,7 +35,7 @@ from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.blocks.framework.values import plain
 from gaitflow.diagrams import shipped
 from gaitflow.diagrams.model.diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
-from gaitflow.diagrams.model.yamlio import MDict, MList, load_file, load_mapping_file, load_text
+from gaitflow.diagrams.model.yamlio import MDict, MList, load_file, load_mapping_file, load_text, regular_file
 
 TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
             "simulation", "ports", "metrics", "meta")
@@ -45,16 +46,50 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
 
 
 def find_diagram(name: str) -> Path:
-    """A path as given, or the bare name of a shipped diagram (``dog_trot``)."""
-    path = Path(name)
-    if path.is_file() or (path.exists() and not shipped.is_bare_name(name)):
-        return path
-    found = shipped.find(str(name), "diagram")
-    if found is not None:
-        return found
-    raise GaitflowError(f"no such diagram file: {name}", Loc(str(name)),
-                        hint="give a path to a .yaml file, or a shipped diagram's name: "
-                             + ", ".join(shipped.names("diagram")))
+    """A path as given, or the bare name of a shipped diagram (``dog_trot``); only a
+    bare name may mean a shipped file, so a mistyped path is an error."""
+    name = str(name)
+    if shipped.is_bare_name(name):
+        found = shipped.find(name, "diagram")
+        if found is not None:
+            return found
+        if not os.path.lexists(name):
+            raise GaitflowError(f"no such diagram: {name}", Loc("<command line>"),
+                                hint=did_you_mean(name, shipped.names("diagram"))
+                                or "give a path to a .yaml file, or a shipped diagram's name: "
+                                + ", ".join(shipped.names("diagram")))
+    try:
+        return regular_file(name, Loc(_shown(name)), "diagram file")
+    except GaitflowError as exc:
+        if "no such" not in exc.message:
+            raise
+        raise GaitflowError(f"no such diagram file: {_shown(name)}", Loc(_shown(name)),
+                            hint="give a path to a .yaml file, or a shipped diagram's name: "
+                                 + ", ".join(shipped.names("diagram"))) from None
+
+
+def _shown(text: str, n: int = 200) -> str:
+    return text if len(text) <= n else text[:n] + "..."
+
+
+def file_reference(text, base_dir: Path, loc: Loc, key: str) -> Path:
+    """The file an ``extends:``, ``creature:``, ``diagram:`` or ``base:`` names, relative to
+    the naming file's folder: a regular .yaml file below the size limit, else an error at
+    ``loc`` (a directory, /dev/zero, a pipe, /dev/stdin, /etc/shadow, a name too long)."""
+    if not isinstance(text, str) or not text:
+        raise GaitflowError(f"{key}: expected a file name", loc)
+    if "\0" in text or not text.endswith((".yaml", ".yml")):
+        raise GaitflowError(f"{key}: {_shown(text, 80)!r} is not a .yaml file", loc,
+                            hint=f"{key}: names a .yaml file, relative to {base_dir}")
+    full = Path(base_dir) / text
+    try:
+        regular_file(full, loc, "file")
+    except GaitflowError as exc:
+        if "no such" in exc.message:
+            raise GaitflowError(f"{key}: no such file {_shown(text, 80)!r}", loc,
+                                hint=f"paths are relative to {base_dir}") from None
+        raise GaitflowError(f"{key}: {exc.message}", loc, exc.hint) from None
+    return full
 
 
 # ---- raw specs: reading and extends ------------------------------------------------
@@ -67,22 +102,11 @@ def read_spec(path: str | Path, _stack: tuple = ()) -> MDict:
     spec = load_mapping_file(path, TOP_KEYS, "a diagram", "name:, blocks:, connections:, ...")
     spec.base_dir = path.parent  # type: ignore[attr-defined]
     if "creature" in spec:   # paths are relative to the file that names them
-        if not isinstance(spec["creature"], str):
-            raise GaitflowError("creature: expected a file name", spec.loc("creature"))
-        creature_path = path.parent / spec["creature"]
-        if not creature_path.exists():
-            raise GaitflowError(f"creature: no such file {spec['creature']!r}", spec.loc("creature"),
-                                hint=f"paths are relative to {path.parent}")
+        creature_path = file_reference(spec["creature"], path.parent, spec.loc("creature"), "creature")
         spec["creature"] = str(creature_path.resolve())
     if "extends" not in spec:
         return spec
-    base_path = spec["extends"]
-    if not isinstance(base_path, str):
-        raise GaitflowError("extends: expected a file name", spec.loc("extends"))
-    full = (path.parent / base_path)
-    if not full.exists():
-        raise GaitflowError(f"extends: no such file {base_path!r}", spec.loc("extends"),
-                            hint=f"paths are relative to {path.parent}")
+    full = file_reference(spec["extends"], path.parent, spec.loc("extends"), "extends")
     if full.resolve() in _stack + (path,):   # report it where the cycle closes, with a line
         chain = " -> ".join(p.name for p in _stack + (path, full.resolve()))
         raise GaitflowError(f"extends cycle: {chain}", spec.loc("extends"))
@@ -262,7 +286,7 @@ def _creature(spec: MDict) -> dict | None:
     if "creature" not in spec:
         return None
     from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
-    data = load_file(spec["creature"])
+    data = load_file(spec["creature"], spec.loc("creature"))
     return creature_to_dict(parse_creature(data))
 
 
@@ -330,10 +354,13 @@ def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_ove
             builder.errors.append(exc)
             continue
         if "diagram" in entry:
-            sub_path = Path(getattr(spec, "base_dir", Path("."))) / str(entry["diagram"])
-            if not sub_path.exists():
-                builder.errors.append(GaitflowError(f"block {name!r}: no such diagram {entry['diagram']!r}",
-                                                    entry.loc("diagram")))
+            try:
+                sub_path = file_reference(entry["diagram"], Path(getattr(spec, "base_dir", Path("."))),
+                                          entry.loc("diagram"), f"block {name!r}: diagram")
+            except GaitflowError as exc:
+                if "no such file" in exc.message:
+                    exc = GaitflowError(f"block {name!r}: no such diagram {entry['diagram']!r}", entry.loc("diagram"))
+                builder.errors.append(exc)
                 continue
             if sub_path.resolve() in stack:
                 builder.errors.append(GaitflowError(f"subsystem cycle through {sub_path.name}", entry.loc("diagram")))

@@ -103,3 +103,53 @@ def test_error_column_points_at_the_offending_name():
 
 def test_free_names():
     assert free_names("sin(a) + b * pi + t") == {"a", "b", "t"}
+
+
+# ---- bounded work for untrusted expressions (issue 12) ---------------------------------
+@pytest.mark.parametrize("text, words", [
+    ("9**9**9", "too large an integer"),
+    ("10**10**10", "too large an integer"),
+    ("(10**1000)*(10**1000)*(10**1000)", "too large"),
+    ("ones(2*10**8)", "GAITFLOW_MAX_ARRAY_SIZE"),
+    ("zeros([1000, 1000, 1000])", "too large"),
+    ("ones(10**6) + ones([10**6, 1])", "too large"),
+    ("ones([10**6, 1]) @ ones([1, 10**6])", "too large"),
+    ("array([10**30, 1])", "at most 64 bits"),
+    ("+".join(["x"] * 2000), "nested too deeply"),
+    ("-" * 3000 + "x", "nested too deeply"),
+    ("(" * 500 + "x" + ")" * 500, "nested"),
+    ("x" + " " * 20000, "too long"),
+])
+def test_work_is_bounded(text, words):
+    import time
+    t0 = time.perf_counter()
+    with pytest.raises(ExpressionError, match=words):
+        compile_expression(text, ("x",))({"x": 1})
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_the_bounds_leave_ordinary_expressions_alone():
+    assert evaluate("2**64 + 10**300 // 10**299", {}) == 2**64 + 10
+    assert evaluate("2.0**1000", {}) == 2.0**1000
+    assert evaluate("sum(ones(1000) * zeros(1000))", {}) == 0.0
+    assert evaluate("dot(ones(10**5), ones(10**5))", {}) == 10**5
+    assert evaluate("+".join(["x"] * 90), {"x": 1}) == 90
+
+
+def test_the_array_limit_is_a_setting(monkeypatch):
+    from gaitflow.blocks.framework import expr
+    monkeypatch.setitem(expr.LIMITS, "array_size", 10)
+    assert evaluate("sum(ones(10))", {}) == 10
+    with pytest.raises(ExpressionError, match="11 elements"):
+        evaluate("ones(11)", {})
+
+
+def test_a_deep_function_block_is_a_located_error():
+    from gaitflow.blocks.framework.errors import GaitflowError
+    from gaitflow.diagrams.model.loader import load_diagram_text
+    expr = "+".join(["u"] * 2000)
+    text = f"blocks:\n  c: {{type: sources.Constant, params: {{k: 1.0}}}}\n" \
+           f"  f: {{type: math.Function, params: {{expr: '{expr}'}}}}\nconnections: [c.y -> f.u]\n"
+    with pytest.raises(GaitflowError) as info:
+        load_diagram_text(text, "d.yaml")
+    assert "nested too deeply" in info.value.format() and info.value.loc.line == 3
