@@ -3,12 +3,15 @@
 Built-in libraries register when :func:`load_builtin` imports them. Other packages
 add blocks through the entry-point group ``gaitflow.blocks``: each entry point names
 a module (importing it registers its blocks) or a callable taking no arguments.
-Nothing is discovered by parsing source, and no YAML file can import a path.
+Nothing is discovered by parsing source, and no YAML file can import a path. A plugin
+that fails to load is reported by name on stderr (and kept in :data:`FAILED_PLUGINS`);
+every command that does not need its blocks still works.
 """
 from __future__ import annotations
 
 import difflib
 import importlib
+import sys
 from collections.abc import Callable
 from importlib.metadata import entry_points
 
@@ -37,6 +40,8 @@ _BUILTIN_MODULES = (
     "gaitflow.blocks.locomotion.metrics",
 )
 _loaded = False
+#: Entry points that failed to load: name -> "module:attr: ExceptionType: message".
+FAILED_PLUGINS: dict[str, str] = {}
 
 
 def register(type_name: str):
@@ -59,10 +64,21 @@ def load_builtin() -> None:
     _loaded = True
     for module in _BUILTIN_MODULES + tuple(_EXTRA_MODULES):
         importlib.import_module(module)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        obj = ep.load()
-        if callable(obj):
-            obj()
+    try:
+        plugins = list(entry_points(group=ENTRY_POINT_GROUP))
+    except Exception as exc:   # unreadable package metadata
+        plugins = []
+        print(f"warning: cannot list gaitflow plugins: {type(exc).__name__}: {exc}", file=sys.stderr)
+    for ep in plugins:
+        try:
+            obj = ep.load()
+            if callable(obj):
+                obj()
+        except (Exception, SystemExit) as exc:   # one broken plugin must not stop every command
+            what = f"{type(exc).__name__}: {str(exc)[:200]}"
+            FAILED_PLUGINS[ep.name] = f"{ep.value}: {what}"
+            print(f"warning: gaitflow plugin {ep.name!r} ({ep.value}) failed to load and is skipped: {what}",
+                  file=sys.stderr)
 
 
 #: Libraries of the locomotion system register here as they are added.
