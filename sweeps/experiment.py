@@ -79,6 +79,21 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*$")
 DEFAULT_TIMEOUT_S = 600.0
 
 
+def _max_runs() -> int:
+    """The most runs one experiment may expand to (and values one axis or seed list may have):
+    the environment variable GAITFLOW_MAX_RUNS, 100,000 by default."""
+    try:
+        return max(int(os.environ.get("GAITFLOW_MAX_RUNS", 100_000)), 1)
+    except ValueError:
+        return 100_000
+
+
+def _check_count(n: int, what: str, loc: Loc | None) -> None:
+    if n > _max_runs():
+        raise _err(f"{what}: {n:,} is too many (the limit is {_max_runs():,})", loc,
+                   hint="raise it with the environment variable GAITFLOW_MAX_RUNS")
+
+
 def _err(message: str, loc: Loc | None, hint: str | None = None) -> GaitflowError:
     return GaitflowError(message, loc, hint)
 
@@ -457,12 +472,14 @@ def _parse(path: Path) -> Experiment:
             raise _err("combine: zip needs axes of one length; got " +
                        ", ".join(f"{k}: {n}" for k, n in lengths.items()), data.loc("combine"))
     _check_bases(top, variants, axes)
+    seeds = _seeds(data, top)
+    n_points = len(axes[0].values) if axes and combine == "zip" else math.prod(len(a.values) for a in axes)
+    _check_count(n_points * len(variants) * len(seeds), "runs (variants x axis points x seeds)", data.here)
     referenced = _refs(data.get("set", {})) | _refs(data.get("duration")) | _refs(top.spec)
     for c in variants + [c for a in axes if a.is_cases for c in a.cases.values()]:
         referenced |= _refs(c.set) | _refs(c.spec) | _refs(c.duration)
     for axis in axes:
         axis.applied = not axis.is_cases and axis.name not in referenced
-    seeds = _seeds(data, top)
     metrics, metric_locs = _metrics(data, axes)
     timeout = _positive_float(data.get("timeout_s", DEFAULT_TIMEOUT_S), "timeout_s", data.loc("timeout_s"))
     retries = _int(data.get("retries", 1), "retries", data.loc("retries"))
@@ -603,6 +620,7 @@ def _range(name: str, spec: MDict, loc: Loc) -> list:
         num = _int(spec["num"], "num", spec.loc("num"))
         if num < 1:
             raise _err(f"axis {name!r}: num must be at least 1", spec.loc("num"))
+        _check_count(num, f"axis {name!r}: num", spec.loc("num"))
         values = np.geomspace(lo, hi, num) if scale == "log" else np.linspace(lo, hi, num)
     else:
         if scale == "log":
@@ -610,9 +628,11 @@ def _range(name: str, spec: MDict, loc: Loc) -> list:
         step = _float(spec["step"], "step", spec.loc("step"))
         if step <= 0 or hi < lo:
             raise _err(f"axis {name!r}: step must be positive and range [low, high] increasing", spec.loc("step"))
-        n = int(math.floor((hi - lo) / step + 1e-9)) + 1
-        if n > 100000:
-            raise _err(f"axis {name!r}: {n} values is too many", spec.loc("step"))
+        span = (hi - lo) / step
+        if not math.isfinite(span):
+            raise _err(f"axis {name!r}: step: too small for the range", spec.loc("step"))
+        n = int(math.floor(span + 1e-9)) + 1
+        _check_count(n, f"axis {name!r}: values of the range", spec.loc("step"))
         values = lo + step * np.arange(n)
     digits = _int(spec.get("round", 12), "round", spec.loc("round"))
     return [round(float(v), digits) for v in values]
@@ -632,6 +652,7 @@ def _sample_random_axes(data: MDict, axes: list[Axis], sample_seed: int) -> None
         n = _int(spec["samples"], "samples", spec.loc("samples"))
         if n < 1:
             raise _err(f"axis {axis.name!r}: samples must be at least 1", spec.loc("samples"))
+        _check_count(n, f"axis {axis.name!r}: samples", spec.loc("samples"))
         rng = np.random.default_rng([sample_seed, zlib.crc32(axis.name.encode())])
         arg = spec[kind]
         if kind == "choice":
@@ -691,8 +712,12 @@ def _seeds(data: MDict, top: Contribution) -> list[int]:
             sim = read_spec(top.base).get("simulation") or {}
         except GaitflowError:
             sim = {}
-        return [int(float(sim.get("seed", 0)))]
+        try:
+            return [int(float(sim.get("seed", 0)))]
+        except (TypeError, ValueError, OverflowError):   # the base's own check reports it
+            return [0]
     if isinstance(raw, MList):
+        _check_count(len(raw), "seeds", loc)
         seeds = [_int(s, "seeds", raw.loc(i)) for i, s in enumerate(raw)]
     elif isinstance(raw, MDict):
         bad = [k for k in raw if k not in ("count", "start")]
@@ -701,6 +726,7 @@ def _seeds(data: MDict, top: Contribution) -> list[int]:
         if "count" not in raw:
             raise _err("seeds: needs count:", loc, hint="seeds: {count: N, start: S} or a list")
         n = _int(raw["count"], "count", raw.loc("count"))
+        _check_count(n, "seeds: count", raw.loc("count"))
         start = _int(raw.get("start", 0), "start", raw.loc("start"))
         seeds = list(range(start, start + n))
     else:

@@ -155,3 +155,53 @@ def test_an_alias_bomb_in_a_diagram_is_a_located_error(tmp_path):
     with pytest.raises(GaitflowError) as info:
         load_diagram(path)
     assert LOCATED.match(info.value.format())
+
+
+# ---- experiments: a bounded number of runs, a base that is a file or a bare name ------------------
+EXPERIMENT = "name: e\nbase: {base}\nmetrics: [fell]\n"
+
+
+def experiment_error(tmp_path, text, base="second_order") -> GaitflowError:
+    from gaitflow.sweeps.experiment import load_experiment
+    path = write(tmp_path, EXPERIMENT.format(base=base) + text, "e.yaml")
+    t0 = time.perf_counter()
+    with pytest.raises(GaitflowError) as info:
+        load_experiment(path, check=False)
+    assert time.perf_counter() - t0 < 5.0
+    assert LOCATED.match(info.value.format()), info.value.format()
+    return info.value
+
+
+@pytest.mark.parametrize("text, line, words", [
+    ("axes:\n  w: {range: [1, 2], num: 1e8}\n", 5, "num: 100,000,000 is too many"),
+    ("axes:\n  w: {range: [1, 2], step: 1e-300}\n", 5, "too many"),
+    ("axes:\n  w: {uniform: [1, 2], samples: 1e8}\n", 5, "samples"),
+    ("seeds: {count: 1e8}\n", 4, "seeds: count"),
+    ("axes:\n" + "".join(f"  a{i}: {{range: [1, 2], num: 1000}}\n" for i in range(4)), 1, "runs"),
+    ("axes:\n  w: [9, 2]\nset: {u: '${w}**9**9'}\n", 6, "too large"),
+    ("axes:\n  w: [1, 2]\nset: {u: '${w} * sum(ones(2*10**8))'}\n", 6, "GAITFLOW_MAX_ARRAY_SIZE"),
+])
+def test_an_experiment_expands_to_a_bounded_number_of_runs(tmp_path, text, line, words):
+    e = experiment_error(tmp_path, text)
+    assert e.loc.line == line, e.format()
+    assert words in e.format()
+
+
+def test_the_run_limit_is_a_setting(tmp_path, monkeypatch):
+    from gaitflow.sweeps.experiment import load_experiment
+    monkeypatch.setenv("GAITFLOW_MAX_RUNS", "10")
+    e = experiment_error(tmp_path, "seeds: {count: 11}\n")
+    assert "GAITFLOW_MAX_RUNS" in e.hint
+    path = write(tmp_path, EXPERIMENT.format(base="second_order") + "seeds: {count: 10}\n", "ok.yaml")
+    assert len(load_experiment(path, check=False).runs()) == 10
+
+
+@pytest.mark.parametrize("base, words", [
+    ("/no/such/place/x/dog_walk.yaml", "no such file"),
+    ("dog_walk_nope", "no shipped diagram"),
+    ("/dev/zero", "not a .yaml file"),
+    ("/etc/shadow", "not a .yaml file"),
+])
+def test_an_experiment_base_is_a_file_or_a_bare_name(tmp_path, base, words):
+    e = experiment_error(tmp_path, "", base=base)
+    assert e.loc.line == 2 and words in e.message
