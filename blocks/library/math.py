@@ -119,7 +119,7 @@ class Saturation(Block):
 class Mux(Block):
     """y = [u1, u2, ...] flattened into one vector."""
 
-    params = (Param("n", "int", 2, "number of inputs", bounds=(1, None)),)
+    params = (Param("n", "int", 2, "number of inputs", bounds=(1, 1000)),)
 
     def declare_ports(self):
         return tuple(Port(f"u{i + 1}", None, doc=f"input {i + 1}") for i in range(self.p.n)), (_Y,)

@@ -111,7 +111,7 @@ class GeometricVision(_VisionBase):
     """
 
     params = _VisionBase.base_params + (
-        Param("sight_samples", "int", 40, "points tested along the line of sight", bounds=(2, None)),
+        Param("sight_samples", "int", 40, "points tested along the line of sight", bounds=(2, 100_000)),
         Param("target_radius", "float", 0.1, "radius of the target: its top must be in sight", "m",
               bounds=(0.0, None)))
 

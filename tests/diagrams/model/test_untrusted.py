@@ -205,3 +205,13 @@ def test_the_run_limit_is_a_setting(tmp_path, monkeypatch):
 def test_an_experiment_base_is_a_file_or_a_bare_name(tmp_path, base, words):
     e = experiment_error(tmp_path, "", base=base)
     assert e.loc.line == 2 and words in e.message
+
+
+def test_a_size_parameter_is_bounded(tmp_path):
+    """math.Mux n: 1e8 reached 5.3 GB before it was bounded."""
+    from gaitflow.diagrams.model.loader import load_diagram_text
+    t0 = time.perf_counter()
+    with pytest.raises(GaitflowError) as info:
+        load_diagram_text("blocks:\n  m: {type: math.Mux, params: {n: 1e8}}\n", "d.yaml")
+    assert time.perf_counter() - t0 < 5.0
+    assert info.value.loc.line == 2 and "1000" in info.value.format()
