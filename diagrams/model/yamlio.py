@@ -105,7 +105,7 @@ def _scalar(event, file: str):
         elif tag not in _SCALAR_TAGS:      # timestamps and the like stay text
             tag = _TAG + "str"
     elif tag not in _SCALAR_TAGS:
-        raise GaitflowError(f"tag {_short(tag)!r} is not allowed", loc,
+        raise GaitflowError(f"tag {_short(_shown_tag(tag))!r} is not allowed", loc,
                             hint="files hold plain data: remove the tag (allowed: !!str, !!int, !!float, "
                                  "!!bool, !!null, !!map, !!seq)")
     if tag == _TAG + "int" and _FLOAT_12.match(value) and len(value.lstrip("+-")) > 1000:
@@ -125,6 +125,10 @@ def _scalar(event, file: str):
     if isinstance(out, int) and not isinstance(out, bool) and out.bit_length() > 3400:
         raise GaitflowError("integer too large", loc, hint="at most 1,000 digits")
     return out
+
+
+def _shown_tag(tag: str) -> str:
+    return "!!" + tag[len(_TAG):] if tag.startswith(_TAG) else tag
 
 
 def _short(text: str, n: int = 60) -> str:
@@ -213,7 +217,7 @@ def _build(events, file: str):
             mapping = isinstance(event, yaml.MappingStartEvent)
             want = _TAG + ("map" if mapping else "seq")
             if event.tag not in (None, "!", want):
-                raise GaitflowError(f"tag {_short(event.tag)!r} is not allowed on a "
+                raise GaitflowError(f"tag {_short(_shown_tag(event.tag))!r} is not allowed on a "
                                     f"{'mapping' if mapping else 'list'}", loc,
                                     hint="files hold plain data: remove the tag")
             if len(stack) >= LIMITS["depth"]:

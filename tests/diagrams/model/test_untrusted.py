@@ -215,3 +215,14 @@ def test_a_size_parameter_is_bounded(tmp_path):
         load_diagram_text("blocks:\n  m: {type: math.Mux, params: {n: 1e8}}\n", "d.yaml")
     assert time.perf_counter() - t0 < 5.0
     assert info.value.loc.line == 2 and "1000" in info.value.format()
+
+
+@pytest.mark.parametrize("assignment, words", [
+    ("k=\x00", "U+0000"),
+    ("k=!custom 1", "'!custom' is not allowed"),
+    ("w=!!python/name:os.system ''", "'!!python/name:os.system' is not allowed"),
+])
+def test_a_bad_set_value_is_a_command_line_error(capsys, assignment, words):
+    assert main(["validate", "second_order", "--set", assignment]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("<command line>:1:") and words in err, err
