@@ -119,7 +119,7 @@ def _scalar(event, file: str):
         else:   # the safe loader's own constructor of this tag (0x1f, .inf, yes, ~, ...)
             node = yaml.ScalarNode(tag, value, event.start_mark, event.end_mark, event.style)
             out = _CONSTRUCTOR.yaml_constructors[tag](_CONSTRUCTOR, node)
-    except (yaml.YAMLError, ValueError, KeyError, TypeError, OverflowError):
+    except (yaml.YAMLError, ValueError, KeyError, IndexError, TypeError, OverflowError):   # IndexError: !!int ''
         raise GaitflowError(f"{_short(value)!r} is not a valid {kind}", loc,
                             hint=f"remove the !!{kind} tag, or give a {kind}") from None
     if isinstance(out, int) and not isinstance(out, bool) and out.bit_length() > 3400:

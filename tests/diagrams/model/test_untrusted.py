@@ -40,6 +40,7 @@ def located(text: str, **kw) -> GaitflowError:
     ("a: !!bool maybe\n", 1, 4, "not a valid bool"),
     ("a: !!float abc\n", 1, 4, "not a valid float"),
     ("a: !!int 1.5\n", 1, 4, "not a valid int"),
+    ("a: !!int\nb: 1\n", 1, 4, "not a valid int"),          # found by the campaign: an empty !!int
     ("a: " + "9" * 5000 + "\n", 1, 4, "too long"),
     ("a: 0x" + "f" * 2000 + "\n", 1, 4, "too large"),
     ("a: &a [*a]\n", 1, 8, "contains it"),
