@@ -232,6 +232,26 @@ def check_committed(run_dir: Path) -> dict:
     return files
 
 
+_INTERRUPTS: list[int] = []
+
+
+def note_interrupts() -> None:
+    """Ctrl-C raises KeyboardInterrupt as always, and is remembered: an interrupt that
+    lands inside an extension module's import surfaces as an ImportError instead, and
+    :func:`was_interrupted` tells the two apart."""
+    def handler(signum, frame):
+        _INTERRUPTS.append(signum)
+        raise KeyboardInterrupt
+    try:
+        signal.signal(signal.SIGINT, handler)
+    except ValueError:   # pragma: no cover - not the main interpreter
+        pass
+
+
+def was_interrupted() -> bool:
+    return bool(_INTERRUPTS)
+
+
 def sigterm_as_interrupt():
     """From here on a SIGTERM (a batch system ending the job, ``kill``) raises
     KeyboardInterrupt as Ctrl-C does, so that temporary files and folders are deleted on

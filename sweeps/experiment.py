@@ -61,7 +61,7 @@ from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.blocks.framework.values import plain
 from gaitflow.diagrams import shipped
 from gaitflow.diagrams.model.substitute import NAME, references, substitute, whole_reference
-from gaitflow.diagrams.model.yamlio import MDict, MList, load_mapping_file
+from gaitflow.diagrams.model.yamlio import MDict, MList, decode, load_mapping_file, read_bytes, regular_file
 
 TOP_KEYS = ("name", "description", "base", "duration", "set", "blocks", "connections", "remove", "axes",
             "combine", "variants", "seeds", "sample_seed", "metrics", "timeout_s", "retries", "plots")
@@ -78,6 +78,21 @@ RESERVED = ("point_id", "variant", "seed", "status", "failure", "message", "atte
             "worker", "run_key")
 EXPERIMENTS = shipped.path("experiments")
 DEFAULT_TIMEOUT_S = 600.0
+
+
+def _max_runs() -> int:
+    """The most runs one experiment may expand to (and values one axis or seed list may have):
+    the environment variable GAITFLOW_MAX_RUNS, 100,000 by default."""
+    try:
+        return max(int(os.environ.get("GAITFLOW_MAX_RUNS", 100_000)), 1)
+    except ValueError:
+        return 100_000
+
+
+def _check_count(n: int, what: str, loc: Loc | None) -> None:
+    if n > _max_runs():
+        raise _err(f"{what}: {n:,} is too many (the limit is {_max_runs():,})", loc,
+                   hint="raise it with the environment variable GAITFLOW_MAX_RUNS")
 
 
 def _err(message: str, loc: Loc | None, hint: str | None = None) -> GaitflowError:
@@ -399,16 +414,20 @@ def _merge_spec(into: MDict, part: MDict, env: dict) -> None:
 
 # ---- reading the file --------------------------------------------------------------------
 def find_experiment(name: str | Path) -> Path:
-    """A path as given, or the name of a shipped experiment (``slip_map``)."""
-    path = Path(name)
-    if path.is_file() or (path.exists() and not shipped.is_bare_name(str(name))):
-        return path
-    found = shipped.find(str(name), "experiment")
-    if found is not None:
-        return found
-    raise _err(f"no such experiment file: {name}", Loc(str(name)),
-               hint="give a path to a .yaml file, or a shipped experiment's name: "
-                    + ", ".join(shipped.names("experiment")))
+    """A path as given, or the bare name of a shipped experiment (``slip_map``)."""
+    name = str(name)
+    if shipped.is_bare_name(name):
+        found = shipped.find(name, "experiment")
+        if found is not None:
+            return found
+    try:
+        return regular_file(name, Loc(name[:200]), "experiment file")
+    except GaitflowError as exc:
+        if "no such" not in exc.message:
+            raise
+        raise _err(f"no such experiment file: {name[:200]}", Loc(name[:200]),
+                   hint="give a path to a .yaml file, or a shipped experiment's name: "
+                        + ", ".join(shipped.names("experiment"))) from None
 
 
 def load_experiment(path: str | Path, check: bool = True) -> Experiment:
@@ -430,7 +449,7 @@ def load_experiment(path: str | Path, check: bool = True) -> Experiment:
 
 def _parse(path: Path) -> Experiment:
     data = load_mapping_file(path, TOP_KEYS, "an experiment", "base:, axes:, metrics:, ...")
-    text = path.read_text(encoding="utf-8")
+    text = decode(read_bytes(path), str(path))
     if "base" not in data:
         raise _err("an experiment needs a base diagram (base: file.yaml)", data.here,
                    hint="paths are relative to the experiment file, or name a shipped diagram")
@@ -452,12 +471,14 @@ def _parse(path: Path) -> Experiment:
             raise _err("combine: zip needs axes of one length; got " +
                        ", ".join(f"{k}: {n}" for k, n in lengths.items()), data.loc("combine"))
     _check_bases(top, variants, axes)
+    seeds = _seeds(data, top)
+    n_points = len(axes[0].values) if axes and combine == "zip" else math.prod(len(a.values) for a in axes)
+    _check_count(n_points * len(variants) * len(seeds), "runs (variants x axis points x seeds)", data.here)
     referenced = _refs(data.get("set", {})) | _refs(data.get("duration")) | _refs(top.spec)
     for c in variants + [c for a in axes if a.is_cases for c in a.cases.values()]:
         referenced |= _refs(c.set) | _refs(c.spec) | _refs(c.duration)
     for axis in axes:
         axis.applied = not axis.is_cases and axis.name not in referenced
-    seeds = _seeds(data, top)
     metrics, metric_locs = _metrics(data, axes)
     timeout = _positive_float(data.get("timeout_s", DEFAULT_TIMEOUT_S), "timeout_s", data.loc("timeout_s"))
     retries = _int(data.get("retries", 1), "retries", data.loc("retries"))
@@ -517,17 +538,17 @@ def _contribution(name: str, entry, root: Path, loc: Loc, top: bool = False) -> 
 
 
 def _find_base(text, root: Path, loc: Loc) -> Path:
-    if not isinstance(text, str) or not text:
-        raise _err("base: expected a diagram file name", loc)
-    candidate = root / text
-    if candidate.exists():
-        return candidate.resolve()
-    from gaitflow.diagrams.model.loader import find_diagram
-    try:
-        return find_diagram(text).resolve()
-    except GaitflowError:
-        raise _err(f"base: no such diagram {text!r}", loc,
-                   hint=f"paths are relative to {root}, or name a shipped diagram (dog_walk)") from None
+    """A path relative to the experiment file (a regular .yaml file), or the bare name of
+    a shipped diagram; a mistyped path is an error, never a shipped file of its stem."""
+    from gaitflow.diagrams.model.loader import file_reference
+    if isinstance(text, str) and shipped.is_bare_name(text):
+        found = shipped.find(text, "diagram")
+        if found is None:
+            raise _err(f"base: no shipped diagram {text!r}", loc,
+                       hint=did_you_mean(text, shipped.names("diagram"))
+                       or f"paths are relative to {root}, or name a shipped diagram (dog_walk)")
+        return found.resolve()
+    return file_reference(text, root, loc, "base").resolve()
 
 
 def _axes(data: MDict, root: Path) -> list[Axis]:
@@ -598,6 +619,7 @@ def _range(name: str, spec: MDict, loc: Loc) -> list:
         num = _int(spec["num"], "num", spec.loc("num"))
         if num < 1:
             raise _err(f"axis {name!r}: num must be at least 1", spec.loc("num"))
+        _check_count(num, f"axis {name!r}: num", spec.loc("num"))
         values = np.geomspace(lo, hi, num) if scale == "log" else np.linspace(lo, hi, num)
     else:
         if scale == "log":
@@ -605,9 +627,11 @@ def _range(name: str, spec: MDict, loc: Loc) -> list:
         step = _float(spec["step"], "step", spec.loc("step"))
         if step <= 0 or hi < lo:
             raise _err(f"axis {name!r}: step must be positive and range [low, high] increasing", spec.loc("step"))
-        n = int(math.floor((hi - lo) / step + 1e-9)) + 1
-        if n > 100000:
-            raise _err(f"axis {name!r}: {n} values is too many", spec.loc("step"))
+        span = (hi - lo) / step
+        if not math.isfinite(span):
+            raise _err(f"axis {name!r}: step: too small for the range", spec.loc("step"))
+        n = int(math.floor(span + 1e-9)) + 1
+        _check_count(n, f"axis {name!r}: values of the range", spec.loc("step"))
         values = lo + step * np.arange(n)
     digits = _int(spec.get("round", 12), "round", spec.loc("round"))
     return [round(float(v), digits) for v in values]
@@ -627,6 +651,7 @@ def _sample_random_axes(data: MDict, axes: list[Axis], sample_seed: int) -> None
         n = _int(spec["samples"], "samples", spec.loc("samples"))
         if n < 1:
             raise _err(f"axis {axis.name!r}: samples must be at least 1", spec.loc("samples"))
+        _check_count(n, f"axis {axis.name!r}: samples", spec.loc("samples"))
         rng = np.random.default_rng([sample_seed, zlib.crc32(axis.name.encode())])
         arg = spec[kind]
         if kind == "choice":
@@ -689,6 +714,7 @@ def _seeds(data: MDict, top: Contribution) -> list[int]:
         seed = sim.get("seed", 0)
         return [_seed(seed, "the base diagram's seed", sim.loc("seed") if isinstance(sim, MDict) else loc)]
     if isinstance(raw, MList):
+        _check_count(len(raw), "seeds", loc)
         seeds = [_seed(s, "seeds", raw.loc(i)) for i, s in enumerate(raw)]
     elif isinstance(raw, MDict):
         bad = [k for k in raw if k not in ("count", "start")]
@@ -697,6 +723,7 @@ def _seeds(data: MDict, top: Contribution) -> list[int]:
         if "count" not in raw:
             raise _err("seeds: needs count:", loc, hint="seeds: {count: N, start: S} or a list")
         n = _int(raw["count"], "count", raw.loc("count"))
+        _check_count(n, "seeds: count", raw.loc("count"))
         start = _seed(raw.get("start", 0), "seeds: start", raw.loc("start"))
         if n > 0:
             _seed(start + n - 1, "seeds: the last seed (start + count - 1)", raw.loc("count"))

@@ -294,12 +294,13 @@ def test_an_upward_import_is_found(tmp_path):
 
 def test_test_folders_mirror_the_source():
     """tests/<folder> is the source folder of that name (tests/cli: gaitflow/cli); whole
-    diagrams live in tests/evals. A test file is a test of the code beside its mirror."""
+    diagrams live in tests/evals, the fuzz campaign in tests/fuzz. A test file is a test of
+    the code beside its mirror."""
     tests = Path(__file__).resolve().parent
     stray = []
     for path in sorted(tests.rglob("test_*.py")):
         rel = path.parent.relative_to(tests)
-        if rel.parts[:1] == ("evals",) or rel == Path("."):
+        if rel.parts[:1] in (("evals",), ("fuzz",)) or rel == Path("."):
             continue
         source = ROOT / ("gaitflow" if rel.parts[0] == "cli" else "") / rel
         if not source.is_dir():

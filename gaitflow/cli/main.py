@@ -57,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     restore = None
     try:   # from the first import on: a Ctrl-C at any moment ends without a traceback
-        from gaitflow.solvers.output import sigterm_as_interrupt
+        from gaitflow.solvers.output import note_interrupts, sigterm_as_interrupt
+        note_interrupts()
         restore = sigterm_as_interrupt()   # a kill ends like Ctrl-C: no temporary file is left behind
         args = _parser().parse_args(argv)   # (inside: building the parser imports the viz options)
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
@@ -68,6 +69,13 @@ def main(argv: list[str] | None = None) -> int:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except ImportError:
+        # a Ctrl-C inside an extension module's import (numpy's) comes out as an ImportError
+        from gaitflow.solvers.output import was_interrupted
+        if not was_interrupted():
+            raise
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:   # output piped into e.g. head

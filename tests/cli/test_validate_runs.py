@@ -91,4 +91,4 @@ def test_set_values_that_cannot_be_read_are_command_line_errors(assignment, caps
     """Before: a traceback (ReaderError, ConstructorError) for the first three."""
     assert main(["validate", str(shipped.find("second_order", "diagram")), "--set", assignment]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("<command line>: error: --set ") and "Traceback" not in err
+    assert re.match(r"<command line>(:\d+:\d+)?: error: ", err) and "Traceback" not in err
