@@ -37,7 +37,7 @@ def diagram_schema() -> dict:
         "allOf": block_variants,
     }
     sim_types = {"duration": "number", "step": "number", "solver": "string", "seed": "integer",
-                 "log_every": "integer", "rtol": "number", "atol": "number"}
+                 "log_every": "integer", "rtol": "number", "atol": "number", "diverge_limit": "number"}
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "gaitflow diagram",
