@@ -27,6 +27,7 @@ from gaitflow.blocks.framework.errors import GaitflowError, Loc
 from gaitflow.blocks.framework.names import did_you_mean
 from gaitflow.diagrams.model.diagram import Diagram, Endpoint, builder_from, parse_endpoint
 from gaitflow.solvers.compile import CompiledSystem
+from gaitflow.solvers.integrators import FIXED_STEP
 from gaitflow.solvers.lti import StateSpace
 
 _CMD = Loc("<command line>")
@@ -140,49 +141,122 @@ def _sampled_in_path(system: CompiledSystem, starts: set[str], ends: set[str]) -
 
 
 # ---- the Jacobians ---------------------------------------------------------------------------
+def _component(text: str) -> tuple[str, int | None]:
+    """``"body.c[2]"`` -> ("body.c", 2); ``"body.c"`` -> ("body.c", None)."""
+    if text.endswith("]") and "[" in text:
+        base, index = text[:-1].split("[", 1)
+        try:
+            return base, int(index)
+        except ValueError:
+            raise GaitflowError(f"{text!r}: expected block.port[k] with a whole number k", _CMD) from None
+    return text, None
+
+
 def linearize(diagram: Diagram, inputs: list[str], outputs: list[str], *, at: float = 0.0,
               trim: bool = False, x0: np.ndarray | None = None, _cut: Endpoint | None = None) -> Linearization:
     """A, B, C, D of ``diagram`` from the perturbations at ``inputs`` to the signals at
-    ``outputs``, around the state at time ``at`` of a run (0: the start state), a given
-    state ``x0``, or (``trim``) the steady state nearest it."""
+    ``outputs`` (``block.port``, or ``block.port[k]`` for one component), around the state
+    at time ``at`` of a run (0: the start state), a given state ``x0``, or (``trim``) the
+    steady state nearest it. A loop through sampled blocks gives the discrete-time model
+    at their period (x[k+1] = A x[k] + B u[k]; the state holds their float discrete state
+    too), around the sample hit nearest ``at``."""
     if not outputs:
         raise GaitflowError("linearize: name at least one --output block.port", _CMD)
+    picked = [_component(s) for s in outputs]
     ins = [_endpoint(diagram, s, "input") for s in inputs]
-    outs = [_signal(diagram, *_endpoint(diagram, s, "output")) for s in outputs]
+    outs = list(dict.fromkeys(_signal(diagram, *_endpoint(diagram, s, "output")) for s, _ in picked))
     lin_diagram, ext_names = _with_perturbations(diagram, ins, outs, _cut)
     system = CompiledSystem(lin_diagram)
     state_blocks = {system.blocks[i].name for i, sl in enumerate(system.state_slices) if sl is not None}
     sampled = _sampled_in_path(system, set(ext_names) | state_blocks, {e.block for e in outs} | state_blocks)
+    period = 0
     if sampled:
-        raise GaitflowError(
-            f"linearize: sampled block{'s' if len(sampled) > 1 else ''} {', '.join(map(repr, sampled))} "
-            f"between the inputs and the outputs: a continuous model of a sampled loop would be wrong", _CMD,
-            hint="linearise the continuous part of the loop, or make the blocks continuous")
-    if at:
-        from gaitflow.solvers.simulate import run_to
-        ctx = run_to(system, float(at))
-    else:
-        ctx = system.new_context()
-    t = float(ctx.t)
+        if trim:
+            raise GaitflowError("linearize --trim: a loop through sampled blocks is linearised around the "
+                                "state of a run (--at T), not trimmed", _CMD)
+        period = math.lcm(*(system.groups[system.group_of[system.index[b]]].period_steps for b in sampled))
+    n0 = int(round(float(at) / system.step))
+    if period:
+        n0 = int(round(n0 / period)) * period       # a hit of every sampled block in the loop
+    ctx = system.new_context()
+    integ = FIXED_STEP.get(system.diagram.settings.solver, FIXED_STEP["rk4"])(system.position_mask)
+    if n0:
+        _advance(system, ctx, integ, 0, n0)
     ext_index = [system.index[n] for n in ext_names]
     sizes = [int(np.prod(lin_diagram.signal_shape(Endpoint(n, "y")))) for n in ext_names]
+    if period:
+        lin = _discrete(system, ctx, integ, n0, period, ext_index, sizes, diagram.name)
+    else:
+        lin = _continuous(system, ctx, n0 * system.step, ext_index, sizes, diagram.name, trim, x0)
+    lin.input_names = _names(lin_diagram, ins, sizes)
+    lin.operating_point.notes += [f"sampled blocks in the loop: {', '.join(sampled)}; the model is discrete at "
+                                  f"{period * system.step:g} s"] if period else []
+    return _select(lin, [f"{system.log_points[[str(e) for e in outs].index(s)][0]}" + ("" if k is None else f"[{k}]")
+                         for s, k in ((str(_signal(diagram, *_endpoint(diagram, s, "output"))), k)
+                                      for s, k in picked)])
+
+
+def _select(lin: Linearization, names: list[str]) -> Linearization:
+    """Only the output rows asked for (a whole vector signal stands for all its rows)."""
+    rows = []
+    for name in names:
+        hits = [i for i, n in enumerate(lin.output_names) if n == name or n.startswith(name + "[")]
+        if not hits:
+            raise GaitflowError(f"--output {name}: no such component", _CMD,
+                                hint=f"outputs: {', '.join(lin.output_names)}")
+        rows += [i for i in hits if i not in rows]
+    if rows == list(range(lin.n_outputs)):
+        return lin
+    lin.C, lin.D = lin.C[rows], lin.D[rows]
+    lin.output_names = [lin.output_names[i] for i in rows]
+    lin.operating_point.y = lin.operating_point.y[rows]
+    return lin
+
+
+def _set_inputs(ctx, ext_index, sizes, u) -> None:
+    k = 0
+    for i, n in zip(ext_index, sizes):
+        st = ctx.states[i]
+        st.d["value"] = float(u[k]) if n == 1 and np.ndim(st.d["value"]) == 0 else u[k:k + n].copy()
+        k += n
+
+
+def _outputs(system, rec) -> np.ndarray:
+    return np.concatenate([np.asarray(r[0], float).reshape(-1) for r in rec]) if rec else np.zeros(0)
+
+
+def _advance(system: CompiledSystem, ctx, integ, n0: int, n1: int) -> None:
+    """Steps n0 .. n1 - 1 of a fixed-step run from ctx (outputs, updates at their hits,
+    the state advanced), without logging: to reach an operating point, or to map one
+    sample period of a sampled loop."""
+    from gaitflow.solvers.simulate import _hits
+    h = system.step
+    every = [True] * len(system.groups)
+    x = ctx.x
+
+    def f(tt, xx):
+        return system.deriv(tt, xx, ctx.states, ctx.held)
+
+    for n in range(n0, n1):
+        t = n * h
+        uh = _hits(system, n)
+        k1 = system.major(t, x, ctx.states, ctx.held, every if n == 0 else uh, uh, [], -1)
+        x = integ.step(f, t, x, h, k1)
+    ctx.x, ctx.t = x, n1 * h
+
+
+def _continuous(system, ctx, t, ext_index, sizes, name, trim, x0) -> Linearization:
     every = [True] * len(system.groups)
     never = [False] * len(system.groups)
     rec = [np.zeros((1,) + shape, dtype=float) for (_, _, shape) in system.log_points]
 
     def evaluate(x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        k = 0
-        for i, n in zip(ext_index, sizes):
-            st = ctx.states[i]
-            st.d["value"] = float(u[k]) if n == 1 and np.ndim(st.d["value"]) == 0 else u[k:k + n].copy()
-            k += n
+        _set_inputs(ctx, ext_index, sizes, u)
         dx = system.major(t, np.array(x, float), ctx.states, ctx.held, every, never, rec, 0)
-        y = np.concatenate([np.asarray(r[0], float).reshape(-1) for r in rec]) if rec else np.zeros(0)
-        return np.array(dx, float), y
+        return np.array(dx, float), _outputs(system, rec)
 
     x = np.array(ctx.x if x0 is None else x0, float)
-    n_u = sum(sizes)
-    u0 = np.zeros(n_u)
+    u0 = np.zeros(sum(sizes))
     notes = []
     if trim and system.n_x:
         from scipy.optimize import least_squares
@@ -191,28 +265,95 @@ def linearize(diagram: Diagram, inputs: list[str], outputs: list[str], *, at: fl
         if not sol.success:
             notes.append(f"trim did not converge: {sol.message}")
     dx0, y0 = evaluate(x, u0)
-    n_x, n_y = system.n_x, len(y0)
-    A, C = np.zeros((n_x, n_x)), np.zeros((n_y, n_x))
-    for i in range(n_x):
-        h = _STEP * max(abs(x[i]), 1.0)
-        xp, xm = x.copy(), x.copy()
-        xp[i] += h
-        xm[i] -= h
-        fp, yp = evaluate(xp, u0)
-        fm, ym = evaluate(xm, u0)
+    A, B, C, D = _jacobians(lambda z, u: evaluate(z, u), x, u0, len(y0))
+    evaluate(x, u0)   # leave the context at the operating point
+    op = OperatingPoint(t, x, y0, trimmed=trim, residual=float(np.max(np.abs(dx0))) if system.n_x else 0.0,
+                        notes=notes)
+    return Linearization(A, B, C, D, None, state_names(system), [], _out_names(system),
+                         operating_point=op, diagram=name)
+
+
+def _jacobians(fn, z, u0, n_y):
+    """Central differences of fn(z, u) -> (z' or dz/dt, y) in z and u."""
+    n_z, n_u = len(z), len(u0)
+    A, C = np.zeros((n_z, n_z)), np.zeros((n_y, n_z))
+    for i in range(n_z):
+        h = _STEP * max(abs(z[i]), 1.0)
+        zp, zm = z.copy(), z.copy()
+        zp[i] += h
+        zm[i] -= h
+        fp, yp = fn(zp, u0)
+        fm, ym = fn(zm, u0)
         A[:, i], C[:, i] = (fp - fm) / (2 * h), (yp - ym) / (2 * h)
-    B, D = np.zeros((n_x, n_u)), np.zeros((n_y, n_u))
+    B, D = np.zeros((n_z, n_u)), np.zeros((n_y, n_u))
     for j in range(n_u):
         up, um = u0.copy(), u0.copy()
         up[j] += _STEP
         um[j] -= _STEP
-        fp, yp = evaluate(x, up)
-        fm, ym = evaluate(x, um)
+        fp, yp = fn(z, up)
+        fm, ym = fn(z, um)
         B[:, j], D[:, j] = (fp - fm) / (2 * _STEP), (yp - ym) / (2 * _STEP)
-    evaluate(x, u0)   # leave the context at the operating point
-    op = OperatingPoint(t, x, y0, trimmed=trim, residual=float(np.max(np.abs(dx0))) if n_x else 0.0, notes=notes)
-    return Linearization(A, B, C, D, None, state_names(system), _names(lin_diagram, ins, sizes),
-                         _out_names(system), operating_point=op, diagram=diagram.name)
+    return A, B, C, D
+
+
+def _discrete_slots(system: CompiledSystem) -> list[tuple[int, str, tuple]]:
+    """(block index, state key, shape) of every declared float discrete state of a
+    sampled block: the discrete part of a sampled loop's state vector."""
+    out = []
+    for i, blk in enumerate(system.blocks):
+        g = system.group_of[i]
+        if g is None or not math.isfinite(system.groups[g].sample.period):
+            continue
+        for st in blk.state_decls:
+            if st.dtype == "float":
+                out.append((i, st.name, tuple(blk.state_shapes.get(st.name, ()))))
+    return out
+
+
+def _discrete(system, base, integ, n0, period, ext_index, sizes, name) -> Linearization:
+    """x[k+1] = F(x[k], u[k]) over one sample period from the hit n0, differentiated."""
+    slots = _discrete_slots(system)
+    every = [True] * len(system.groups)
+    rec = [np.zeros((1,) + shape, dtype=float) for (_, _, shape) in system.log_points]
+
+    def pack(ctx) -> np.ndarray:
+        parts = [np.asarray(ctx.x, float)]
+        parts += [np.asarray(ctx.states[i].d[key], float).reshape(-1) for i, key, _ in slots]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def unpack(ctx, z) -> None:
+        ctx.x = np.array(z[:system.n_x], float)
+        k = system.n_x
+        for i, key, shape in slots:
+            n = int(np.prod(shape))
+            v = z[k:k + n]
+            old = ctx.states[i].d[key]
+            ctx.states[i].d[key] = float(v[0]) if np.ndim(old) == 0 else np.array(v, float).reshape(np.shape(old))
+            k += n
+
+    def step(z, u):
+        ctx = base.snapshot()
+        unpack(ctx, z)
+        _set_inputs(ctx, ext_index, sizes, u)
+        from gaitflow.solvers.simulate import _hits
+        oh = every if n0 == 0 else _hits(system, n0)
+        system.major(n0 * system.step, ctx.x, ctx.states, ctx.held, oh, [False] * len(system.groups), rec, 0)
+        y = _outputs(system, rec)
+        _advance(system, ctx, integ, n0, n0 + period)
+        return pack(ctx), y
+
+    z0 = pack(base)
+    u0 = np.zeros(sum(sizes))
+    z1, y0 = step(z0, u0)
+    A, B, C, D = _jacobians(step, z0, u0, len(y0))
+    names = state_names(system)
+    for i, key, shape in slots:
+        n = int(np.prod(shape))
+        blk = system.blocks[i].name
+        names += [f"{blk}.{key}"] if n == 1 else [f"{blk}.{key}[{k}]" for k in range(n)]
+    op = OperatingPoint(n0 * system.step, z0, y0, residual=float(np.max(np.abs(z1 - z0))) if len(z0) else 0.0)
+    return Linearization(A, B, C, D, period * system.step, names, [], _out_names(system),
+                         operating_point=op, diagram=name)
 
 
 def loop_transfer(diagram: Diagram, point: str, **kw) -> Linearization:

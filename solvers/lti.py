@@ -121,6 +121,26 @@ class StateSpace:
             out.append({"pole": complex(p), "wn": float(wn), "zeta": float(-s.real / wn) if wn > 0 else 1.0})
         return out
 
+    def modes(self, output: int = 0, input: int = 0) -> list[dict]:
+        """The poles ranked by how much of the step response from ``input`` to ``output``
+        each carries: its residue r = (C v)(w* B)/(w* v) over |s| (|1 - z| discrete), so
+        that the modes a state vector holds but this channel cannot see come last. Each:
+        ``pole``, the equivalent continuous pole ``s``, ``weight``."""
+        import scipy.linalg as sla
+        if self.n_states == 0:
+            return []
+        z, W, V = sla.eig(self.A, left=True, right=True)
+        out = []
+        for i, p in enumerate(z):
+            r = (self.C[output] @ V[:, i]) * (W[:, i].conj() @ self.B[:, input]) / (W[:, i].conj() @ V[:, i])
+            if self.is_discrete:
+                s = np.log(complex(p)) / self.dt if p != 0 else complex(-np.inf)
+                weight = abs(r) / max(abs(1 - p), 1e-300)
+            else:
+                s, weight = complex(p), abs(r) / max(abs(p), 1e-300)
+            out.append({"pole": complex(p), "s": complex(s), "weight": float(weight)})
+        return sorted(out, key=lambda m: -m["weight"])
+
     # ---- transformations ---------------------------------------------------------------------
     def sample(self, period: float) -> StateSpace:
         """The zero-order-hold discretisation at ``period`` (exact for piecewise-constant

@@ -104,7 +104,7 @@ def pole_zero(system: StateSpace):
         ax.plot(np.cos(th), np.sin(th), color="0.6", lw=0.8)
     ax.axhline(0, color="0.7", lw=0.8)
     ax.axvline(0, color="0.7", lw=0.8)
-    for q in p:
+    for q in (p if len(p) <= 12 else []):   # many poles: the marks alone
         ax.annotate(f"{q.real:.3g}{q.imag:+.3g}j", (q.real, q.imag), fontsize=7,
                     textcoords="offset points", xytext=(5, 5))
     ax.set_xlabel("real")

@@ -82,7 +82,10 @@ def test_root_locus_over_a_gain_matches_closed_loop_poles():
                                    atol=1e-6)
 
 
-def test_a_sampled_block_in_the_loop_is_refused_by_name(tmp_path):
+def test_a_sampled_loop_gives_the_discrete_model_at_its_period(tmp_path):
+    """A zero-order hold at T = 0.01 s before an integrator, unity feedback: over one
+    period x[k+1] = x[k] + T (r - x[k]) exactly, the model python-control's
+    feedback(c2d(1/s, T), 1) gives."""
     f = tmp_path / "sampled.yaml"
     f.write_text("""
 name: sampled
@@ -94,8 +97,35 @@ blocks:
 connections: [r.y -> e.u1, plant.y -> e.u2, e.y -> zoh.u, zoh.y -> plant.u]
 simulation: {duration: 1.0, step: 0.001}
 """)
-    with pytest.raises(GaitflowError, match="sampled block 'zoh'"):
-        linearize(load_diagram(f), ["r.y"], ["plant.y"])
+    lin = linearize(load_diagram(f), ["r.y"], ["plant.y"], at=0.2)
+    assert lin.dt == pytest.approx(0.01)
+    ref = control.feedback(control.c2d(control.tf([1.0], [1.0, 0.0]), 0.01, "zoh"), 1)
+    np.testing.assert_allclose(lin.poles(), control.poles(ref), atol=1e-9)
+    assert lin.dcgain()[0, 0] == pytest.approx(1.0, abs=1e-9)
+    assert any("discrete at 0.01 s" in n for n in lin.operating_point.notes)
+
+
+def test_a_discrete_pid_on_a_continuous_plant_matches_the_z_domain_loop():
+    """discrete.PID at T on 1/(s^2 + 0.5 s + 2): the closed loop's poles are those of the
+    PID written in z with the ZOH-sampled plant (python-control), including its
+    integrator and derivative-filter states."""
+    from gaitflow.diagrams.model.diagram import DiagramBuilder
+    T = 0.05
+    b = DiagramBuilder("sampled_pid")
+    b.add("r", "sources.Step", height=1.0)
+    b.add("pid", "discrete.PID", Kp=8.0, Ki=4.0, Kd=1.5, N=50.0, period=T)
+    b.add("plant", "continuous.TransferFunction", b=[1.0], a=[1.0, 0.5, 2.0])
+    for src, dst in (("r.y", "pid.u_s"), ("plant.y", "pid.u_m"), ("pid.y", "plant.u")):
+        b.connect(src, dst)
+    lin = linearize(b.build(), ["r.y"], ["plant.y"], at=0.5)
+    z = control.TransferFunction([1.0, 0.0], [1.0], T)
+    C = 8.0 + 4.0 * T / (z - 1) + 1.5 * 50.0 * (z - 1) / ((1 + 50.0 * T) * z - 1)
+    P = control.c2d(control.tf([1.0], [1.0, 0.5, 2.0]), T, "zoh")
+    ref = np.sort_complex(control.poles(control.feedback(C * P, 1)))
+    ours = np.sort_complex(lin.poles())
+    # the model's state also holds d[k-1], a state of the realisation the z-domain loop cancels: a pole at 0
+    ours = ours[np.abs(ours) > 1e-9]
+    np.testing.assert_allclose(ours, ref, atol=1e-8)
 
 
 def test_unknown_ports_get_hints():
