@@ -19,7 +19,7 @@ _EXPORTS = {
     "Result": "gaitflow.solvers.simulate", "Run": "gaitflow.viz.results",
     "linearize": "gaitflow.solvers.linearize", "loop_transfer": "gaitflow.solvers.linearize",
     "root_locus": "gaitflow.solvers.linearize",
-    "StateSpace": "gaitflow.solvers.lti", "margins": "gaitflow.solvers.lti",
+    "StateSpace": "gaitflow.solvers.lti", "margins": "gaitflow.solvers.lti", "as_block": "gaitflow.solvers.lti",
     "DiagramBuilder": "gaitflow.diagrams.model.diagram",
     "load_diagram": "gaitflow.diagrams.model.loader", "load_diagram_text": "gaitflow.diagrams.model.loader",
 }

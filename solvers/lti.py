@@ -242,6 +242,25 @@ def _sorted(z: np.ndarray) -> np.ndarray:
     return z[np.lexsort((z.imag, z.real))]
 
 
+def as_block(system) -> tuple[str, dict]:
+    """The block type and parameters that put an LTI model into a diagram: a
+    :class:`StateSpace`, or a python-control ``StateSpace`` or ``TransferFunction``
+    (``continuous.StateSpace``; ``discrete.StateSpace`` at the model's period)::
+
+        type_name, params = as_block(control.tf([1], [1, 0.5, 2]))
+        builder.add("plant", type_name, **params)
+    """
+    if not isinstance(system, StateSpace):
+        system = StateSpace.from_control(system)
+    params = {"A": system.A.tolist() or [[0.0]], "B": system.B.tolist() or [[0.0]],
+              "C": system.C.tolist() or [[0.0]], "D": system.D.tolist()}
+    if system.n_states == 0:   # a pure gain: one inert state keeps the block regular
+        params.update(A=[[0.0]], B=[[0.0] * system.n_inputs], C=[[0.0]] * system.n_outputs)
+    if system.is_discrete:
+        return "discrete.StateSpace", {**params, "period": float(system.dt)}
+    return "continuous.StateSpace", params
+
+
 # ---- stability margins ------------------------------------------------------------------------
 @dataclass
 class Margins:

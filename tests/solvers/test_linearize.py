@@ -144,3 +144,26 @@ def test_zoh_sampling_matches_python_control():
     ref = control.c2d(control.ss(P.A, P.B, P.C, P.D), 0.1, "zoh")
     np.testing.assert_allclose(d.A, ref.A, atol=1e-12)
     np.testing.assert_allclose(d.B, ref.B, atol=1e-12)
+
+
+def test_a_python_control_model_goes_into_a_diagram_and_comes_back():
+    """Interop both ways: a TransferFunction built with python-control becomes a block; the
+    diagram's step response is control's; linearising it gives the model back."""
+    from gaitflow.diagrams.model.diagram import DiagramBuilder
+    from gaitflow.solvers.lti import as_block
+    from gaitflow.solvers.simulate import simulate
+    P = control.tf([2.0, 1.0], [1.0, 0.8, 4.0])
+    b = DiagramBuilder("interop")
+    b.add("r", "sources.Step", height=1.0)
+    b.add("plant", *as_block(P)[:1], **as_block(P)[1])
+    b.connect("r.y", "plant.u")
+    b.log("plant.y")
+    d = b.build()
+    r = simulate(d, duration=5.0)
+    np.testing.assert_allclose(r["plant.y"], control.step_response(P, r.t).outputs, atol=1e-8)
+    lin = linearize(d, ["r.y"], ["plant.y"])
+    w = np.logspace(-1, 2, 20)
+    np.testing.assert_allclose(lin.frequency_response(w)[:, 0, 0], [complex(P(1j * x)) for x in w], rtol=1e-7)
+    Pd = control.c2d(P, 0.1, "zoh")
+    type_name, params = as_block(Pd)
+    assert type_name == "discrete.StateSpace" and params["period"] == pytest.approx(0.1)
