@@ -193,65 +193,146 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
     n_steps = int(round(duration / h))
     if n_steps < 1:
         raise GaitflowError(f"duration {duration:g} s is shorter than one step of {h:g} s")
-    integ = FIXED_STEP[solver](system.position_mask)
-    ctx = system.new_context(seed)
-    events = EventTracker(system, ctx) if system.event_blocks else None
-    log_every = settings["log_every"]
-    n_rows = n_steps // log_every + 1
-    rec = [np.zeros((n_rows,) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
-    f = lambda t, x: system.deriv(t, x, ctx.states, ctx.held)  # noqa: E731
-    major, major_checked = system.major, system.major_checked
-    every_group = [True] * len(system.groups)
+    stepper = Stepper(system, solver, seed, settings["log_every"], n_steps // settings["log_every"] + 1)
     bar = _progress_bar(n_steps, progress)
-    status, message, rows, n = "ok", "", 0, 0
-    x = ctx.x
     try:
-        for n in range(n_steps + 1):
-            t = n * h
-            uh = _hits(system, n)
-            oh = every_group if n == 0 else uh
-            r = rows if n % log_every == 0 else -1
-            fn = major_checked if n % CHECK_EVERY == 0 else major
-            k1 = fn(t, x, ctx.states, ctx.held, oh, uh, rec, r)
-            if r >= 0:
-                rows += 1
-            if n == n_steps:
-                break
-            if events is None:
-                x_next = integ.step(f, t, x, h, k1)
-            else:
-                if n == 0:
-                    events.start(t, x)
-                x_next = events.step(f, integ, t, x, h, k1)
-            if not math.isfinite(sum(x_next.tolist())):
-                _diagnose(system, ctx, integ, t, x, h, k1, x_next)
-            x = x_next
-            ctx.x, ctx.t = x, t + h
-            if bar is not None and n % 1000 == 0:
-                bar.update(1000 if n else 1)
-    except NonFinite as exc:
-        if exc.time is None:   # an output checked every CHECK_EVERY steps: find its first bad step
-            exc = _first_nonfinite(system, solver, seed, n) or exc
-        status, message = "failed", _nan_message(exc, exc.time if exc.time is not None else n * h)
-    except SimulationError as exc:
-        status, message = "stopped", exc.format().removeprefix("error: ")
-    except GaitflowError:
-        raise
-    except Exception as exc:
-        block = locate_exception(system, exc)
-        if block is None:
-            raise
-        status = "failed"
-        message = f"block '{block}', t = {n * h:.6g} s: {type(exc).__name__}: {exc}"
+        if bar is None:
+            stepper.advance(n_steps)
+        else:
+            while stepper.n < n_steps and stepper.status == "ok":
+                before = stepper.n
+                stepper.advance(min(before + 1000, n_steps))
+                bar.update(stepper.n - before)
     finally:
         if bar is not None:
             bar.close()
-    t_log = np.arange(rows) * (h * log_every)
-    signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
-    evals = _block_evaluations(system, n + 1, integ.nfev)
-    return Result(system.diagram, t_log, signals, settings, 0.0, n, n + 1 + integ.nfev, status, message,
-                  block_evaluations=evals, events=ctx.events,
-                  zero_crossings=[] if events is None else events.log)
+    return stepper.result(settings)
+
+
+class Stepper:
+    """The fixed-step loop, holding its place between calls: a run advances it once to
+    the end, a stepping session (solvers/session.py) in slices, with changes between.
+
+    Each major step t_n: every output (discrete blocks at their hits, held between), the
+    log row (every ``log_every`` steps), the discrete updates due; then the continuous
+    state over [t_n, t_n + h] (zero-crossing events located within the step). Between
+    calls the major step at ``t = n h`` is done and its dX/dt kept (``k1``), so a
+    :meth:`result` at any time holds the row at t. A NaN, a block that stops the run or
+    an exception in a block ends it: ``status`` and ``message`` say which, where and when.
+    """
+
+    def __init__(self, system: CompiledSystem, solver: str, seed: int | None, log_every: int, rows: int = 1024,
+                 check_every: int = CHECK_EVERY, first_nonfinite=None):
+        self.system, self.solver, self.log_every, self.check_every = system, solver, int(log_every), check_every
+        self.seed = system.diagram.settings.seed if seed is None else int(seed)
+        self.integ = FIXED_STEP[solver](system.position_mask)
+        self.ctx = system.new_context(self.seed)
+        self.events = EventTracker(system, self.ctx) if system.event_blocks else None
+        self.rec = [np.zeros((max(rows, 1),) + shape, dtype=dt)
+                    for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
+        self.rows, self.n, self.k1 = 0, 0, None
+        self.status, self.message = "ok", ""
+        self.nonfinite: NonFinite | None = None   # what ended the run, when a NaN did
+        #: n -> the NonFinite of the first step at which an output went non-finite (a replay
+        #: with every step checked); by default from the start in a fresh context
+        self.first_nonfinite = first_nonfinite or (lambda n: _first_nonfinite(system, solver, self.seed, n))
+
+    @property
+    def t(self) -> float:
+        return self.n * self.system.step
+
+    def advance(self, n_end: int) -> None:
+        """Step on to step ``n_end`` (the major step there done), or until the run ends."""
+        if self.status != "ok":
+            return
+        system, ctx, integ, events, h = self.system, self.ctx, self.integ, self.events, self.system.step
+        log_every, check_every, rec = self.log_every, self.check_every, self.rec
+        cap = len(rec[0]) if rec else 1 << 62
+        f = lambda t, x: system.deriv(t, x, ctx.states, ctx.held)  # noqa: E731
+        major, major_checked = system.major, system.major_checked
+        n, rows, k1, x = self.n, self.rows, self.k1, ctx.x
+        try:
+            if k1 is None:   # the first step, t = 0: every group's outputs
+                k1 = major_checked(0.0, x, ctx.states, ctx.held, [True] * len(system.groups), _hits(system, 0), rec, 0)
+                rows = 1
+                if events is not None:
+                    events.start(0.0, x)
+            while n < n_end:
+                t = n * h
+                if events is None:
+                    x_next = integ.step(f, t, x, h, k1)
+                else:
+                    x_next = events.step(f, integ, t, x, h, k1)
+                if not math.isfinite(sum(x_next.tolist())):
+                    _diagnose(system, ctx, integ, t, x, h, k1, x_next)
+                x = x_next
+                n += 1
+                ctx.x, ctx.t = x, n * h
+                uh = _hits(system, n)
+                r = rows if n % log_every == 0 else -1
+                if r >= cap:
+                    rec[:] = [np.concatenate([a, np.zeros_like(a)]) for a in rec]
+                    cap = len(rec[0])
+                fn = major_checked if n % check_every == 0 else major
+                k1 = fn(n * h, x, ctx.states, ctx.held, uh, uh, rec, r)
+                if r >= 0:
+                    rows += 1
+        except NonFinite as exc:
+            if exc.time is None and check_every == 1:
+                exc.time = n * h
+            if exc.time is None:   # an output checked every CHECK_EVERY steps: find its first bad step
+                exc = self.first_nonfinite(n) or exc
+            self.status, self.message = "failed", _nan_message(exc, exc.time if exc.time is not None else n * h)
+            self.nonfinite = exc
+        except SimulationError as exc:
+            self.status, self.message = "stopped", exc.format().removeprefix("error: ")
+        except GaitflowError:
+            raise
+        except Exception as exc:
+            block = locate_exception(system, exc)
+            if block is None:
+                raise
+            self.status = "failed"
+            self.message = f"block '{block}', t = {n * h:.6g} s: {type(exc).__name__}: {exc}"
+        finally:
+            self.n, self.rows, self.k1 = n, rows, k1
+
+    def rebind(self, system: CompiledSystem) -> None:
+        """Go on with ``system`` (the same diagram with other parameters, laid out alike)
+        from where this one is: the context kept (continuous and discrete state, held
+        outputs, random streams; each block's solver cache made afresh by its new block).
+        A change at t acts from just after t (the outputs and updates at t are done):
+        see :meth:`refresh`."""
+        ctx = self.ctx
+        for st, blk in zip(ctx.states, system.blocks):
+            st.cache = blk.make_cache()
+        if self.events is not None:
+            tracker = EventTracker(system, ctx)
+            tracker.log, tracker.last = self.events.log, self.events.last
+            self.events = tracker
+        self.system = system
+        self.refresh()
+
+    def refresh(self) -> None:
+        """After a change between steps (rebind, a value set from outside): the constant
+        group evaluated again and dX/dt at t taken anew (the first stage of the next step
+        sees the change too); the sampled blocks' outputs stay held until their next hit."""
+        system, ctx = self.system, self.ctx
+        if self.k1 is not None and self.status == "ok":
+            const = [g.period_steps == 0 for g in system.groups]
+            self.k1 = system.major_checked(ctx.t, ctx.x, ctx.states, ctx.held, const,
+                                           [False] * len(system.groups), [], -1)
+
+    def result(self, settings: dict, copy: bool = False) -> Result:
+        """What was recorded so far (``copy``: arrays the stepper will not write into)."""
+        system, rows = self.system, self.rows
+        t_log = np.arange(rows) * (system.step * self.log_every)
+        signals = {name: (arr[:rows].copy() if copy else arr[:rows]) for (name, _, _), arr in zip(system.log_points, self.rec)}
+        evals = _block_evaluations(system, self.n + 1, self.integ.nfev)
+        return Result(system.diagram, t_log, signals, settings, 0.0, self.n, self.n + 1 + self.integ.nfev,
+                      self.status, self.message, block_evaluations=evals,
+                      events=list(self.ctx.events) if copy else self.ctx.events,
+                      zero_crossings=[] if self.events is None else list(self.events.log))
 
 
 def _diagnose(system, ctx, integ, t, x, h, k1, x_next):
@@ -413,4 +494,4 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
                   events=ctx.events, zero_crossings=[] if tracker is None else tracker.log)
 
 
-__all__ = ["simulate", "Result", "Context"]
+__all__ = ["simulate", "Result", "Context", "Stepper"]
