@@ -29,7 +29,7 @@ RUNS = Path("runs")
 COMMIT = "run.json"
 MAX_NAME = 100
 #: what a run writes; an existing folder holding anything else is not replaced
-RUN_FILES = {COMMIT, "signals.npz", "summary.json", "diagram.yaml", "signals.png", "signals.svg", "plots",
+RUN_FILES = {COMMIT, "signals.npz", "summary.json", "diagram.yaml", "inputs.jsonl", "signals.png", "signals.svg", "plots",
              "video.mp4", "video.gif", "filmstrip.png", "diagram.svg", "diagram.png", "diagram.pdf"}
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 _STALE = re.compile(r"^\.(?P<name>.+)\.(?:tmp|old)-(?P<pid>\d+)-[A-Za-z0-9_]+$")

@@ -134,6 +134,9 @@ class Block:
     uses_time: ClassVar[bool] = False
     #: The keys of the discrete state (``initial_discrete_state``, ``update``).
     discrete_states: ClassVar[tuple[State, ...]] = ()
+    #: The discrete states that may be set from outside while it runs (a stepping
+    #: session's ``set_input``: sources.External's value, a user's command).
+    external_inputs: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, name: str, p: ParamSet):
         self.name = name

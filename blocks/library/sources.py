@@ -181,6 +181,7 @@ class External(Block):
     uses_time = True          # changes without inputs: never folded into a constant
     params = (Param("value", "array", 0.0, "the value until it is set from outside (its shape is the signal's)"),)
     discrete_states = (State("value", None, doc="the value in effect"),)
+    external_inputs = ("value",)
     feedthrough = False
 
     def declare_ports(self):

@@ -27,6 +27,7 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels.rigid_body import wrap_angle
 from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
@@ -388,6 +389,70 @@ class MotionCommand(Block):
         cy, sy = math.cos(yaw), math.sin(yaw)
         a = np.array([dv * cy - v * dyaw * sy, dv * sy + v * dyaw * cy])
         return np.array([v * cy, v * sy]), yaw, v, a, dyaw
+
+
+@register("gait.UserCommand")
+class UserCommand(Block):
+    """The user's command (§3: "a simulated visual system or the user determined the
+    values for the desired velocity and heading"), in place of gait.MotionCommand or
+    planning.Pursuit, with their outputs. The desired speed and heading (``desired_speed``, ``desired_heading``) are set
+    from outside while the diagram runs (a stepping session's ``set_input``, the live
+    page); so are ``throttle`` and ``steer`` (-1, 0 or 1: a held key), which move them
+    at ``key_accel`` and ``key_turn_rate``. The command follows the desired values with
+    limited acceleration and turn rate, and its feed-forwards (``a_d``, ``yaw_rate_d``)
+    are the rates it moves at."""
+
+    params = (Param("speed", "float", 0.0, "desired speed at the start", "m/s", bounds=(0.0, None)),
+              Param("heading", "float", 0.0, "desired heading at the start", "rad"),
+              Param("max_speed", "float", 2.5, "largest desired speed", "m/s", bounds=(0.0, None)),
+              Param("max_accel", "float", 0.8, "largest speed-up of the command", "m/s^2", bounds=(1e-6, None)),
+              Param("max_decel", "float", 1.2, "largest slow-down of the command", "m/s^2", bounds=(1e-6, None)),
+              Param("max_turn_rate", "float", 1.0, "largest turn rate of the command", "rad/s", bounds=(1e-6, None)),
+              Param("key_accel", "float", 0.6, "rate a held throttle moves the desired speed", "m/s^2",
+                    bounds=(0.0, None)),
+              Param("key_turn_rate", "float", 0.8, "rate a held steer turns the desired heading", "rad/s",
+                    bounds=(0.0, None)),
+              Param("period", "float", 0.005, "sample period", "s", bounds=(1e-6, None)))
+    outputs = MotionCommand.outputs
+    discrete_states = (State("desired_speed", unit="m/s", doc="desired speed (set from outside)"),
+                       State("desired_heading", unit="rad", doc="desired heading (set from outside)"),
+                       State("throttle", doc="-1, 0 or 1: moves the desired speed (set from outside)"),
+                       State("steer", doc="-1, 0 or 1: turns the desired heading, +1 left (set from outside)"),
+                       State("speed_cmd", unit="m/s", doc="commanded speed"),
+                       State("heading_cmd", unit="rad", doc="commanded heading"),
+                       State("rate", unit="rad/s", doc="commanded turn rate"),
+                       State("accel", unit="m/s^2", doc="commanded acceleration"))
+    external_inputs = ("desired_speed", "desired_heading", "throttle", "steer")
+    feedthrough = False
+
+    def sample_time(self):
+        return SampleTime(self.p.period)
+
+    def initial_discrete_state(self):
+        p = self.p
+        return {"desired_speed": np.array(p.speed), "desired_heading": np.array(p.heading), "throttle": np.array(0.0),
+                "steer": np.array(0.0), "speed_cmd": np.array(p.speed), "heading_cmd": np.array(p.heading),
+                "rate": np.array(0.0), "accel": np.array(0.0)}
+
+    def output(self, t, u, x, s):
+        d = s.d
+        speed, yaw, rate, accel = float(d["speed_cmd"]), float(d["heading_cmd"]), float(d["rate"]), float(d["accel"])
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        a_d = np.array([accel * cy - speed * rate * sy, accel * sy + speed * rate * cy])
+        return np.array([speed * cy, speed * sy]), yaw, speed, a_d, rate
+
+    def update(self, t, u, x, s):
+        p, d, h = self.p, s.d, self.p.period
+        throttle = max(-1.0, min(1.0, float(d["throttle"])))
+        steer = max(-1.0, min(1.0, float(d["steer"])))
+        want = max(0.0, min(p.max_speed, float(d["desired_speed"]) + throttle * p.key_accel * h))
+        heading = float(d["desired_heading"]) + steer * p.key_turn_rate * h
+        speed, yaw = float(d["speed_cmd"]), float(d["heading_cmd"])
+        accel = max(-p.max_decel, min(p.max_accel, (want - speed) / h))
+        rate = max(-p.max_turn_rate, min(p.max_turn_rate, wrap_angle(heading - yaw) / h))
+        return {"desired_speed": np.array(want), "desired_heading": np.array(heading), "throttle": np.array(throttle),
+                "steer": np.array(steer), "speed_cmd": np.array(max(speed + accel * h, 0.0)),
+                "heading_cmd": np.array(yaw + rate * h), "rate": np.array(rate), "accel": np.array(accel)}
 
 
 def _interp_and_slope(times: list, values: list, t: float) -> tuple[float, float]:

@@ -100,6 +100,8 @@ class Diagram:
     meta: dict[str, Any] = field(default_factory=dict)
     #: where settings were written, e.g. locs["simulation.solver"] (for error messages)
     locs: dict[str, Loc] = field(default_factory=dict)
+    #: what the live page may change while it runs (``live:``; diagrams.model.loader.Knob)
+    live: list = field(default_factory=list)
 
     def source_of(self, block: str, port: str) -> Endpoint:
         """The output wired into input ``block.port``."""
@@ -130,6 +132,7 @@ class DiagramBuilder:
         self.settings = Settings()
         self.params: dict[str, Any] = {}
         self.metrics: list[str] = []
+        self.live: list = []   # the live knobs (loader.Knob), copied into the Diagram
         self.meta: dict[str, Any] = {}
         self.locs: dict[str, Loc] = {}
         self.errors: list[GaitflowError] = []
@@ -181,7 +184,7 @@ class DiagramBuilder:
             raise DiagramError(errors)
         return Diagram(self.name, blocks, list(self.connections), log, self.settings, dict(self.specs),
                        order, dict(self.params), list(self.metrics), self.source, dict(self.meta),
-                       dict(self.locs))
+                       dict(self.locs), list(self.live))
 
     def _instantiate(self, errors) -> dict[str, Block]:
         blocks: dict[str, Block] = {}
@@ -405,7 +408,7 @@ def builder_from(diagram: Diagram, changes: dict[str, Any] | None = None) -> Dia
     (a linearisation's perturbed copy, a root locus over a gain, a live parameter change)."""
     b = DiagramBuilder(diagram.name, diagram.source)
     b.settings, b.params, b.meta, b.metrics = diagram.settings, dict(diagram.params), dict(diagram.meta), list(diagram.metrics)
-    b.locs = dict(diagram.locs)
+    b.locs, b.live = dict(diagram.locs), list(diagram.live)
     per_block: dict[str, dict[str, Any]] = {}
     for key, value in (changes or {}).items():
         block, param = key.rsplit(".", 1)

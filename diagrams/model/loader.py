@@ -12,6 +12,7 @@ The format (every key is optional but ``blocks``)::
     connections: [setpoint.y -> error.u1]
     log: [position.y]
     simulation: {duration: 10.0, step: 1.0e-3, solver: rk4, seed: 0}
+    live: [{kp.k: [0.0, 20.0]}]   # what the live page may change while it runs (Knob)
     ports:                        # when used as a subsystem: its external ports
       inputs: {u: [kp.u]}
       outputs: {y: position.y}
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -32,14 +34,14 @@ import yaml
 from gaitflow.blocks.framework.errors import DiagramError, GaitflowError, Loc
 from gaitflow.blocks.framework.expr import ExpressionError
 from gaitflow.blocks.framework.names import did_you_mean
-from gaitflow.blocks.framework.values import plain
+from gaitflow.blocks.framework.values import plain, to_float
 from gaitflow.diagrams import shipped
 from gaitflow.diagrams.model.diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
 from gaitflow.diagrams.model.substitute import NAME, references, substitute
 from gaitflow.diagrams.model.yamlio import MDict, MList, load_file, load_mapping_file, load_text
 
 TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
-            "simulation", "ports", "metrics", "meta")
+            "simulation", "ports", "metrics", "meta", "live")
 BLOCK_KEYS = ("type", "diagram", "params", "doc")
 SIM_KEYS = ("duration", "step", "solver", "seed", "log_every", "rtol", "atol")
 
@@ -98,7 +100,7 @@ def resolve_references(spec: MDict, path: Path, _stack: tuple = ()) -> MDict:
 
 #: The kind of value each top-level key holds (None, for "not given", is allowed too).
 _MAPPING_KEYS = ("params", "blocks", "simulation", "ports", "meta")
-_LIST_KEYS = ("connections", "log", "metrics", "remove")
+_LIST_KEYS = ("connections", "log", "metrics", "remove", "live")
 _PARAM_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -654,7 +656,143 @@ def build_from_spec(spec: MDict, source: str, overrides=None, duration: float | 
             continue
         builder.specs[block].params[param] = value
         builder.specs[block].param_locs[param] = cmd
-    return builder.build()
+    diagram = builder.build()
+    try:
+        diagram.live = live_knobs(spec, diagram)
+    except GaitflowError as exc:
+        raise DiagramError([exc]) from None
+    return diagram
+
+
+# ---- live: what the live page may change while the diagram runs --------------------
+@dataclass(frozen=True)
+class Knob:
+    """One thing ``gaitflow live`` may change while the diagram runs: a block's
+    parameter, or a number inside one (``lp.weights.3``, ``terrain.friction.mu``,
+    ``gait.creature.gaits.walk.speed.1``), between ``low`` and ``high``, or one of
+    ``choices``. Written in a diagram as ``live: [{controller.w: [0.5, 12.0]},
+    {lp.mode: [friction, paper]}]`` (two numbers: a range; anything else: the choices)."""
+
+    path: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple = ()
+    loc: Loc | None = field(default=None, compare=False)
+
+    def to_yaml(self) -> dict:
+        return {self.path: list(self.choices) if self.choices else [self.low, self.high]}
+
+
+def split_knob(diagram: Diagram, path: str, loc: Loc | None = None) -> tuple[str, str, list]:
+    """``block.param.key...`` -> (block, param, keys): the block is the longest dotted
+    prefix that names one (a subsystem's blocks have dots: ``walk.ctl.k``), keys index
+    into the parameter's value (numbers index lists)."""
+    parts = str(path).split(".")
+    for cut in range(len(parts) - 1, 0, -1):
+        block = ".".join(parts[:cut])
+        if block in diagram.blocks:
+            param, keys = parts[cut], [int(k) if k.isdigit() else k for k in parts[cut + 1:]]
+            names = [name for name, _ in diagram.blocks[block].p.items()]
+            if param not in names:
+                raise GaitflowError(f"{path}: block {block!r} has no parameter {param!r}", loc,
+                                    hint=did_you_mean(param, names) or f"its parameters: {', '.join(names)}")
+            return block, param, keys
+    raise GaitflowError(f"{path}: no block named {parts[0]!r}", loc,
+                        hint=did_you_mean(parts[0], diagram.blocks) or "write block.param (block.param.key in a mapping)")
+
+
+def knob_value(diagram: Diagram, path: str, loc: Loc | None = None) -> Any:
+    """The value now at a knob's path (plain data)."""
+    block, param, keys = split_knob(diagram, path, loc)
+    value = plain(diagram.blocks[block].p[param])
+    for k in keys:
+        try:
+            value = value[k]
+        except (KeyError, IndexError, TypeError):
+            raise GaitflowError(f"{path}: the parameter's value has no {k!r}", loc) from None
+    return value
+
+
+def with_knob(diagram: Diagram, path: str, new: Any) -> dict[str, Any]:
+    """The parameter change ``{"block.param": value}`` that puts ``new`` at ``path``
+    (the rest of a mapping or list parameter kept), for diagram.builder_from."""
+    block, param, keys = split_knob(diagram, path)
+    knob_value(diagram, path)   # the path exists
+    whole = plain(diagram.blocks[block].p[param])
+    if not keys:
+        return {f"{block}.{param}": new}
+    inner = whole
+    for k in keys[:-1]:
+        inner = inner[k]
+    inner[keys[-1]] = new
+    return {f"{block}.{param}": whole}
+
+
+def live_knobs(spec: MDict, diagram: Diagram) -> list[Knob]:
+    """The diagram's ``live:`` section, each knob checked against the built diagram
+    (the path exists and holds a number for a range, or one of the choices); without
+    one, the defaults for the blocks it has (:func:`default_knobs`)."""
+    if "live" not in spec:
+        return default_knobs(diagram)
+    entries, out = spec.get("live") or [], []
+    for i, item in enumerate(entries):
+        loc = entries.loc(i) if isinstance(entries, MList) else spec.loc("live")
+        if not (isinstance(item, dict) and len(item) == 1):
+            raise GaitflowError(f"live: expected one 'block.param: [low, high]' (or a list of choices), got {_kind(item)}",
+                                loc, hint="e.g. live: [{controller.w: [0.5, 12.0]}, {lp.mode: [friction, paper]}]")
+        path, bounds = next(iter(item.items()))
+        if not isinstance(bounds, list) or not bounds:
+            raise GaitflowError(f"live: {path}: expected [low, high] or a list of choices, got {_kind(bounds)}", loc)
+        now = knob_value(diagram, str(path), loc)
+        numbers = [b for b in bounds if isinstance(b, (int, float)) and not isinstance(b, bool)]
+        if len(bounds) == 2 and len(numbers) == 2:
+            low, high = float(bounds[0]), float(bounds[1])
+            try:
+                value = to_float(now)
+            except ValueError:
+                raise GaitflowError(f"live: {path}: a range for a value that is not a number ({_kind(now)})", loc,
+                                    hint="give the choices instead: [a, b, ...]") from None
+            if not low < high:
+                raise GaitflowError(f"live: {path}: the range [{low:g}, {high:g}] is empty", loc, hint="write [low, high]")
+            if not low <= value <= high:
+                raise GaitflowError(f"live: {path}: its value {value:g} is outside [{low:g}, {high:g}]", loc)
+            out.append(Knob(str(path), low, high, loc=loc))
+        else:
+            if now not in bounds:
+                raise GaitflowError(f"live: {path}: its value {now!r} is not among the choices {bounds!r}", loc)
+            out.append(Knob(str(path), choices=tuple(plain(bounds)), loc=loc))
+    return out
+
+
+def default_knobs(diagram: Diagram) -> list[Knob]:
+    """The knobs of a locomotion diagram without a ``live:`` section: the body
+    controller's damping u and frequency w (§4), the force LP's weights c^1..c^6 and
+    mode (eq. 6), the ground's friction mu (§6) and the speed at which the gait
+    changes from the creature's first gait to its second (§7)."""
+    out: list[Knob] = []
+    for name, blk in diagram.blocks.items():
+        kind = blk.type_name
+        if kind == "control.BodyController":
+            out += [Knob(f"{name}.u", 0.1, 2.0), Knob(f"{name}.w", 0.5, 12.0)]
+        elif kind == "forces.ForceDistributor":
+            out += [Knob(f"{name}.weights.{k}", 0.0, 20.0) for k in range(6)]
+            out.append(Knob(f"{name}.mode", choices=("friction", "paper")))
+        elif kind == "ground.Terrain" and isinstance(blk.p["friction"], dict) and "mu" in blk.p["friction"]:
+            out.append(Knob(f"{name}.friction.mu", 0.05, 1.5))
+        elif kind == "gait.GaitController":
+            gaits = list(plain(blk.p["creature"]).get("gaits") or {})
+            if len(gaits) >= 2:
+                out += [Knob(f"{name}.creature.gaits.{gaits[0]}.speed.1", 0.2, 3.0),
+                        Knob(f"{name}.creature.gaits.{gaits[1]}.speed.0", 0.2, 3.0)]
+    return [k for k in out if _in_range(diagram, k)]
+
+
+def _in_range(diagram: Diagram, knob: Knob) -> bool:
+    try:
+        value = knob_value(diagram, knob.path)
+        return knob.choices and value in knob.choices or (not knob.choices and knob.low <= to_float(value) <= knob.high)
+    except (GaitflowError, ValueError, TypeError):
+        return False
 
 
 # ---- back to YAML -------------------------------------------------------------------
@@ -675,6 +813,8 @@ def diagram_to_dict(diagram: Diagram) -> dict:
         out["metrics"] = list(diagram.metrics)
     if diagram.meta:
         out["meta"] = plain(diagram.meta)
+    if diagram.live:
+        out["live"] = [k.to_yaml() for k in diagram.live]
     out["simulation"] = {"duration": s.duration, "step": s.step, "solver": s.solver, "seed": s.seed,
                          "log_every": s.log_every, "rtol": s.rtol, "atol": s.atol}
     return out

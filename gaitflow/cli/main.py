@@ -30,6 +30,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="random seed")
     run.add_argument("--no-plots", action="store_true", help="do not write plots")
     run.add_argument("--quiet", action="store_true", help="print only errors")
+    run.add_argument("--replay", metavar="INPUTS", help="apply a live session's inputs.jsonl at its recorded steps "
+                     "(to its end, or --duration): the session's trajectory again")
     from gaitflow.cli.render import add_run_options as _add_viz_run_options
     _add_viz_run_options(run)   # --video, --gif, --plots and their options
 
@@ -86,9 +88,17 @@ def _run(args) -> int:
     diagram = load_diagram(args.file, args.set, args.duration)
     check_metrics(diagram)
     out = output_dir(args.out, diagram.name, run=True)
-    result = simulate(diagram, solver=args.solver, seed=args.seed, progress=None if not args.quiet else False)
+    if args.replay:   # a stepping session, its inputs applied at their steps (solvers/session.py)
+        from gaitflow.solvers.session import INPUTS, read_inputs, replay
+        entries = read_inputs(args.replay)
+        result = replay(diagram, entries, until=args.duration, seed=args.seed, solver=args.solver).result()
+    else:
+        result = simulate(diagram, solver=args.solver, seed=args.seed, progress=None if not args.quiet else False)
     with RunFolder(out) as tmp:   # the folder appears whole, with its plots and video, or not at all
         written = result.write_files(tmp)[:2]
+        if args.replay:
+            written.append(tmp / INPUTS)
+            written[-1].write_bytes(Path(args.replay).read_bytes())
         if not args.no_plots:
             from gaitflow.viz.plots import plot_signals
             written += plot_signals(tmp)
