@@ -54,6 +54,9 @@ def diagram_schema() -> dict:
             "log": {"type": "array", "items": {"type": "string"}},
             "metrics": {"type": "array"},
             "meta": {"type": "object"},
+            "live": {"type": "array", "description": "knobs gaitflow live may turn: block.param: [low, high] or [choices]",
+                     "items": {"type": "object", "minProperties": 1, "maxProperties": 1,
+                               "additionalProperties": {"type": "array", "minItems": 1}}},
             "simulation": {"type": "object", "additionalProperties": False,
                            "properties": {k: {"type": sim_types[k]} for k in SIM_KEYS}},
             "ports": {"type": "object", "properties": {
