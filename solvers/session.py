@@ -194,6 +194,16 @@ class Session:
                                 hint="start a new Session")
 
     # ---- what was recorded ----------------------------------------------------------
+    def window(self, seconds: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The last ``seconds`` of the log (time, and each logged signal), copied: cheap
+        enough for a live view every frame (no metrics, no parameter tracks)."""
+        st = self.stepper
+        dt = self.h * st.log_every
+        rows = st.rows
+        first = max(0, rows - int(seconds / dt) - 1)
+        t = np.arange(first, rows) * dt
+        return t, {name: arr[first:rows].copy() for (name, _, _), arr in zip(st.system.log_points, st.rec)}
+
     def result(self) -> Result:
         """The run so far as a Result (arrays copied: the session goes on), its metrics
         computed; the numeric parameters changed are signals too (``live.<path>``, the

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from gaitflow.blocks.framework.errors import GaitflowError, SimulationError
 from gaitflow.blocks.framework.values import jsonable
@@ -146,8 +146,17 @@ def one_blas_thread():
     A block diagram's matrices are tiny (the force distributor's 30 x 30 basis at most):
     handing such a call to OpenBLAS's thread pool costs more than the work (dgesv on
     30 x 30: 12.6 us with two threads, 6.2 us with one, on the 2-core machine), and the
-    pool's spinning threads take the other core from a parallel sweep's worker."""
-    return threadpool_limits(1, user_api="blas")
+    pool's spinning threads take the other core from a parallel sweep's worker.
+
+    The libraries are looked up once (a ThreadpoolController; threadpool_limits would
+    scan them at every call, a millisecond: a stepping session calls this per slice)."""
+    global _POOLS
+    if _POOLS is None:
+        _POOLS = ThreadpoolController()
+    return _POOLS.limit(limits=1, user_api="blas")
+
+
+_POOLS = None
 
 
 def check_solver(diagram: Diagram, solver: str | None = None, system: CompiledSystem | None = None) -> None:

@@ -53,6 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_analysis_parsers(sub)   # linearize, analyze
     from gaitflow.cli.compile import add_parser as _add_compile_parser
     _add_compile_parser(sub)  # compile
+    from gaitflow.cli.live import add_parser as _add_live_parser
+    _add_live_parser(sub)     # live
     return p
 
 
@@ -65,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
                 "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
                 "linearize": _linearize, "analyze": _analyze,
-                "compile": _compile}[args.command](args)
+                "compile": _compile, "live": _live}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -170,6 +172,11 @@ def _render(args) -> int:
 def _compile(args) -> int:
     from gaitflow.cli.compile import compile_command
     return compile_command(args)
+
+
+def _live(args) -> int:
+    from gaitflow.cli.live import live
+    return live(args)
 
 
 def _graph(args) -> int:

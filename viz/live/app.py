@@ -1,0 +1,352 @@
+"""The live lab: a stepping session (solvers/session.py) in a local web page (trame).
+
+    gaitflow live dog_live [--host 127.0.0.1] [--port 8080]
+
+The page shows the 3D animal with the camera following (the same viz.scene.Scene the
+videos use, rendered off-screen and streamed as images), the simulation paced to the
+wall clock (speed 0.25x..4x), pause, single step and reset; the arrow keys or W/A/S/D
+hold the user command's throttle and steer (gait.UserCommand: a held key ramps the
+desired speed and turns the heading); the commanded and actual speed and heading;
+sliders and choices for the diagram's ``live:`` knobs (nothing else can be changed from
+the page); strip charts at 5 Hz (speed against command, leg forces, footfalls, the LP
+residual); and a save button (and on exit) that writes the session as a run folder plus
+inputs.jsonl, so ``gaitflow render`` draws it and ``gaitflow run --replay`` repeats it.
+"""
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gaitflow.blocks.framework.errors import GaitflowError
+from gaitflow.diagrams.model.loader import diagram_to_dict
+from gaitflow.solvers.session import Session
+from gaitflow.viz.live.charts import footfall, panel
+from gaitflow.viz.recording import Recording
+from gaitflow.viz.scene import Scene
+
+FPS = 30.0            # frames the page is sent at most, per second
+CHART_HZ = 5.0        # strip chart updates per second
+WINDOW_S = 6.0        # seconds the charts show
+SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: key -> (external input key, value while held)
+KEYS = {"ArrowUp": ("throttle", 1.0), "w": ("throttle", 1.0), "W": ("throttle", 1.0),
+        "ArrowDown": ("throttle", -1.0), "s": ("throttle", -1.0), "S": ("throttle", -1.0),
+        "ArrowLeft": ("steer", 1.0), "a": ("steer", 1.0), "A": ("steer", 1.0),
+        "ArrowRight": ("steer", -1.0), "d": ("steer", -1.0), "D": ("steer", -1.0)}
+
+KEY_SCRIPT = """
+(function () {
+  const keys = %s;
+  const held = new Set();
+  function send(e, down) {
+    if (!(e.key in keys)) return;
+    e.preventDefault();
+    if (down && held.has(e.key)) return;   // the browser's auto-repeat
+    if (down) held.add(e.key); else held.delete(e.key);
+    window.trame.trigger("live_key", [e.key, down ? 1 : 0]);
+  }
+  window.addEventListener("keydown", (e) => send(e, true));
+  window.addEventListener("keyup", (e) => send(e, false));
+})();
+"""
+
+
+class LiveLab:
+    """The session, its 3D scene and what the page shows, independent of the web layer
+    (the tests and benchmarks/live.py drive it directly too)."""
+
+    def __init__(self, diagram, out_dir: str | Path, size=(720, 480)):
+        self.diagram = diagram
+        self.out_dir = Path(out_dir)
+        self.size = size
+        self.knobs = {k.path: k for k in diagram.live}
+        self.speed = 1.0
+        self.paused = False
+        self.reset()
+        self.command = next((b.name for b in self.session.system.blocks if b.type_name == "gait.UserCommand"), None)
+
+    def reset(self) -> None:
+        self.session = Session(self.diagram)
+        self._wall = time.perf_counter()
+        self._sim_at_wall = self.session.t
+        self.lag_s = 0.0
+        self.scene = None
+        self._cam = None
+
+    # ---- driving ------------------------------------------------------------------
+    def key(self, key: str, down: bool) -> None:
+        """A key pressed or released: the user command's throttle or steer."""
+        if self.command is None or key not in KEYS or self.session.status != "ok":
+            return
+        what, value = KEYS[key]
+        self.session.set_input(f"{self.command}.{what}", value if down else 0.0)
+
+    def turn(self, path: str, value) -> str:
+        """A knob turned on the page: only the live: section's; '' or the refusal."""
+        knob = self.knobs.get(path)
+        if knob is None:
+            return f"{path} is not among this diagram's live: knobs"
+        if knob.choices:
+            if value not in knob.choices:
+                return f"{path}: {value!r} is not one of {list(knob.choices)}"
+        else:
+            value = min(max(float(value), knob.low), knob.high)
+        try:
+            self.session.set(path, value)
+        except GaitflowError as exc:
+            return exc.format().removeprefix("error: ")
+        return ""
+
+    def set_speed(self, speed: float) -> None:
+        self._sync()
+        self.speed = min(max(float(speed), SPEEDS[0]), SPEEDS[-1])
+
+    def pause(self, paused: bool) -> None:
+        self._sync()
+        self.paused = bool(paused)
+
+    def single_step(self) -> None:
+        self.session.step(self.session.h * max(1, self.diagram.settings.log_every))
+        self._sync()
+
+    def _sync(self) -> None:
+        self._wall = time.perf_counter()
+        self._sim_at_wall = self.session.t
+
+    def tick(self, budget_s: float = 0.5 / FPS) -> None:
+        """Advance the session toward the wall clock times the speed (at most ``budget_s``
+        of computing; what could not be done is ``lag_s``)."""
+        if self.paused or self.session.status != "ok":
+            self._sync()
+            return
+        target = self._sim_at_wall + (time.perf_counter() - self._wall) * self.speed
+        start = time.perf_counter()
+        s = self.session
+        while s.t + 0.5 * s.h < target and time.perf_counter() - start < budget_s and s.status == "ok":
+            s.advance_to(min(target, s.t + 0.01))
+        self.lag_s = max(0.0, target - s.t)
+        if self.lag_s > 0.25:   # cannot keep up: let the clock slip rather than pile up
+            self._sync()
+
+    # ---- what the page shows ----------------------------------------------------------
+    def readout(self) -> dict:
+        t, sig = self.session.window(0.05)
+        out = {"t": round(self.session.t, 3), "status": self.session.status, "message": self.session.message,
+               "lag": round(self.lag_s, 3), "speed_x": self.speed}
+        if len(t):
+            c_dot, rpy = sig.get("body.c_dot"), sig.get("body.rpy")
+            if c_dot is not None:
+                out["speed"] = round(float(np.hypot(*c_dot[-1, :2])), 3)
+            if rpy is not None:
+                out["heading"] = round(math.degrees(float(rpy[-1, 2])), 1)
+            if self.command is not None:
+                d = self.session.context.states[self.session.system.index[self.command]].d
+                out["speed_cmd"] = round(float(d["speed_cmd"]), 3)
+                out["heading_cmd"] = round(math.degrees(float(d["heading_cmd"])), 1)
+        return out
+
+    def charts(self) -> str:
+        t, sig = self.session.window(WINDOW_S)
+        parts = []
+        cd = sig.get("body.c_dot")
+        speed_cmd = sig.get(f"{self.command}.speed") if self.command else None
+        if speed_cmd is None:
+            v_d = next((sig[k] for k in ("command.v_d", "planner.v_d") if k in sig), None)
+            speed_cmd = None if v_d is None else np.hypot(*v_d.T)
+        lines = []
+        if cd is not None:
+            lines.append(("speed", np.hypot(cd[:, 0], cd[:, 1])))
+        if speed_cmd is not None:
+            lines.append(("command", speed_cmd))
+        parts.append(panel("speed m/s", t, lines, lo=0.0))
+        f = sig.get("contact.f_feet")
+        if f is not None:
+            names = list(self._leg_names())
+            parts.append(panel("leg forces f_z N", t, [(names[k] if k < len(names) else str(k), f[:, k, 2])
+                                                      for k in range(f.shape[1])], lo=0.0))
+        parts.append(footfall(t, sig.get("gait.contact"), list(self._leg_names())))
+        res = sig.get("lp.residual")
+        if res is not None:
+            parts.append(panel("LP residual", t, [("residual", np.asarray(res, float).reshape(len(t), -1).max(axis=1))]))
+        return "".join(f"<div>{p}</div>" for p in parts)
+
+    def _leg_names(self):
+        gait = self.diagram.blocks.get("gait")
+        creature = getattr(gait, "creature", None)
+        return [leg.name for leg in creature.legs] if creature is not None else []
+
+    # ---- the 3D view -------------------------------------------------------------------
+    def recording(self, seconds: float = 3.0) -> Recording:
+        t, sig = self.session.window(seconds)
+        return Recording(Path(self.diagram.name), t, sig, {"metrics": {}}, diagram_to_dict(self.diagram))
+
+    def frame_scene(self) -> Scene:
+        """The scene posed at the session's time, the camera following smoothly."""
+        rec = self.recording()
+        if self.scene is None:
+            self.scene = self._new_scene(rec)
+        sc = self.scene
+        sc.rec = rec
+        from gaitflow.viz.scene import Track
+        sc.track = track = Track(rec)
+        c, yaw = track.c[-1], float(track.rpy[-1, 2])
+        target = c - np.array([0.0, 0.0, 0.35 * track.geometry.creature.height])
+        if self._cam is None:
+            self._cam = [target, yaw]
+        a = 0.15   # a first-order follow per frame
+        self._cam[0] = (1 - a) * self._cam[0] + a * target
+        d = math.atan2(math.sin(yaw - self._cam[1]), math.cos(yaw - self._cam[1]))
+        self._cam[1] += 0.08 * d
+        n = len(track.t)
+        sc.cam_target = np.repeat(self._cam[0][None], n, 0)
+        sc.cam_yaw = np.full(n, self._cam[1])
+        sc.cam_dist = np.full(n, float(sc.cam_dist[0]))
+        sc.set_time(float(track.t[-1]))
+        if np.max(np.abs(c[:2] - self._centre)) > self._reach:   # near the edge of the ground drawn
+            self.scene.close()
+            self.scene = None
+            return self.frame_scene()
+        return sc
+
+    def _new_scene(self, rec: Recording) -> Scene:
+        """A scene whose ground covers 12 m around where the animal is now."""
+        c = rec.get("body.c")[-1]
+        self._centre, self._reach = c[:2].copy(), 8.0
+        box = np.array([[12.0, 12.0, 0.0], [-12.0, -12.0, 0.0]])
+        plan = Recording(rec.path, np.array([0.0, 1.0]),
+                         {**{k: np.repeat(v[-1:], 2, 0) for k, v in rec.signals.items()},
+                          "body.c": c + box}, rec.summary, rec.diagram)
+        return Scene(plan, size=self.size, overlays=("forces", "support", "heading"))
+
+    # ---- saving ------------------------------------------------------------------------
+    def save(self) -> Path:
+        return self.session.save(self.out_dir)
+
+
+def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) -> None:
+    """The trame page for a LiveLab, served until interrupted; saves on exit."""
+    import json
+
+    from trame.app import get_server
+    from trame.ui.vuetify3 import SinglePageLayout
+    from trame.widgets import client, html
+    from trame.widgets import vtk as vtk_widgets
+    from trame.widgets import vuetify3 as v3
+
+    server = get_server("gaitflow-live", client_type="vue3")
+    state, ctrl = server.state, server.controller
+    state.trame__title = f"gaitflow live: {lab.diagram.name}"
+    state.readout = lab.readout()
+    state.charts = ""
+    state.knob_error = ""
+    state.saved = ""
+    state.speed_x = 1.0
+    state.paused = False
+    state.frames = 0
+    knobs = list(lab.knobs.values())
+    for k, knob in enumerate(knobs):
+        state[f"knob{k}"] = lab.session.value(knob.path)
+    scene = lab.frame_scene()
+
+    @ctrl.trigger("live_step")
+    def single_step():
+        lab.pause(True)
+        state.paused = True
+        lab.single_step()
+
+    @ctrl.trigger("live_reset")
+    def reset():
+        lab.reset()
+        for k, knob in enumerate(knobs):
+            state[f"knob{k}"] = lab.session.value(knob.path)
+
+    @ctrl.trigger("live_save")
+    def save():
+        state.saved = f"saved {lab.save()}"
+
+    with SinglePageLayout(server) as layout:
+        layout.title.set_text(f"gaitflow live — {lab.diagram.name}")
+        with layout.toolbar:
+            v3.VSpacer()
+            v3.VBtn("pause", click="paused = !paused", id="pause")
+            v3.VBtn("step", click="trigger('live_step')", id="step")
+            v3.VBtn("reset", click="trigger('live_reset')", id="reset")
+            v3.VSelect(v_model=("speed_x", 1.0), items=("speeds", list(SPEEDS)), label="speed", density="compact",
+                       hide_details=True, style="max-width: 110px", id="speed")
+            v3.VBtn("save", click="trigger('live_save')", id="save")
+        with layout.content:
+            client.Script(KEY_SCRIPT % json.dumps({k: 1 for k in KEYS}))
+            with v3.VContainer(fluid=True, classes="pa-1"):
+                with v3.VRow(dense=True):
+                    with v3.VCol(cols=7):
+                        with html.Div(style=f"width: {lab.size[0]}px; height: {lab.size[1]}px", id="view3d"):
+                            view = vtk_widgets.VtkRemoteView(scene.plotter.render_window, interactive_ratio=1,
+                                                             still_quality=80, interactive_quality=60)
+                            ctrl.view_update = view.update
+                        html.Div("t = {{ readout.t }} s · speed {{ readout.speed }} m/s (command {{ readout.speed_cmd }})"
+                                 " · heading {{ readout.heading }}° (command {{ readout.heading_cmd }}°)"
+                                 " · lag {{ readout.lag }} s · {{ readout.status }} {{ readout.message }}",
+                                 id="readout")
+                        html.Div("arrow keys or W/A/S/D: speed up, slow down, turn left, turn right. "
+                                 "{{ saved }}", id="saved")
+                    with v3.VCol(cols=5):
+                        html.Div(v_html=("charts",), id="charts")
+                        html.Div("{{ knob_error }}", style="color: #b00", id="knob_error")
+                        for k, knob in enumerate(knobs):
+                            if knob.choices:
+                                v3.VSelect(v_model=(f"knob{k}",), items=(f"choices{k}", list(knob.choices)),
+                                           label=knob.path, density="compact", hide_details=True, id=f"knob{k}")
+                            else:
+                                v3.VSlider(v_model=(f"knob{k}",), min=knob.low, max=knob.high,
+                                           step=(knob.high - knob.low) / 200, label=knob.path, density="compact",
+                                           hide_details=True, thumb_label=True, id=f"knob{k}")
+
+    for k, knob in enumerate(knobs):
+        def changed(k=k, knob=knob, **_):
+            value = state[f"knob{k}"]
+            if value == lab.session.value(knob.path):
+                return
+            state.knob_error = lab.turn(knob.path, value)
+        state.change(f"knob{k}")(changed)
+
+    @state.change("speed_x")
+    def _speed(speed_x, **_):
+        lab.set_speed(speed_x)
+
+    @state.change("paused")
+    def _pause(paused, **_):
+        lab.pause(paused)
+
+    @ctrl.trigger("live_key")
+    def _key(key, down):
+        lab.key(key, bool(down))
+
+    async def loop():
+        next_chart = 0.0
+        while True:
+            start = time.perf_counter()
+            lab.tick()
+            lab.frame_scene()
+            ctrl.view_update()
+            with state:
+                state.readout = lab.readout()
+                state.frames += 1
+                if start >= next_chart:
+                    state.charts = lab.charts()
+                    next_chart = start + 1.0 / CHART_HZ
+            # at least 10 ms for the web socket: keys and knobs are handled between frames
+            await asyncio.sleep(max(0.01, 1.0 / FPS - (time.perf_counter() - start)))
+
+    @ctrl.add("on_server_ready")
+    def _ready(**_):
+        asyncio.get_event_loop().create_task(loop())
+        announce(f"gaitflow live: http://{host}:{server.port}/ (Ctrl-C to stop; the session is saved to {lab.out_dir})")
+
+    try:
+        server.start(host=host, port=port, open_browser=False, show_connection_info=False, timeout=0)
+    finally:
+        lab.save()
