@@ -180,7 +180,14 @@ def linearize(diagram: Diagram, inputs: list[str], outputs: list[str], *, at: fl
         n0 = int(round(n0 / period)) * period       # a hit of every sampled block in the loop
     ctx = system.new_context()
     integ = FIXED_STEP.get(system.diagram.settings.solver, FIXED_STEP["rk4"])(system.position_mask)
-    if n0:
+    if n0 and not period:   # the state a run reaches at step n0: the run's own step loop
+        from gaitflow.solvers.simulate import Stepper
+        stepper = Stepper(system, integ.name, None, log_every=n0 + 1)
+        stepper.advance(n0)
+        if stepper.status != "ok":
+            raise GaitflowError(f"linearize --at {at:g}: the run did not reach it: {stepper.message}", _CMD)
+        ctx = stepper.ctx
+    elif n0:   # a sampled loop: the state just before the major step at n0 (its updates not yet made)
         _advance(system, ctx, integ, 0, n0)
     ext_index = [system.index[n] for n in ext_names]
     sizes = [int(np.prod(lin_diagram.signal_shape(Endpoint(n, "y")))) for n in ext_names]
@@ -226,10 +233,11 @@ def _outputs(system, rec) -> np.ndarray:
 
 
 def _advance(system: CompiledSystem, ctx, integ, n0: int, n1: int) -> None:
-    """Steps n0 .. n1 - 1 of a fixed-step run from ctx (outputs, updates at their hits,
-    the state advanced), without logging: to reach an operating point, or to map one
-    sample period of a sampled loop."""
-    from gaitflow.solvers.simulate import _hits
+    """Steps n0 .. n1 - 1 of a fixed-step run from a context that stands just before the
+    major step at n0 (outputs, updates at their hits, the state advanced), ending just
+    before the major step at n1: the one-period map of a sampled loop, whose state is
+    taken before each hit's updates (solvers.simulate.Stepper stops after them)."""
+    from gaitflow.solvers.simulate import sample_hits
     h = system.step
     every = [True] * len(system.groups)
     x = ctx.x
@@ -239,7 +247,7 @@ def _advance(system: CompiledSystem, ctx, integ, n0: int, n1: int) -> None:
 
     for n in range(n0, n1):
         t = n * h
-        uh = _hits(system, n)
+        uh = sample_hits(system, n)
         k1 = system.major(t, x, ctx.states, ctx.held, every if n == 0 else uh, uh, [], -1)
         x = integ.step(f, t, x, h, k1)
     ctx.x, ctx.t = x, n1 * h
@@ -335,8 +343,8 @@ def _discrete(system, base, integ, n0, period, ext_index, sizes, name) -> Linear
         ctx = base.snapshot()
         unpack(ctx, z)
         _set_inputs(ctx, ext_index, sizes, u)
-        from gaitflow.solvers.simulate import _hits
-        oh = every if n0 == 0 else _hits(system, n0)
+        from gaitflow.solvers.simulate import sample_hits
+        oh = every if n0 == 0 else sample_hits(system, n0)
         system.major(n0 * system.step, ctx.x, ctx.states, ctx.held, oh, [False] * len(system.groups), rec, 0)
         y = _outputs(system, rec)
         _advance(system, ctx, integ, n0, n0 + period)
