@@ -24,6 +24,7 @@ A creature file::
       trot: {duty: 0.5, phase: {LF: 0.0, RH: 0.0, RF: 0.5, LH: 0.5}, speed: [1.05, 4.0],
              frequency: [1.45, 0.40]}
     swing_height: 0.08                    # foot lift, m
+    max_foot_force: 600.0                 # force limit per foot (eq. 7), N; default 20 N/kg x mass
 
 Gaits are listed slow to fast; the controller moves up a gait above the lower gait's
 band end and down below the faster gait's band start (the overlap is the hysteresis).
@@ -42,8 +43,12 @@ from gaitflow.blocks.framework.values import plain
 BODY_KEYS = ("mass", "inertia", "size", "height")
 LEG_KEYS = ("name", "hip", "segments", "bend", "joint_limits", "reach", "stance_offset")
 GAIT_KEYS = ("duty", "phase", "speed", "frequency")
-TOP_KEYS = ("name", "description", "body", "legs", "head", "tail", "gaits", "swing_height")
+TOP_KEYS = ("name", "description", "body", "legs", "head", "tail", "gaits", "swing_height", "max_foot_force",
+            "leg_length")
 JOINTS = ("hip_pitch", "hip_roll", "knee", "paw")
+#: max_foot_force when a creature file leaves it out: 20 N per kg of body, about two body
+#: weights per foot (the dog's 600 N at 30 kg).
+DEFAULT_FORCE_PER_KG = 20.0
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,13 @@ class Creature:
     swing_height: float
     head: dict[str, Any]
     tail: dict[str, Any]
+    max_foot_force: float = 0.0
+
+    @property
+    def leg_length(self) -> float:
+        """The mean length of the legs (hip to tip, straightened), m: the length Froude
+        scaling uses (v / sqrt(g L), f sqrt(L / g))."""
+        return float(np.mean([leg.length for leg in self.legs]))
 
     @property
     def n_legs(self) -> int:
@@ -250,11 +262,17 @@ def parse_creature(data, where: Loc | None = None) -> Creature:
     swing = _number(data, "swing_height", default=0.08)
     if swing < 0:
         _fail(f"swing_height must not be negative, got {swing}", data, "swing_height")
+    force = _number(data, "max_foot_force", positive=True, default=DEFAULT_FORCE_PER_KG * mass)
+    if "leg_length" in data:   # derived (creature_to_dict writes it for ${creature.leg_length})
+        mean = float(np.mean([leg.length for leg in legs]))
+        if not _is_number(data["leg_length"]) or abs(data["leg_length"] - mean) > 1e-9 * max(mean, 1.0):
+            _fail(f"leg_length is the mean of the legs' lengths ({mean:g} m), got {data['leg_length']!r}",
+                  data, "leg_length", hint="leave it out: it follows from the segments")
     for part in ("head", "tail"):
         if data.get(part) is not None and not isinstance(data[part], dict):
             _fail(f"{part} must be a mapping, got {data[part]!r}", data, part)
     return Creature(data["name"], mass, inertia, size, height, tuple(legs), tuple(gaits), swing,
-                    plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}))
+                    plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}), force)
 
 
 def creature_to_dict(c: Creature) -> dict:
@@ -270,4 +288,48 @@ def creature_to_dict(c: Creature) -> dict:
         "gaits": {g.name: {"duty": g.duty, "phase": dict(zip(c.leg_names, g.phase.tolist())),
                            "speed": list(g.speed), "frequency": list(g.frequency)} for g in c.gaits},
         "swing_height": c.swing_height,
+        "max_foot_force": c.max_foot_force,
+        "leg_length": c.leg_length,
+    }
+
+
+def creature_schema() -> dict:
+    """A JSON Schema of the creature file (docs/creature-format.md), for editors; the
+    parser and the checker (blocks/locomotion/feasibility.py) say more than it can."""
+    num = {"type": "number"}
+    pos = {"type": "number", "exclusiveMinimum": 0}
+    vec3 = {"type": "array", "items": num, "minItems": 3, "maxItems": 3}
+    pair = {"type": "array", "items": num, "minItems": 2, "maxItems": 2}
+    tensor = {"type": "array", "items": vec3, "minItems": 3, "maxItems": 3}
+    leg = {"type": "object", "additionalProperties": False, "required": ["name", "hip", "segments", "reach"],
+           "properties": {
+               "name": {"type": "string"}, "hip": vec3,
+               "segments": {"type": "array", "items": pos, "minItems": 2, "maxItems": 3},
+               "bend": {"enum": ["back", "forward"]},
+               "joint_limits": {"type": "object", "additionalProperties": False,
+                                "properties": {j: pair for j in JOINTS}},
+               "reach": {"type": "object", "additionalProperties": False,
+                         "required": ["forward", "backward", "lateral"],
+                         "properties": {k: pos for k in ("forward", "backward", "lateral")}},
+               "stance_offset": pair}}
+    gait = {"type": "object", "additionalProperties": False, "required": list(GAIT_KEYS),
+            "properties": {"duty": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
+                           "phase": {"type": "object", "additionalProperties": num},
+                           "speed": pair, "frequency": pair}}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "gaitflow creature",
+        "type": "object", "additionalProperties": False, "required": ["name", "body", "legs", "gaits"],
+        "properties": {
+            "name": {"type": "string"}, "description": {"type": "string"},
+            "body": {"type": "object", "additionalProperties": False, "required": list(BODY_KEYS),
+                     "properties": {"mass": pos, "inertia": {"anyOf": [vec3, tensor]}, "size": vec3,
+                                    "height": pos}},
+            "legs": {"type": "array", "items": leg, "minItems": 1},
+            "head": {"type": "object"}, "tail": {"type": "object"},
+            "gaits": {"type": "object", "additionalProperties": gait, "minProperties": 1},
+            "swing_height": {"type": "number", "minimum": 0},
+            "max_foot_force": pos,
+            "leg_length": pos,
+        },
     }

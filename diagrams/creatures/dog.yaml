@@ -12,28 +12,28 @@ body:
 legs:
   - name: LF
     hip: [0.24, 0.09, -0.05]
-    segments: [0.24, 0.25]
+    segments: [0.31, 0.32]
     bend: back
-    joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [0.0, 2.6], paw: [-1.5, 1.5]}
+    joint_limits: {hip_pitch: [-1.7, 1.3], hip_roll: [-0.6, 0.6], knee: [0.0, 2.6], paw: [-1.5, 1.5]}
     reach: {forward: 0.36, backward: 0.36, lateral: 0.16}
     stance_offset: [0.03, 0.0]
   - name: RF
     hip: [0.24, -0.09, -0.05]
-    segments: [0.24, 0.25]
+    segments: [0.31, 0.32]
     bend: back
-    joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [0.0, 2.6], paw: [-1.5, 1.5]}
+    joint_limits: {hip_pitch: [-1.7, 1.3], hip_roll: [-0.6, 0.6], knee: [0.0, 2.6], paw: [-1.5, 1.5]}
     reach: {forward: 0.36, backward: 0.36, lateral: 0.16}
     stance_offset: [0.03, 0.0]
   - name: LH
     hip: [-0.36, 0.09, -0.05]
-    segments: [0.22, 0.22, 0.14]
+    segments: [0.24, 0.24, 0.15]
     bend: forward
     joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [-2.6, 0.0], paw: [-1.8, 1.8]}
     reach: {forward: 0.36, backward: 0.36, lateral: 0.16}
     stance_offset: [0.0, 0.04]
   - name: RH
     hip: [-0.36, -0.09, -0.05]
-    segments: [0.22, 0.22, 0.14]
+    segments: [0.24, 0.24, 0.15]
     bend: forward
     joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [-2.6, 0.0], paw: [-1.8, 1.8]}
     reach: {forward: 0.36, backward: 0.36, lateral: 0.16}

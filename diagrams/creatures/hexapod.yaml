@@ -9,12 +9,12 @@ body:
   size: [0.50, 0.18, 0.08]
   height: 0.20
 legs:
-  - {name: L1, hip: [0.20, 0.09, 0.0], segments: [0.08, 0.14, 0.06], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.04, 0.14]}
-  - {name: R1, hip: [0.20, -0.09, 0.0], segments: [0.08, 0.14, 0.06], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.04, -0.14]}
-  - {name: L2, hip: [0.0, 0.09, 0.0], segments: [0.08, 0.14, 0.06], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.0, 0.16]}
-  - {name: R2, hip: [0.0, -0.09, 0.0], segments: [0.08, 0.14, 0.06], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.0, -0.16]}
-  - {name: L3, hip: [-0.20, 0.09, 0.0], segments: [0.08, 0.14, 0.06], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [-0.04, 0.14]}
-  - {name: R3, hip: [-0.20, -0.09, 0.0], segments: [0.08, 0.14, 0.06], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [-0.04, -0.14]}
+  - {name: L1, hip: [0.20, 0.09, 0.0], segments: [0.10, 0.18, 0.08], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.04, 0.14]}
+  - {name: R1, hip: [0.20, -0.09, 0.0], segments: [0.10, 0.18, 0.08], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.04, -0.14]}
+  - {name: L2, hip: [0.0, 0.09, 0.0], segments: [0.10, 0.18, 0.08], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.0, 0.16]}
+  - {name: R2, hip: [0.0, -0.09, 0.0], segments: [0.10, 0.18, 0.08], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [0.0, -0.16]}
+  - {name: L3, hip: [-0.20, 0.09, 0.0], segments: [0.10, 0.18, 0.08], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [-0.04, 0.14]}
+  - {name: R3, hip: [-0.20, -0.09, 0.0], segments: [0.10, 0.18, 0.08], bend: forward, reach: {forward: 0.12, backward: 0.12, lateral: 0.10}, stance_offset: [-0.04, -0.14]}
 head: {neck_base: [0.25, 0.0, 0.02], neck_length: 0.05, head_length: 0.08, neck_pitch: 0.0}
 tail: {base: [-0.25, 0.0, 0.0], length: 0.0, pitch: 0.0}
 gaits:

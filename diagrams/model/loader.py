@@ -86,9 +86,13 @@ def resolve_references(spec: MDict, path: Path, _stack: tuple = ()) -> MDict:
     if not isinstance(base_path, str):
         raise GaitflowError("extends: expected a file name", spec.loc("extends"))
     full = (path.parent / base_path)
+    if not full.exists() and shipped.find(base_path, "diagram") is not None:
+        full = shipped.find(base_path, "diagram")   # a bare name: the shipped diagram, from any folder
     if not full.exists():
         raise GaitflowError(f"extends: no such file {base_path!r}", spec.loc("extends"),
-                            hint=f"paths are relative to {path.parent}")
+                            hint=f"paths are relative to {path.parent}" if not shipped.is_bare_name(base_path)
+                            else (did_you_mean(base_path, shipped.names("diagram"))
+                                  or "a bare name means a shipped diagram: " + ", ".join(shipped.names("diagram"))))
     if full.resolve() in _stack + (path,):   # report it where the cycle closes, with a line
         chain = " -> ".join(p.name for p in _stack + (path, full.resolve()))
         raise GaitflowError(f"extends cycle: {chain}", spec.loc("extends"))
@@ -300,6 +304,8 @@ def resolve_value(value: Any, env: dict[str, Any], loc: Loc) -> Any:
 def _lookup(name: str, env: dict[str, Any], loc: Loc) -> Any:
     """``w`` or a dotted path into a mapping parameter: ``creature.body.mass``."""
     head, *rest = name.split(".")
+    if head == "creature" and head not in env:
+        raise no_creature(loc)
     if head not in env:
         raise GaitflowError(f"unknown diagram parameter ${{{name}}}", loc,
                             hint=did_you_mean(head, env) or f"diagram parameters: {', '.join(env) or 'none'}")
@@ -313,18 +319,99 @@ def _lookup(name: str, env: dict[str, Any], loc: Loc) -> Any:
     return value
 
 
-def _creature(spec: MDict) -> dict | None:
+# ---- the creature ---------------------------------------------------------------------
+def no_creature(loc: Loc | None) -> GaitflowError:
+    """The one message for a diagram that uses ${creature...} but names no creature."""
+    return GaitflowError("this diagram has no creature", loc,
+                         hint="name its file at the diagram's top (creature: creatures/dog.yaml), "
+                              "or give one with --creature FILE")
+
+
+def find_creature(name: str, loc: Loc) -> Path:
+    """A creature file as given (relative to the cwd) or a shipped creature's bare name."""
+    path = Path(name)
+    if path.is_file():
+        return path.resolve()
+    found = shipped.find(str(name), "creature")
+    if found is not None:
+        return found
+    raise GaitflowError(f"no such creature file: {name}", loc,
+                        hint="give a path to a creature .yaml file, or a shipped creature's name: "
+                             + ", ".join(shipped.names("creature")))
+
+
+def _with_creature_file(spec: MDict, value) -> MDict:
+    """A copy of the spec naming another creature file (--creature, --set creature=FILE)."""
+    cmd = Loc("<command line>")
+    if not isinstance(value, str):
+        raise GaitflowError(f"--set creature: expected a creature file's name, got {value!r}", cmd)
+    out = MDict(spec, here=spec.here)
+    out.key_locs, out.value_locs = dict(spec.key_locs), dict(spec.value_locs)
+    out.base_dir = getattr(spec, "base_dir", Path("."))  # type: ignore[attr-defined]
+    out["creature"] = str(find_creature(value, cmd))
+    out.key_locs["creature"] = out.value_locs["creature"] = cmd
+    return out
+
+
+def _set_creature_values(data, changes: dict[str, Any]):
+    """--set creature.body.mass=5: each value put into the creature file's mapping (the
+    keys must exist; list items by index, creature.legs.0.reach.forward)."""
+    cmd = Loc("<command line>")
+    for key, value in changes.items():
+        path = key.split(".")[1:]
+        node = data
+        for i, part in enumerate(path):
+            where = ".".join(["creature"] + path[:i])
+            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+                part = int(part)
+            elif isinstance(node, list):
+                names = [leg.get("name") for leg in node if isinstance(leg, dict)]
+                if part in names:   # a leg by name: creature.legs.LF.reach
+                    part = names.index(part)
+                else:
+                    raise GaitflowError(f"--set {key}: {where} has no item {part!r}", cmd,
+                                        hint=f"items 0..{len(node) - 1}" + (f" or {', '.join(map(str, names))}"
+                                                                            if any(names) else ""))
+            elif not isinstance(node, dict) or (part not in node and i < len(path) - 1):
+                keys = ", ".join(map(str, node)) if isinstance(node, dict) else "none"
+                raise GaitflowError(f"--set {key}: {where} has no key {part!r}", cmd,
+                                    hint=did_you_mean(part, node) if isinstance(node, dict) else f"keys: {keys}")
+            if i == len(path) - 1:
+                if hasattr(node, "value_locs"):
+                    node.key_locs.setdefault(part, cmd)
+                    node.value_locs[part] = cmd
+                node[part] = value
+                if hasattr(node, "item_locs") and isinstance(part, int):
+                    node.item_locs[part] = cmd
+            else:
+                node = node[part]
+    return data
+
+
+def _creature(spec: MDict, changes: dict[str, Any] | None = None) -> dict | None:
+    """The diagram's creature file, parsed and checked (blocks/locomotion/feasibility.py:
+    a creature that cannot do what its file asks is refused, every error located);
+    ``changes``: ``creature.<path>`` values from the command line or a sweep."""
     if "creature" not in spec:
+        if changes:
+            raise no_creature(Loc("<command line>"))
         return None
     from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
+    from gaitflow.blocks.locomotion.feasibility import creature_errors
     data = load_file(spec["creature"])
-    return creature_to_dict(parse_creature(data, Loc(spec["creature"], 1, 1)))
+    if changes:
+        data = _set_creature_values(data, changes)
+    creature = parse_creature(data, Loc(spec["creature"], 1, 1))
+    errors = creature_errors(creature, data, spec["creature"])
+    if errors:
+        raise DiagramError(errors)
+    return creature_to_dict(creature)
 
 
 def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
     raw = spec.get("params") or MDict()
     env: dict[str, Any] = {k: overrides[k] for k in raw if k in overrides}
-    creature = _creature(spec)
+    creature = _creature(spec, {k: v for k, v in overrides.items() if k.startswith("creature.")})
     if creature is not None:      # the creature file's data, as ${creature.body.mass} etc.
         env["creature"] = creature
     pending = [k for k in raw if k not in env]
@@ -343,7 +430,7 @@ def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:
                                 raw.loc(key) if isinstance(raw, MDict) else spec.loc("params"))
         pending = waiting
     for key in overrides:
-        if key not in env:
+        if key not in env and not key.startswith("creature."):
             raise GaitflowError(f"diagram has no parameter {key!r}", spec.loc("params") if "params" in spec else spec.here,
                                 hint=did_you_mean(key, env) or f"parameters: {', '.join(env) or 'none'}")
     return env
@@ -388,12 +475,36 @@ def check_metric_entries(spec: MDict) -> None:
                                 hint=f"e.g. {name}: {{{missing[0]}: ...}}")
 
 
+def _first_creature_reference(blocks) -> Loc | None:
+    """Where the first block parameter that reads ${creature...} is written, or None."""
+    def reads(value) -> bool:
+        if isinstance(value, str):
+            return "${" in value and any(r.split(".")[0] == "creature" for r in references(value))
+        if isinstance(value, dict):
+            return any(reads(v) for v in value.values())
+        if isinstance(value, list):
+            return any(reads(v) for v in value)
+        return False
+
+    for entry in blocks.values():
+        params = entry.get("params") if isinstance(entry, dict) else None
+        if isinstance(params, dict):
+            for key, value in params.items():
+                if reads(value):
+                    return params.loc(key) if isinstance(params, MDict) else None
+    return None
+
+
 # ---- from spec to builder -----------------------------------------------------------
 def _add_to_builder(spec: MDict, builder: DiagramBuilder, prefix: str, param_overrides: dict,
                     stack: tuple) -> tuple[dict, dict]:
     """Add a spec's blocks and connections under ``prefix``; return its external ports."""
     env = _diagram_params(spec, param_overrides)
     blocks = spec.get("blocks") or MDict()
+    if "creature" not in env:   # one message, not one per block that reads the creature
+        first = _first_creature_reference(blocks)
+        if first is not None:
+            raise no_creature(first)
     subsystems: dict[str, tuple[dict, dict]] = {}
     for name, entry in blocks.items():
         loc = blocks.key_loc(name)
@@ -620,9 +731,12 @@ def build_from_spec(spec: MDict, source: str, overrides=None, duration: float | 
     if isinstance(overrides, (list, tuple)):
         overrides = dict(parse_assignment(o) for o in overrides)
     overrides = dict(overrides or {})
-    diagram_overrides = {k: v for k, v in overrides.items() if "." not in k}
-    block_overrides = {k: v for k, v in overrides.items() if "." in k}
+    creature_file = overrides.pop("creature", None)
+    diagram_overrides = {k: v for k, v in overrides.items() if "." not in k or k.startswith("creature.")}
+    block_overrides = {k: v for k, v in overrides.items() if "." in k and not k.startswith("creature.")}
     try:
+        if creature_file is not None:
+            spec = _with_creature_file(spec, creature_file)
         check_shapes(spec)
         if not spec.get("blocks"):
             raise GaitflowError("the diagram has no blocks" + (" (the file is empty)" if not spec else ""),

@@ -1,4 +1,4 @@
-"""The ``gaitflow`` command line: run, validate, blocks, schema, sweep, sweep-plot, render, graph.
+"""The ``gaitflow`` command line: run, validate, blocks, schema, sweep, sweep-plot, render, graph,\nnew-creature.
 
 User errors print ``file:line:col: error: ...`` and exit non-zero, never a traceback:
 2 for a bad diagram or command line, 1 for a run that stopped or failed.
@@ -33,15 +33,21 @@ def _parser() -> argparse.ArgumentParser:
     from gaitflow.cli.render import add_run_options as _add_viz_run_options
     _add_viz_run_options(run)   # --video, --gif, --plots and their options
 
-    val = sub.add_parser("validate", help="check a diagram: exit 0, or 2 with the errors")
-    val.add_argument("file")
+    run.add_argument("--creature", metavar="FILE", help="walk this creature file instead of the diagram's")
+
+    val = sub.add_parser("validate", help="check a diagram or a creature file: exit 0, or 2 with the errors")
+    val.add_argument("file", help="diagram or creature YAML file (or a shipped one's name)")
     val.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    val.add_argument("--creature", metavar="FILE", help="the diagram with this creature file instead of its own")
 
     from gaitflow.cli.blocks import add_parser as _add_blocks_parser
     _add_blocks_parser(sub)   # blocks [--json | --markdown]
 
-    schema = sub.add_parser("schema", help="write the JSON Schema of the diagram format")
+    schema = sub.add_parser("schema", help="write the JSON Schema of the diagram (or creature) format")
     schema.add_argument("--out", help="file to write (default: standard output)")
+    schema.add_argument("--creature", action="store_true", help="the creature file's schema")
+    from gaitflow.cli.creature import add_parser as _add_creature_parser
+    _add_creature_parser(sub)  # new-creature
 
     from gaitflow.cli.sweep import add_parsers as _add_sweep_parsers
     _add_sweep_parsers(sub)   # sweep, sweep-plot
@@ -63,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
                 "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
                 "linearize": _linearize, "analyze": _analyze,
-                "compile": _compile}[args.command](args)
+                "compile": _compile, "new-creature": _new_creature}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -83,7 +89,7 @@ def _run(args) -> int:
     from gaitflow.solvers.metrics import check_metrics
     from gaitflow.solvers.output import RunFolder, output_dir
     from gaitflow.solvers.simulate import simulate
-    diagram = load_diagram(args.file, args.set, args.duration)
+    diagram = load_diagram(args.file, _with_creature(args), args.duration)
     check_metrics(diagram)
     out = output_dir(args.out, diagram.name, run=True)
     result = simulate(diagram, solver=args.solver, seed=args.seed, progress=None if not args.quiet else False)
@@ -110,14 +116,18 @@ def _run(args) -> int:
 
 
 def _validate(args) -> int:
+    # what run does before its first step: settings and metric entries (when loaded),
+    # metric names, code generation (rates fit the step, states are well formed), the
+    # solver for this diagram, and a context (initial states, block caches, seeded streams)
+    from gaitflow.cli.creature import creature_path, validate_creature
     from gaitflow.diagrams.model.loader import load_diagram
     from gaitflow.solvers.compile import CompiledSystem
     from gaitflow.solvers.metrics import check_metrics
     from gaitflow.solvers.simulate import check_solver
-    # what run does before its first step: settings and metric entries (when loaded),
-    # metric names, code generation (rates fit the step, states are well formed), the
-    # solver for this diagram, and a context (initial states, block caches, seeded streams)
-    diagram = load_diagram(args.file, args.set)
+    creature = creature_path(args.file)
+    if creature is not None:
+        return validate_creature(creature)
+    diagram = load_diagram(args.file, _with_creature(args))
     check_metrics(diagram)
     system = CompiledSystem(diagram)
     check_solver(diagram, None, system)
@@ -126,14 +136,28 @@ def _validate(args) -> int:
     return 0
 
 
+def _with_creature(args) -> list[str]:
+    """The --set assignments, with --creature FILE as creature=FILE."""
+    return list(args.set) + ([f"creature={args.creature}"] if getattr(args, "creature", None) else [])
+
+
+def _new_creature(args) -> int:
+    from gaitflow.cli.creature import new_creature
+    return new_creature(args)
+
+
 def _blocks(args) -> int:
     from gaitflow.cli.blocks import blocks
     return blocks(args)
 
 
 def _schema(args) -> int:
-    from gaitflow.diagrams.model.schema import diagram_schema
-    text = json.dumps(diagram_schema(), indent=2)
+    if args.creature:
+        from gaitflow.blocks.locomotion.creature import creature_schema
+        text = json.dumps(creature_schema(), indent=2)
+    else:
+        from gaitflow.diagrams.model.schema import diagram_schema
+        text = json.dumps(diagram_schema(), indent=2)
     if args.out:
         from gaitflow.solvers.files import atomic_write
         atomic_write(Path(args.out), lambda fh: fh.write(text + "\n"))

@@ -249,21 +249,21 @@ def test_joint_limits_hold_for_any_foot(name):
 
 
 def test_hip_pitch_limit_clamps():
-    """A front foot far back and high needs hip_pitch < -1.3: the hip stops at its
-    limit, the lower segment aims at the foot, and the miss is reported. A hind foot far
+    """A front foot far back and high needs hip_pitch below its limit (-1.7): the hip stops
+    at it, the lower segment aims at the foot, and the miss is reported. A hind foot far
     forward needs hip_pitch > 1.3: the hip stops at 1.3 and the lower two segments still
     reach it (the paw joint gives way)."""
     blk = legs_block(DOG)
     c, R = np.array([0.0, 0.0, 0.5]), np.eye(3)
     hips = np.array([leg["hip"] for leg in DOG["legs"]]) + c
-    feet = hips + np.array([[-0.3, 0.0, -0.25]] * 2 + [[0.45, 0.0, -0.05]] * 2)
+    feet = hips + np.array([[-0.35, 0.0, -0.2]] * 2 + [[0.52, 0.0, -0.05]] * 2)
     joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
-    np.testing.assert_allclose(joints[:, 0], [-1.3, -1.3, 1.3, 1.3])
+    lo, hi = limits(DOG)
+    np.testing.assert_allclose(joints[:, 0], [lo[0, 0], lo[1, 0], hi[2, 0], hi[3, 0]])
     assert np.all(err[:2] > 0.03)
     np.testing.assert_array_equal(err[2:], 0.0)
     # the front leg's lower segment points from its knee at the foot
     np.testing.assert_allclose(angle_between(points[0, 3] - points[0, 1], feet[0] - points[0, 1]), 0.0, atol=1e-9)
-    lo, hi = limits(DOG)
     assert np.all(joints >= lo) and np.all(joints <= hi)
 
 

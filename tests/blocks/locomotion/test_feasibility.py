@@ -1,0 +1,131 @@
+"""The creature checker (blocks/locomotion/feasibility.py; issue 14): standing height,
+workspace, stance length, support, force limit and speed bands, each error located in
+the creature file with a hint; every shipped creature passes."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gaitflow.blocks.locomotion.creature import parse_creature
+from gaitflow.blocks.locomotion.feasibility import (
+    SET_DOWN_SHARE,
+    check_creature,
+    creature_errors,
+    max_band_speed,
+    reach_errors,
+    stance_length,
+    support,
+)
+from gaitflow.diagrams import shipped
+from gaitflow.diagrams.model.yamlio import load_file, load_text
+
+DOG_TEXT = shipped.path("creatures", "dog.yaml").read_text()
+
+
+def variant(tmp_path, old: str, new: str, count: int = -1):
+    """The dog's file with old replaced by new; (creature, located data, path)."""
+    assert old in DOG_TEXT, old
+    path = tmp_path / "dog.yaml"
+    path.write_text(DOG_TEXT.replace(old, new, count))
+    data = load_file(path)
+    return parse_creature(data), data, path
+
+
+def line_of(path, needle: str) -> int:
+    return next(i for i, line in enumerate(path.read_text().splitlines(), 1) if needle in line)
+
+
+@pytest.mark.parametrize("name", shipped.names("creature"))
+def test_every_shipped_creature_passes(name):
+    creature = parse_creature(load_file(shipped.find(name, "creature")))
+    assert [f for f in check_creature(creature) if f.severity == "error"] == []
+
+
+def test_a_floating_creature_is_refused_at_body_height(tmp_path):
+    creature, data, path = variant(tmp_path, "height: 0.50", "height: 0.80")
+    errors = creature_errors(creature, data, str(path))
+    assert errors and all("cannot reach the ground" in e.message and "float" in e.message for e in errors)
+    e = errors[0]
+    assert e.loc.line == line_of(path, "height: 0.80")
+    # the hint gives the heights this leg stands at: its top is the leg's length above the hip's drop
+    top = float(e.hint.split(" and ")[1].split(" m")[0])
+    assert top == pytest.approx(0.63 + 0.05, abs=0.015)
+    assert "segments" in e.hint
+
+
+def test_a_crouch_beyond_the_knee_limit_is_refused(tmp_path):
+    creature, data, path = variant(tmp_path, "height: 0.50", "height: 0.12")
+    errors = creature_errors(creature, data, str(path))
+    assert any("crouch beyond its joint limits" in e.message for e in errors)
+    assert any("knee" in (e.hint or "") for e in errors)
+
+
+def test_a_foot_out_of_reach_is_refused_at_the_legs_reach(tmp_path):
+    creature, data, path = variant(tmp_path, "reach: {forward: 0.36, backward: 0.36, lateral: 0.16}",
+                                   "reach: {forward: 0.60, backward: 0.36, lateral: 0.16}", 1)
+    errors = creature_errors(creature, data, str(path))
+    assert len(errors) == 1 and errors[0].message.startswith("creature: leg LF:")
+    assert "out of reach" in errors[0].message and errors[0].loc.line == line_of(path, "forward: 0.60")
+    assert errors[0].hint.startswith("reach: {forward: ")
+
+
+def test_the_workspace_is_the_legs_annulus():
+    """An independent reference: a two-segment leg whose joints allow it to straighten
+    reaches, at standing height h, exactly sqrt(L^2 - h^2) ahead of its hip and no more."""
+    dog = parse_creature(load_file(shipped.find("dog", "creature")))
+    leg = dog.legs[0]
+    h = dog.height + leg.hip_B[2]
+    x = math.sqrt(leg.length ** 2 - h ** 2)
+    d = np.zeros((2, dog.n_legs, 3))
+    d[:, :, 2] = -h
+    d[0, 0, 0], d[1, 0, 0] = x - 1e-4, x + 2e-3
+    err = reach_errors(dog, d)[:, 0]
+    assert err[0] < 1e-6 and err[1] == pytest.approx(math.hypot(x + 2e-3, h) - leg.length, abs=1e-6)
+
+
+def test_a_stance_too_long_for_the_reach_is_refused_with_the_speed_that_fits(tmp_path):
+    creature, data, path = variant(tmp_path, "speed: [1.05, 4.0], frequency: [1.3, 0.45]",
+                                   "speed: [1.05, 6.0], frequency: [1.3, 0.45]")
+    errors = creature_errors(creature, data, str(path))
+    assert len(errors) == 1 and "gait trot: at 6 m/s" in errors[0].message
+    assert errors[0].loc.line == line_of(path, "speed: [1.05, 6.0]")
+    trot = creature.gait("trot")
+    limit = SET_DOWN_SHARE * 0.36 + 0.36
+    assert stance_length(trot, 6.0) == pytest.approx(0.5 * 6.0 / (1.3 + 0.45 * 6.0))
+    v = max_band_speed(trot, limit)     # the hint's speed: the stance there is exactly the limit
+    assert stance_length(trot, v) == pytest.approx(limit, rel=1e-12)
+    assert f"end the band at {v:.3g} m/s" in errors[0].hint
+
+
+def test_too_low_a_force_limit_is_refused(tmp_path):
+    creature, data, path = variant(tmp_path, "swing_height: 0.08", "swing_height: 0.08\nmax_foot_force: 120.0")
+    errors = creature_errors(creature, data, str(path))
+    assert len(errors) == 1 and "trot: with 2 feet down each must carry 147.2 N" in errors[0].message
+    assert errors[0].loc.line == line_of(path, "max_foot_force")
+    assert "at least 220.7 N" in errors[0].hint
+
+
+def test_a_gap_between_speed_bands_is_refused(tmp_path):
+    creature, data, path = variant(tmp_path, "speed: [1.05, 4.0]", "speed: [1.5, 4.0]")
+    errors = creature_errors(creature, data, str(path))
+    assert len(errors) == 1 and "gap from 1.25 to 1.5 m/s" in errors[0].message
+    assert "at or below 1.25" in errors[0].hint
+
+
+def test_support_of_the_shipped_gaits():
+    dog = parse_creature(load_file(shipped.find("dog", "creature")))
+    hexapod = parse_creature(load_file(shipped.find("hexapod", "creature")))
+    walk, trot = support(dog, dog.gait("walk")), support(dog, dog.gait("trot"))
+    assert walk.static and walk.min_feet == 3
+    assert not trot.static and set(trot.carriers) == {("LF", "RH"), ("RF", "LH")}
+    tripod = support(hexapod, hexapod.gait("tripod"))
+    assert tripod.static and tripod.min_feet == tripod.max_feet == 3
+    assert "statically stable, 3 feet down" in tripod.describe()
+
+
+def test_errors_are_located_in_text_too():
+    data = load_text(DOG_TEXT.replace("height: 0.50", "height: 2.0"), "cat.yaml")
+    errors = creature_errors(parse_creature(data), data, "cat.yaml")
+    assert str(errors[0].loc).startswith("cat.yaml:")
