@@ -61,6 +61,6 @@ connections:
   - body.R -> head.R
 log: [body.c, body.c_dot, body.rpy, body.omega, gait.contact, gait.p_feet, gait.leg_state, gait.leg_phase, gait.gait,
       gait.stride_frequency, gait.jams, contact.f_feet, contact.slip, lp.residual, lp.status, clearance.clearance,
-      command.v_d, command.yaw_d, legs.joints, legs.points, head.angles, head.points, head.gaze]
+      command.v_d, command.yaw_d, legs.joints, legs.points, legs.reach_error, head.angles, head.points, head.gaze]
 metrics: [locomotion]
 simulation: {duration: 10.0, step: 5.0e-3, solver: rk4, seed: 0, log_every: 1}

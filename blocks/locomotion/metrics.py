@@ -21,6 +21,7 @@ Signals read (a figure whose signals were not logged comes out null, with a note
 ``{clearance}.clearance``     body's lowest point above the ground, m
 ``{contact}.slip``            (n_legs,) bool, a stance foot sliding
 ``{lp}.residual``             the force distributor's residual C
+``{legs}.reach_error``        (n_legs,) distance from each leg's tip to its foot, m
 ============================  ==============================================================
 
 Leg and gait names come from the gait block's ``creature`` parameter. Figures are taken over
@@ -31,8 +32,11 @@ the steady window ``t >= settle`` (or ``window: [t0, t1]``) unless said otherwis
 - ``lift_order``: legs in the order they lift over one stride that starts at a lift-off of the
   creature's first leg (the most frequent such order in the window).
 - ``stride_frequency_hz``: median over legs of 1 / (median interval between its lift-offs).
-- ``mean_speed``, ``commanded_speed``, ``speed_error_pct``: mean |c_dot_xy|, mean |v_d|, and
-  |mean_speed - commanded_speed| / commanded_speed * 100.
+- ``mean_speed`` (path speed), ``forward_speed``, ``commanded_speed``, ``speed_error_pct``:
+  mean |c_dot_xy|; the mean velocity along the heading (yaw), the integral of
+  c_dot . (cos yaw, sin yaw) over the window divided by its length, so a gait's sway is not
+  speed (at a fixed heading: the displacement over the time); mean |v_d|; and
+  |forward_speed - commanded_speed| / commanded_speed * 100.
 - ``heading_error_rms_deg``: RMS of wrap(yaw - yaw_d), degrees.
 - ``min_body_clearance_m`` (whole run) and ``fell`` (stopped with "fell" in the message, or a
   clearance below zero).
@@ -40,9 +44,15 @@ the steady window ``t >= settle`` (or ``window: [t0, t1]``) unless said otherwis
 - ``slip_fraction``: share of stance leg-samples (in contact) with slip.
 - ``gait_switches`` (whole run): the starting gait and each change of round(gait index), at the
   time the blend toward the new gait started (``t``; ``t_mid`` where it passed half way).
-- ``static_stability_fraction``: share of walking samples (gait "walk", else the first) whose c
+- ``static_stability``: per gait in use in the window, the share of its samples whose c
   projects inside the convex hull of the feet in contact (fewer than 3 feet: outside; on an
-  edge, within 1e-9 m: inside).
+  edge, within 1e-9 m: inside); ``static_stability_fraction``: that of "walk", else of the
+  gait used most.
+- ``reach_error_m`` (whole run, ``{legs}.reach_error``): max, 99th percentile and the share
+  of leg samples more than 1 cm from their foot.
+- ``no_foot_down_s`` (whole run): time with no foot in contact.
+- ``fall``: null, or why the run fell (:func:`fall_diagnosis`): the cause that came first
+  in the 2 s before the fall and its time, with every cause seen.
 - ``min_feet_down``: fewest feet in contact.
 - ``diagonal_lift_lag``: median |lift-off time difference| of legs that share a phase offset in
   the gait in use, as a fraction of that stride; null when the gaits used have no such pairs.
@@ -60,13 +70,19 @@ import numpy as np
 
 from gaitflow.blocks.framework.registry import register_metric
 from gaitflow.blocks.framework.values import jsonable
-from gaitflow.blocks.kernels.rigid_body import wrap_angle
+from gaitflow.blocks.kernels.rigid_body import GRAVITY, wrap_angle
 from gaitflow.blocks.kernels.support import support_mask
 
 #: Switch window for speed_error_max_pct, s before and after the switch.
 SWITCH_BEFORE, SWITCH_AFTER = 1.0, 2.0
 #: Commanded speeds at or below this are left out of speed_error_max_pct, m/s.
 MIN_COMMAND_SPEED = 0.3
+#: A foot counts as out of reach above this reach error, m.
+REACH_LIMIT = 0.01
+#: The fall diagnosis looks this far back from the fall, s.
+FALL_LOOKBACK = 2.0
+#: The c.o.g. counts as outside the support this far (x leg length) from the feet's hull.
+SUPPORT_MARGIN = 0.05
 
 
 # ---- helpers -------------------------------------------------------------------------------
@@ -99,12 +115,13 @@ def _lift_offs(contact: np.ndarray) -> list[np.ndarray]:
 # ---- the metric ----------------------------------------------------------------------------
 @register_metric("locomotion")
 def locomotion(result, gait: str = "gait", body: str = "body", command: str = "command",
-               clearance: str = "clearance", contact: str = "contact", lp: str = "lp",
+               clearance: str = "clearance", contact: str = "contact", lp: str = "lp", legs: str = "legs",
                settle: float = 2.0, window=None) -> dict:
     notes: list[str] = []
     t = np.asarray(result.t, float).reshape(-1)
     n = len(t)
     signals = result.signals
+    kinematics = legs   # the block's name (``legs`` below is the leg names)
 
     def get(name: str, what: str):
         if name in signals:
@@ -209,40 +226,53 @@ def locomotion(result, gait: str = "gait", body: str = "body", command: str = "c
                             lags.append(abs(t[nearest] - t[k]) / period)
             out["diagonal_lift_lag"] = float(np.median(lags)) if lags else None
 
-    # -- static stability in the walk ---------------------------------------------------------
-    out["static_stability_fraction"] = None
+    # -- static stability in every gait ----------------------------------------------------------
+    out["static_stability_fraction"] = out["static_stability"] = None
     c_a = get(f"{body}.c", "static stability")
     feet_a = get(f"{gait}.p_feet", "static stability")
     if contact_a is not None and c_a is not None and feet_a is not None:
-        walk = gait_names.index("walk") if "walk" in gait_names else 0
-        walking = steady.copy()
-        if gait_idx is not None:
-            walking &= gait_idx == walk
-        else:
-            notes.append(f"{gait}.gait not logged: static stability counts every steady sample as walking")
+        if gait_idx is None:
+            notes.append(f"{gait}.gait not logged: static stability counts every steady sample as one gait")
+        in_gait = gait_idx if gait_idx is not None else np.zeros(n, int)
         feet = np.asarray(feet_a, float).reshape(n, -1, 3)
-        idx = np.flatnonzero(walking)
-        if idx.size:
-            inside = support_mask(c_a[idx, :2], feet[idx, :, :2], c_on[idx])
-            out["static_stability_fraction"] = float(np.mean(inside))
+        by_gait = {}
+        for g in np.unique(in_gait[steady]):
+            idx = np.flatnonzero(steady & (in_gait == g))
+            by_gait[gait_name(int(g))] = float(np.mean(support_mask(c_a[idx, :2], feet[idx, :, :2], c_on[idx])))
+        if by_gait:
+            out["static_stability"] = by_gait
+            counts = Counter(gait_name(int(g)) for g in in_gait[steady])
+            main = "walk" if "walk" in by_gait else counts.most_common(1)[0][0]
+            out["static_stability_fraction"] = by_gait[main]
         else:
-            notes.append("no walking samples in the steady window: no static stability")
+            notes.append("no samples in the steady window: no static stability")
 
     # -- speed and heading --------------------------------------------------------------------
-    out.update(mean_speed=None, commanded_speed=None, speed_error_pct=None, heading_error_rms_deg=None)
+    out.update(mean_speed=None, forward_speed=None, commanded_speed=None, speed_error_pct=None,
+               heading_error_rms_deg=None)
     cdot_a = get(f"{body}.c_dot", "speed")
     vd_a = get(f"{command}.v_d", "commanded speed")
+    rpy_all = signals.get(f"{body}.rpy")
     speed = np.hypot(cdot_a[:, 0], cdot_a[:, 1]) if cdot_a is not None else None
     v_cmd = np.hypot(vd_a[:, 0], vd_a[:, 1]) if vd_a is not None else None
     if steady.any():
         if speed is not None:
             out["mean_speed"] = float(np.mean(speed[steady]))
+            if rpy_all is not None:   # along the heading: sway and side-steps are not speed
+                yaw = np.asarray(rpy_all, float).reshape(n, 3)[:, 2]
+                along = cdot_a[:, 0] * np.cos(yaw) + cdot_a[:, 1] * np.sin(yaw)
+                idx = np.flatnonzero(steady)
+                span = float(t[idx[-1]] - t[idx[0]])
+                a = along[idx]
+                out["forward_speed"] = (float(np.sum(0.5 * (a[1:] + a[:-1]) * np.diff(t[idx])) / span)
+                                        if span > 0 else float(a[0]))
         if v_cmd is not None:
             out["commanded_speed"] = float(np.mean(v_cmd[steady]))
         if speed is not None and v_cmd is not None:
             cmd = out["commanded_speed"]
+            moved = out["forward_speed"] if out["forward_speed"] is not None else out["mean_speed"]
             if cmd > 1e-9:
-                out["speed_error_pct"] = abs(out["mean_speed"] - cmd) / cmd * 100.0
+                out["speed_error_pct"] = abs(moved - cmd) / cmd * 100.0
             else:
                 notes.append("commanded speed is zero: no speed error")
         rpy_a = get(f"{body}.rpy", "heading error")
@@ -320,9 +350,96 @@ def locomotion(result, gait: str = "gait", body: str = "body", command: str = "c
             out["lp_residual"] = {"mean": float(r.mean()), "p95": float(np.percentile(r, 95)),
                                   "max": float(r.max())}
 
+    # -- reach, flight, and why a fall happened -----------------------------------------------------
+    out["reach_error_m"] = None
+    reach_a = signals.get(f"{kinematics}.reach_error")
+    if reach_a is not None and n:
+        e = np.asarray(reach_a, float).reshape(n, -1)
+        out["reach_error_m"] = {"max": float(np.max(e)), "p99": float(np.percentile(e, 99)),
+                                "over_1cm_fraction": float(np.mean(e > REACH_LIMIT))}
+    else:
+        notes.append(f"{kinematics}.reach_error not logged: no reach error")
+    out["no_foot_down_s"] = None
+    if contact_a is not None and n > 1:
+        airborne = ~c_on.any(axis=1)
+        out["no_foot_down_s"] = float(np.sum(np.diff(t)[airborne[:-1]]))
+    out["fall"] = fall_diagnosis(result, out["fell"], gait, body, contact, lp, kinematics, clearance, creature) \
+        if out["fell"] else None
+
     out["locomotion_window"] = [t0, t1 if math.isfinite(t1) else (float(t[-1]) if n else None)]
     out["locomotion_notes"] = notes
     return jsonable(out)
+
+
+def _hull_distance(point: np.ndarray, feet: np.ndarray) -> float:
+    """Distance (m) from a 2-D point to the convex hull of the feet (0 inside; inf with
+    none): outside it, the nearest point is on an edge, a segment between two feet."""
+    if len(feet) == 0:
+        return math.inf
+    if len(feet) >= 3 and support_mask(point[None], feet[None], np.ones((1, len(feet)), bool))[0]:
+        return 0.0
+    best = float(np.min(np.hypot(*(feet - point).T)))
+    for i in range(len(feet)):
+        for j in range(i + 1, len(feet)):
+            a, b = feet[i], feet[j]
+            ab = b - a
+            q = a + np.clip(np.dot(point - a, ab) / max(float(np.dot(ab, ab)), 1e-18), 0.0, 1.0) * ab
+            best = min(best, float(np.hypot(*(point - q))))
+    return best
+
+
+def fall_diagnosis(result, fell: bool, gait="gait", body="body", contact="contact", lp="lp", legs="legs",
+                   clearance="clearance", creature=None) -> dict | None:
+    """Why a run fell: the first, in the FALL_LOOKBACK seconds before the fall, of the force
+    limit saturated (a foot's commanded force at the LP's f_max, eq. 7), the c.o.g. outside
+    the support (farther than SUPPORT_MARGIN x leg length from the feet's hull), a foot out
+    of reach (reach error over 1 cm), slip, or the LP residual above half the weight; each
+    with the time it first happened (``causes``), and the fall's time."""
+    if not fell:
+        return None
+    t = np.asarray(result.t, float).reshape(-1)
+    n = len(t)
+    sig = result.signals
+
+    def arr(name):
+        return np.asarray(sig[name], float).reshape(n, -1) if name in sig else None
+
+    clear = arr(f"{clearance}.clearance")
+    below = np.flatnonzero(clear[:, 0] < 0) if clear is not None else np.zeros(0, int)
+    t_fall = float(t[below[0]]) if below.size else float(t[-1])
+    near = (t >= t_fall - FALL_LOOKBACK) & (t <= t_fall)
+    causes: dict[str, float] = {}
+
+    def first(name, mask):
+        k = np.flatnonzero(mask & near)
+        if k.size:
+            causes[name] = float(t[k[0]])
+
+    blocks = getattr(result.diagram, "blocks", {})
+    f_max = getattr(getattr(blocks.get(lp), "p", None), "f_max", None)
+    f_feet = arr(f"{contact}.f_feet")
+    if f_max is not None and f_feet is not None:
+        first("force limit saturated", np.any(np.abs(f_feet) >= f_max * (1 - 1e-6), axis=1))
+    contact_a, c, feet = arr(f"{gait}.contact"), arr(f"{body}.c"), arr(f"{gait}.p_feet")
+    if contact_a is not None and c is not None and feet is not None:
+        down = contact_a > 0.5
+        feet = feet.reshape(n, -1, 3)[:, :, :2]
+        length = creature.leg_length if creature is not None else 1.0
+        out = np.zeros(n, bool)
+        for k in np.flatnonzero(near):
+            out[k] = _hull_distance(c[k, :2], feet[k][down[k]]) > SUPPORT_MARGIN * length
+        first("c.o.g. outside the support", out)
+    reach = arr(f"{legs}.reach_error")
+    if reach is not None:
+        first("a foot out of reach", np.any(reach > REACH_LIMIT, axis=1))
+    slip = arr(f"{contact}.slip")
+    if slip is not None:
+        first("slip", np.any(slip > 0.5, axis=1))
+    residual = arr(f"{lp}.residual")
+    if residual is not None and creature is not None:
+        first("LP residual", residual[:, 0] > -0.5 * creature.mass * GRAVITY[2])
+    cause = min(causes, key=causes.get) if causes else "unknown"
+    return {"t": t_fall, "cause": cause, "t_cause": causes.get(cause), "causes": causes}
 
 
 @register_metric("pursuit")

@@ -70,6 +70,7 @@ def walk_run(seconds=12.0, c_offset=(0.0, 0.0), offsets=WALK, duty=0.75, gait_in
         "clearance.clearance": np.full(n, 0.2),
         "contact.slip": np.zeros((n, 4), bool),
         "lp.residual": np.zeros(n),
+        "legs.reach_error": np.zeros((n, 4)),
     }
     return t, signals
 
@@ -144,12 +145,13 @@ def test_static_stability_with_feet_in_a_rectangle():
     assert out["static_stability_fraction"] == 0.0
 
 
-def test_static_stability_counts_two_feet_as_outside_and_only_walk_samples():
+def test_static_stability_counts_two_feet_as_outside_and_is_per_gait():
     t, s = walk_run(offsets=TROT, duty=0.5)
     out = run(t, s)                              # gait index 0 (walk) with two feet down
     assert out["static_stability_fraction"] == 0.0
-    out = run(*walk_run(gait_index=1.0))         # only trot samples: nothing to measure
-    assert out["static_stability_fraction"] is None
+    out = run(*walk_run(gait_index=1.0))         # three feet down, in the gait named trot
+    assert out["static_stability"] == {"trot": pytest.approx(1.0)}
+    assert out["static_stability_fraction"] == pytest.approx(1.0)   # the gait used most
 
 
 # ---- trot --------------------------------------------------------------------------------
@@ -159,7 +161,7 @@ def test_trot_duty_and_diagonal_lag():
     assert out["diagonal_lift_lag"] == pytest.approx(0.0, abs=1e-9)
     assert out["min_feet_down"] == 2
     assert out["stride_frequency_hz"] == pytest.approx(1.0)
-    assert out["static_stability_fraction"] is None
+    assert out["static_stability"] == {"trot": 0.0}
     assert out["gait_switches"] == [{"t": 0.0, "gait": "trot"}]
     assert_json_clean(out)
 
@@ -225,7 +227,9 @@ def test_speeds_and_heading_error():
     out = run(t, s)
     assert out["mean_speed"] == pytest.approx(1.0)
     assert out["commanded_speed"] == pytest.approx(1.2)
-    assert out["speed_error_pct"] == pytest.approx(100 * 0.2 / 1.2)
+    # along the heading (yaw +-0.1 by turns: the sideways parts cancel), not the path speed
+    assert out["forward_speed"] == pytest.approx(0.6 * math.cos(0.1), rel=1e-3)
+    assert out["speed_error_pct"] == pytest.approx(100 * (1.2 - 0.6 * math.cos(0.1)) / 1.2, rel=1e-3)
     assert out["heading_error_rms_deg"] == pytest.approx(math.degrees(0.1))
     # across the +-pi seam the error is the short way round
     s["command.yaw_d"] = np.full(n, -math.pi + 0.05)
@@ -357,3 +361,50 @@ def test_registered_and_merged_by_compute_metrics():
     assert "locomotion_error" not in out
     assert out["duty_factor"]["LF"] == pytest.approx(0.75)
     assert_json_clean(out)
+
+
+# ---- forward speed, reach, flight, fall diagnosis (issue 14) --------------------------------
+def test_forward_speed_of_a_swaying_gait_is_its_displacement_over_time():
+    """A body that sways sideways (0.05 m/s amplitude at 0.83 Hz) while it moves 0.1 m/s
+    forward: the path speed is more than 0.1, the forward speed is the forward displacement
+    over the time, and the speed error is measured on it."""
+    t, s = walk_run()
+    n = len(t)
+    vy = 0.05 * np.sin(2 * np.pi * 0.83 * t)
+    s["body.c_dot"] = np.column_stack([np.full(n, 0.1), vy, np.zeros(n)])
+    s["body.c"] = np.column_stack([0.1 * t, 0.05 / (2 * np.pi * 0.83) * (1 - np.cos(2 * np.pi * 0.83 * t)),
+                                   np.full(n, 0.5)])
+    s["command.v_d"] = np.tile([0.1, 0.0], (n, 1))
+    out = run(t, s)
+    steady = t >= 2.0
+    x = s["body.c"][steady, 0]
+    displacement = (x[-1] - x[0]) / (t[steady][-1] - t[steady][0])
+    assert out["forward_speed"] == pytest.approx(displacement, rel=1e-9)
+    assert out["mean_speed"] > 0.1 * 1.05          # the sway counted as path speed
+    assert out["speed_error_pct"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_reach_error_and_time_with_no_foot_down():
+    t, s = walk_run()
+    n = len(t)
+    s["legs.reach_error"][100:110, 2] = 0.03        # 10 samples of one leg 3 cm out
+    s["gait.contact"][500:520] = False              # 0.2 s with every foot up
+    out = run(t, s)
+    assert out["reach_error_m"]["max"] == pytest.approx(0.03)
+    assert out["reach_error_m"]["over_1cm_fraction"] == pytest.approx(10 / (4 * n))
+    assert out["no_foot_down_s"] == pytest.approx(20 * DT)
+
+
+def test_a_fall_is_diagnosed_by_what_came_first():
+    t, s = walk_run()
+    s["clearance.clearance"][t >= 9.0] = -0.01      # the body touches the ground at 9 s
+    s["contact.slip"][(t >= 7.5), 1] = True         # a front foot slips from 7.5 s
+    s["legs.reach_error"][(t >= 8.0), 0] = 0.05     # and a foot is out of reach from 8 s
+    out = run(t, s)
+    assert out["fell"] is True
+    fall = out["fall"]
+    assert fall["t"] == pytest.approx(9.0) and fall["cause"] == "slip" and fall["t_cause"] == pytest.approx(7.5)
+    assert fall["causes"]["a foot out of reach"] == pytest.approx(8.0)
+    s["contact.slip"][:] = False                    # without the slip, the reach came first
+    assert run(t, s)["fall"]["cause"] == "a foot out of reach"
+    assert run(*walk_run())["fall"] is None
