@@ -7,9 +7,12 @@ name: dog_pursuit
 extends: dog_walk.yaml
 remove: [command]
 blocks:
-  ball:    {type: world.Ball, params: {terrain: "${terrain}", start: [6.0, 3.0], radius: 0.1, catch_radius: 0.8}}
+  ball:    {type: world.Ball, params: {terrain: "${terrain}", start: [6.0, 3.0], radius: 0.1,
+                                       catch_radius: "0.8 * ${creature.leg_length} / 0.63"}}
   vision:  {type: vision.GeometricVision, params: {terrain: "${terrain}", target_radius: 0.1}}
-  planner: {type: planning.Pursuit}
+  # speeds Froude-scaled from the dog's (${froude}, dog_walk.yaml); accelerations go as g
+  planner: {type: planning.Pursuit, params: {max_speed: "2.5 * ${froude}", search_speed: "0.3 * ${froude}",
+                                             gain: "0.7 / ${froude}"}}
 connections:
   - body.c -> ball.dog
   - head.head_position -> vision.head_position

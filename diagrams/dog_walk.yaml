@@ -7,14 +7,20 @@ creature: creatures/dog.yaml
 params:
   terrain: {kind: flat}
   friction: {kind: uniform, mu: 0.8}
+  # Froude scaling (docs/creature-format.md): times go as sqrt(L / g), speeds as sqrt(g L);
+  # the timings and speeds below were tuned on the dog, whose legs are 0.63 m long
+  froude: "sqrt(${creature.leg_length} / 0.63)"
 blocks:
-  command:    {type: gait.MotionCommand, params: {speed: [[0.0, 0.6]], heading: [[0.0, 0.0]], period: 0.005}}
+  command:    {type: gait.MotionCommand, params: {speed: [[0.0, "0.6 * ${froude}"]], heading: [[0.0, 0.0]], period: 0.005}}
   height_cmd: {type: sources.Constant, params: {k: "${creature.body.height}"}}
-  gait:       {type: gait.GaitController, params: {creature: "${creature}", terrain: "${terrain}", period: 0.005}}
+  gait:       {type: gait.GaitController, params: {creature: "${creature}", terrain: "${terrain}", period: 0.005,
+                                                 k_velocity: "0.08 * ${froude}", jam_recovery_time: "0.15 * ${froude}",
+                                                 slide_speed: "0.6 * ${froude}"}}
   controller: {type: control.BodyController, params: {mass: "${creature.body.mass}", inertia: "${creature.body.inertia}", period: 0.005}}
   terrain:    {type: ground.Terrain, params: {terrain: "${terrain}", friction: "${friction}"}}
   clearance:  {type: ground.BodyClearance, params: {terrain: "${terrain}", body_half_size: "0.5*array(${creature.body.size})", period: 0.005}}
-  lp:         {type: forces.ForceDistributor, params: {mode: friction, period: 0.005, weights: [1, 1, 1, 5, 5, 5]}}
+  lp:         {type: forces.ForceDistributor, params: {mode: friction, period: 0.005, weights: [1, 1, 1, 5, 5, 5],
+                                                     f_max: "${creature.max_foot_force}"}}
   contact:    {type: ground.Contact}
   legs:       {type: gait.LegKinematics, params: {creature: "${creature}", period: 0.02}}
   head:       {type: gait.HeadNeckTail, params: {creature: "${creature}", period: 0.01}}

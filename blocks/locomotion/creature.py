@@ -97,7 +97,7 @@ class Creature:
     def leg_length(self) -> float:
         """The mean length of the legs (hip to tip, straightened), m: the length Froude
         scaling uses (v / sqrt(g L), f sqrt(L / g))."""
-        return float(np.mean([leg.length for leg in self.legs]))
+        return round(float(np.mean([leg.length for leg in self.legs])), 9)   # 0.63, not 0.6300000000000001
 
     @property
     def n_legs(self) -> int:
@@ -265,7 +265,7 @@ def parse_creature(data, where: Loc | None = None) -> Creature:
     force = _number(data, "max_foot_force", positive=True, default=DEFAULT_FORCE_PER_KG * mass)
     if "leg_length" in data:   # derived (creature_to_dict writes it for ${creature.leg_length})
         mean = float(np.mean([leg.length for leg in legs]))
-        if not _is_number(data["leg_length"]) or abs(data["leg_length"] - mean) > 1e-9 * max(mean, 1.0):
+        if not _is_number(data["leg_length"]) or abs(data["leg_length"] - mean) > 1e-8 * max(mean, 1.0):
             _fail(f"leg_length is the mean of the legs' lengths ({mean:g} m), got {data['leg_length']!r}",
                   data, "leg_length", hint="leave it out: it follows from the segments")
     for part in ("head", "tail"):

@@ -95,3 +95,56 @@ def test_a_diagram_without_a_creature_gives_one_message(tmp_path, capsys):
     assert len(err) == 2 and err[0].endswith("error: this diagram has no creature") and "--creature" in err[1]
     with pytest.raises(DiagramError, match="this diagram has no creature"):
         load_diagram(shipped.find("second_order"), ["creature.body.mass=5"])
+
+
+@pytest.mark.parametrize("legs,mass,length,like", [(4, 4.0, 0.3, "cat"), (4, 500.0, 1.5, "horse"),
+                                                   (6, 3.0, 0.25, "hexapod"), (8, 20.0, 0.4, "spider"),
+                                                   (8, 0.5, 0.1, "spider"), (2, 60.0, 0.9, "biped"),
+                                                   (4, 30.0, 0.63, "dog")])
+def test_new_creature_writes_a_file_the_checker_passes(tmp_path, capsys, legs, mass, length, like):
+    out = tmp_path / "new.yaml"
+    assert main(["new-creature", "--legs", str(legs), "--mass", str(mass), "--leg-length", str(length),
+                 "--like", like, "--out", str(out)]) == 0
+    assert main(["validate", str(out)]) == 0
+    from gaitflow.blocks.locomotion.creature import parse_creature
+    creature = parse_creature(load_file(out))
+    assert creature.n_legs == legs and creature.mass == mass
+    assert creature.leg_length == pytest.approx(length, rel=1e-3)
+
+
+def test_new_creature_gaits_are_froude_scaled():
+    """Same Froude number v^2 / (g L): a dog-plan creature of four times the leg length
+    has twice the speeds and half the stride frequencies (where the reach needs no cut)."""
+    from gaitflow.blocks.locomotion.scaling import make_creature
+    small, big = make_creature(4, 30.0, 0.63, "dog"), make_creature(4, 30.0, 2.52, "dog")
+    for name in ("walk", "trot"):
+        a, b = small["gaits"][name], big["gaits"][name]
+        assert b["speed"] == pytest.approx([2 * v for v in a["speed"]], rel=2e-3)
+        fa = a["frequency"][0] + a["frequency"][1] * a["speed"][1]
+        fb = b["frequency"][0] + b["frequency"][1] * b["speed"][1]
+        assert fb == pytest.approx(fa / 2, rel=2e-3)
+
+
+def test_new_creature_refuses_a_plan_of_another_leg_count(capsys):
+    assert main(["new-creature", "--legs", "3", "--mass", "20", "--leg-length", "0.5", "--like", "dog"]) == 2
+    assert "--like dog has 4 legs, not 3" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_new_creature_walks_on_the_shipped_base_unchanged():
+    """Sizes from the creature: the 500 kg horse from new-creature walks dog_walk with no
+    block parameter changed (force limit, timings and speed scale with it)."""
+    import yaml
+
+    from gaitflow.blocks.locomotion.scaling import make_creature
+    from gaitflow.solvers.simulate import simulate
+    horse = make_creature(4, 500.0, 1.5, "horse")
+    path = Path(__import__("tempfile").mkdtemp()) / "horse.yaml"
+    path.write_text(yaml.safe_dump(horse))
+    d = load_diagram("dog_walk", [f"creature={path}"], duration=8.0)
+    assert d.blocks["lp"].p.f_max == pytest.approx(20.0 * 500.0)
+    r = simulate(d, progress=False)
+    m = r.metrics
+    assert r.status == "ok" and not m["fell"]
+    assert m["forward_speed"] == pytest.approx(0.6 * (1.5 / 0.63) ** 0.5, rel=0.05)
+    assert m["reach_error_m"]["max"] < 0.01
