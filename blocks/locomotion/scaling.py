@@ -33,11 +33,14 @@ LIKE = {
 _DEFAULT_LIKE = {2: "biped", 4: "dog", 6: "hexapod", 8: "spider"}
 
 
-def _template(kind: str) -> dict:
-    from gaitflow.diagrams import shipped
-    from gaitflow.diagrams.model.yamlio import load_file
-    name = {"quadruped": "dog", "sprawled": "hexapod", "biped": "dog"}[kind]
-    return creature_to_dict(parse_creature(load_file(shipped.find(name, "creature"))))
+#: The shipped creature each kind of body plan is scaled from.
+TEMPLATES = {"quadruped": "dog", "sprawled": "hexapod", "biped": "dog"}
+
+
+def template_name(like: str | None, legs: int) -> str:
+    """The shipped creature a body plan (``--like``, default by leg count) scales from."""
+    like = like or _DEFAULT_LIKE.get(legs)
+    return TEMPLATES[LIKE[like][0]] if like in LIKE else "dog"
 
 
 def _box_inertia(mass: float, size) -> list[float]:
@@ -74,9 +77,10 @@ def _wave(names: list[str]) -> dict:
     return out
 
 
-def make_creature(legs: int, mass: float, leg_length: float, like: str | None = None,
+def make_creature(template, legs: int, mass: float, leg_length: float, like: str | None = None,
                   name: str | None = None) -> dict:
-    """The mapping of a creature file (see the module docstring)."""
+    """The mapping of a creature file (see the module docstring), scaled from ``template``
+    (the mapping of the creature :func:`template_name` names)."""
     cmd = Loc("<command line>")
     like = like or _DEFAULT_LIKE.get(legs)
     if like not in LIKE:
@@ -89,7 +93,7 @@ def make_creature(legs: int, mass: float, leg_length: float, like: str | None = 
                             cmd, hint="give --legs to match, or another --like")
     if not (mass > 0 and math.isfinite(mass) and leg_length > 0 and math.isfinite(leg_length)):
         raise GaitflowError("new-creature: --mass and --leg-length must be positive numbers", cmd)
-    template = _template(kind)
+    template = creature_to_dict(parse_creature(template))
     s = leg_length / template["leg_length"]
     size = [lx * leg_length, wy * leg_length, hz * leg_length]
     out = {"name": name or f"{like}_{legs}_legs", "description": f"gaitflow new-creature --legs {legs} "

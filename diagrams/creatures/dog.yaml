@@ -2,7 +2,9 @@
 # about 0.6 m, 60 % of the weight on the fore legs (the c.o.g. sits 0.24 m behind the
 # shoulders and 0.36 m ahead of the hips; the fore feet stand 3 cm ahead of the shoulders,
 # which puts 57 % of the weight on them, and the hind feet 4 cm wide of the hips). Front legs have two segments, hind legs three
-# (the paper's Figure 1). Gaits: walk and trot with the walk-to-trot band measured in dogs.
+# (the paper's Figure 1), 0.63 m long with the hips 0.45 m high: long enough that every corner of
+# the reach box is reached (the creature checker; docs/creature-format.md). Gaits: walk and trot
+# with the walk-to-trot band measured in dogs.
 name: german_shepherd
 body:
   mass: 30.0

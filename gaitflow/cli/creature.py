@@ -54,6 +54,16 @@ def validate_creature(path: Path) -> int:
     return 0
 
 
+def scaled_creature(legs: int, mass: float, leg_length: float, like: str | None = None,
+                    name: str | None = None) -> dict:
+    """blocks/locomotion/scaling.make_creature from its shipped template."""
+    from gaitflow.blocks.locomotion.scaling import make_creature, template_name
+    from gaitflow.diagrams import shipped
+    from gaitflow.diagrams.model.yamlio import load_file
+    template = load_file(shipped.find(template_name(like, legs), "creature"))
+    return make_creature(template, legs, mass, leg_length, like, name)
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser("new-creature", help="write a creature file that passes the creature checker")
     p.add_argument("--legs", type=int, required=True, help="number of legs (2 to 8)")
@@ -70,8 +80,7 @@ def new_creature(args) -> int:
 
     from gaitflow.blocks.locomotion.creature import parse_creature
     from gaitflow.blocks.locomotion.feasibility import creature_errors
-    from gaitflow.blocks.locomotion.scaling import make_creature
-    data = make_creature(args.legs, args.mass, args.leg_length, args.like, args.name)
+    data = scaled_creature(args.legs, args.mass, args.leg_length, args.like, args.name)
     errors = creature_errors(parse_creature(data))
     if errors:   # a body plan these numbers do not fit: say so, write nothing
         raise DiagramError([GaitflowError(e.message, Loc("<command line>"), e.hint) for e in errors])

@@ -115,8 +115,8 @@ def test_new_creature_writes_a_file_the_checker_passes(tmp_path, capsys, legs, m
 def test_new_creature_gaits_are_froude_scaled():
     """Same Froude number v^2 / (g L): a dog-plan creature of four times the leg length
     has twice the speeds and half the stride frequencies (where the reach needs no cut)."""
-    from gaitflow.blocks.locomotion.scaling import make_creature
-    small, big = make_creature(4, 30.0, 0.63, "dog"), make_creature(4, 30.0, 2.52, "dog")
+    from gaitflow.cli.creature import scaled_creature
+    small, big = scaled_creature(4, 30.0, 0.63, "dog"), scaled_creature(4, 30.0, 2.52, "dog")
     for name in ("walk", "trot"):
         a, b = small["gaits"][name], big["gaits"][name]
         assert b["speed"] == pytest.approx([2 * v for v in a["speed"]], rel=2e-3)
@@ -136,9 +136,9 @@ def test_a_new_creature_walks_on_the_shipped_base_unchanged():
     block parameter changed (force limit, timings and speed scale with it)."""
     import yaml
 
-    from gaitflow.blocks.locomotion.scaling import make_creature
+    from gaitflow.cli.creature import scaled_creature
     from gaitflow.solvers.simulate import simulate
-    horse = make_creature(4, 500.0, 1.5, "horse")
+    horse = scaled_creature(4, 500.0, 1.5, "horse")
     path = Path(__import__("tempfile").mkdtemp()) / "horse.yaml"
     path.write_text(yaml.safe_dump(horse))
     d = load_diagram("dog_walk", [f"creature={path}"], duration=8.0)
