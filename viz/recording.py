@@ -75,7 +75,12 @@ class Recording:
 
     # ---- the diagram's parameters -----------------------------------------------------
     def blocks_of_type(self, type_name: str) -> list[str]:
-        return [n for n, b in (self.diagram.get("blocks") or {}).items() if b.get("type") == type_name]
+        """Blocks of a type, by its registered name or a former one (an older run's file)."""
+        from gaitflow.blocks.framework.registry import ALIASES, load_builtin
+        load_builtin()
+        want = ALIASES.get(type_name, type_name)
+        return [n for n, b in (self.diagram.get("blocks") or {}).items()
+                if ALIASES.get(b.get("type"), b.get("type")) == want]
 
     def block_params(self, name: str) -> dict:
         return dict(((self.diagram.get("blocks") or {}).get(name) or {}).get("params") or {})
@@ -92,14 +97,14 @@ class Recording:
         """The animal (blocks.creature.Creature), or None for a diagram without one."""
         from gaitflow.blocks.locomotion.creature import parse_creature
         data = (self._param_of_type("gait.GaitController", "creature")
-                or self._param_of_type("gait.LegKinematics", "creature")
+                or self._param_of_type("kinematics.LegKinematics", "creature")
                 or (self.diagram.get("params") or {}).get("creature"))
         return parse_creature(data) if data else None
 
     @cached_property
     def creature_dict(self) -> dict:
         data = (self._param_of_type("gait.GaitController", "creature")
-                or self._param_of_type("gait.LegKinematics", "creature")
+                or self._param_of_type("kinematics.LegKinematics", "creature")
                 or (self.diagram.get("params") or {}).get("creature"))
         return dict(data or {})
 

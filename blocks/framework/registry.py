@@ -45,14 +45,21 @@ _loaded = False
 FAILED_PLUGINS: dict[str, str] = {}
 
 
-def register(type_name: str):
-    """Class decorator: ``@register("math.Gain")``."""
+#: Old type names that still work in diagram files: alias -> the registered name.
+ALIASES: dict[str, str] = {}
+
+
+def register(type_name: str, aliases: tuple[str, ...] = ()):
+    """Class decorator: ``@register("math.Gain")``; ``aliases``: former names of the type,
+    still accepted in diagram files (a diagram written back uses the registered name)."""
     def deco(cls: type[Block]) -> type[Block]:
-        if type_name in _REGISTRY and _REGISTRY[type_name] is not cls:
-            raise ValueError(f"block type {type_name!r} is already registered "
-                             f"by {_REGISTRY[type_name].__module__}")
+        for name in (type_name, *aliases):
+            taken = _REGISTRY.get(name) or (_REGISTRY.get(ALIASES[name]) if name in ALIASES else None)
+            if taken is not None and taken is not cls:
+                raise ValueError(f"block type {name!r} is already registered by {taken.__module__}")
         cls.type_name = type_name
         _REGISTRY[type_name] = cls
+        ALIASES.update({a: type_name for a in aliases})
         return cls
     return deco
 
@@ -90,7 +97,7 @@ def lookup(type_name: str) -> type[Block]:
     """The block class of a type name; KeyError with the nearest names otherwise."""
     load_builtin()
     try:
-        return _REGISTRY[type_name]
+        return _REGISTRY[ALIASES.get(type_name, type_name)]
     except KeyError:
         raise KeyError(type_name) from None
 

@@ -12,7 +12,7 @@ a ``file:line:col`` through the located YAML mapping. The checks:
 - **workspace**: every corner and edge of the leg's ``reach`` box about the neutral foot,
   at standing height, must be reached (the gait controller, §7, sets feet down inside 90 %
   of it and jams a stance foot that leaves it). Reached means the legs' inverse kinematics
-  (``gait.LegKinematics``, the block that draws them) puts the tip within 1 mm;
+  (``kinematics.LegKinematics``, the block that draws them) puts the tip within 1 mm;
 - **stance length**: a stance lasts duty / f(v) at stride frequency f(v) = a + b v, so the
   hip passes over a stance foot by S(v) = duty v / f(v); S grows with v, and at the top of
   the gait's band it must fit the foot's travel from its set-down point (at most 0.9 x

@@ -63,7 +63,7 @@ def _unit(x: float) -> float:
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
-@register("gait.LegKinematics")
+@register("kinematics.LegKinematics", aliases=("gait.LegKinematics",))
 class LegKinematics(Block):
     """Inverse kinematics of every leg (§2, §7): joint angles and joint positions.
 
@@ -272,7 +272,7 @@ def _geometry(creature: Creature) -> dict:
     }
 
 
-@register("gait.HeadNeckTail")
+@register("kinematics.HeadNeckTail", aliases=("gait.HeadNeckTail",))
 class HeadNeckTail(Block):
     """Kinematic neck, head and tail (§2, §8): tail wag, random head motion, looking at a target.
 

@@ -95,3 +95,15 @@ def test_every_block_with_discrete_state_declares_it():
         if "initial_discrete_state" in {k for c in inspect.getmro(cls)[:-2] for k in vars(c)}:
             declares = cls.discrete_states or any("declare_states" in vars(c) for c in inspect.getmro(cls)[:-2])
             assert declares, f"{name} has discrete state but declares none"
+
+
+def test_a_former_type_name_still_works_and_resolves_to_the_file_named_by_its_prefix():
+    from gaitflow.blocks.framework.registry import ALIASES, all_blocks, lookup
+    cls = lookup("gait.LegKinematics")
+    assert cls is lookup("kinematics.LegKinematics") and cls.type_name == "kinematics.LegKinematics"
+    assert cls.__module__.endswith(".kinematics")
+    assert ALIASES["gait.HeadNeckTail"] == "kinematics.HeadNeckTail"
+    # every registered prefix names the file it lives in (library chapters and locomotion alike)
+    for name, block in all_blocks().items():
+        if not name.startswith("test."):
+            assert block.__module__.rsplit(".", 1)[-1] == name.split(".")[0], (name, block.__module__)
