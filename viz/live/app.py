@@ -195,9 +195,12 @@ class LiveLab:
         sc.track = track = Track(rec)
         c, yaw = track.c[-1], float(track.rpy[-1, 2])
         target = c - np.array([0.0, 0.0, 0.35 * track.geometry.creature.height])
+        if len(track.t) > 1 and track.t[-1] > track.t[-2]:   # aim where the body will be in 0.3 s
+            v = (track.c[-1] - track.c[-2]) / (track.t[-1] - track.t[-2])
+            target = target + 0.3 * np.array([v[0], v[1], 0.0])
         if self._cam is None:
             self._cam = [target, yaw]
-        a = 0.15   # a first-order follow per frame
+        a = 0.35   # a first-order follow per frame: keeps a trotting dog in the frame
         self._cam[0] = (1 - a) * self._cam[0] + a * target
         d = math.atan2(math.sin(yaw - self._cam[1]), math.cos(yaw - self._cam[1]))
         self._cam[1] += 0.08 * d
