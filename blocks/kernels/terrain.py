@@ -38,6 +38,7 @@ __all__ = [
     "UniformFriction",
     "Patch",
     "Ground",
+    "rough_grid_size",
     "ground_reaction",
     "ground_reaction_legs",
 ]
@@ -366,6 +367,28 @@ class HeightGrid(TerrainModel):
         )
 
 
+_TRUNCATE = 4.0   # the Gaussian filter's kernel reaches 4 sigma each side
+
+
+def _sigma_cells(correlation_length: float, dx: float, dy: float) -> tuple[float, float]:
+    """The filter sigma, correlation_length / 2, in cells along x and y."""
+    return 0.5 * correlation_length / dx, 0.5 * correlation_length / dy
+
+
+def rough_grid_size(extent, resolution: float, correlation_length: float) -> tuple[int, int, int]:
+    """(nx, ny, filter work) of :class:`RandomRough`'s grid over ``extent``: points along x
+    and y (spacing at most ``resolution``, at least 2 per axis) and the multiply-adds of its
+    Gaussian filter (every point times the kernel taps along x and along y), so that a
+    caller can bound time and memory before the grid is made. ``extent`` must be
+    increasing and the number of points finite."""
+    x_min, x_max, y_min, y_max = extent
+    nx = max(2, math.ceil((x_max - x_min) / resolution - 1e-9) + 1)
+    ny = max(2, math.ceil((y_max - y_min) / resolution - 1e-9) + 1)
+    sx, sy = _sigma_cells(correlation_length, (x_max - x_min) / (nx - 1), (y_max - y_min) / (ny - 1))
+    taps = sum(2 * int(min(_TRUNCATE * s + 0.5, 1e18)) + 1 for s in (sx, sy))
+    return nx, ny, nx * ny * taps
+
+
 @dataclass(frozen=True)
 class RandomRough(TerrainModel):
     """Seeded random rough ground, stored as a :class:`HeightGrid` (``grid``).
@@ -394,13 +417,12 @@ class RandomRough(TerrainModel):
         x_min, x_max, y_min, y_max = self.extent
         _require(x_max > x_min and y_max > y_min,
                  f"extent must be (x_min, x_max, y_min, y_max), got {self.extent}")
-        nx = int(math.ceil((x_max - x_min) / self.resolution - 1e-9)) + 1
-        ny = int(math.ceil((y_max - y_min) / self.resolution - 1e-9)) + 1
+        nx, ny, _ = rough_grid_size(self.extent, self.resolution, self.correlation_length)
         dx, dy = (x_max - x_min) / (nx - 1), (y_max - y_min) / (ny - 1)
 
         noise = np.random.default_rng(self.seed).standard_normal((nx, ny))
-        sigma_cells = (0.5 * self.correlation_length / dx, 0.5 * self.correlation_length / dy)
-        smooth = gaussian_filter(noise, sigma_cells, mode="reflect")
+        smooth = gaussian_filter(noise, _sigma_cells(self.correlation_length, dx, dy), mode="reflect",
+                                 truncate=_TRUNCATE)
 
         roughness = self._roughness_weight(x_min + dx * np.arange(nx), y_min + dy * np.arange(ny))
         fully_rough = roughness == 1.0

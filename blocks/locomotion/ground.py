@@ -40,8 +40,13 @@ _FRICTION_KEYS = {"uniform": ("mu",), "patch": ("mu_inside", "mu_outside", "x_mi
 #: Keys that may be infinite (a patch without an edge, ground that does not vary along y);
 #: every other number of a terrain or friction field is finite.
 _MAY_BE_INFINITE = ("wavelength_y", "x_min", "x_max", "y_min", "y_max")
-#: Most grid points a rough terrain may have (8 bytes each, made once per run).
-MAX_ROUGH_POINTS = 4 * 10**7
+#: Keys that are a rectangle [x_min, x_max, y_min, y_max]; every other key is one number.
+_RECTANGLES = ("extent", "flat_region")
+#: Most grid points a rough terrain may have (8 bytes each, held about ten times over while
+#: the grid is made, once per run): 4e6 is 100 m x 100 m at 5 cm, about 0.4 GB at its peak.
+MAX_ROUGH_POINTS = 4 * 10**6
+#: Most multiply-adds of a rough terrain's Gaussian filter (about a second).
+MAX_ROUGH_FILTER_WORK = 10**9
 
 
 def _check_keys(spec: dict, table: dict, what: str) -> tuple[str, dict]:
@@ -68,6 +73,9 @@ def _num(args: dict, key: str, what: str):
         out = tuple(_float(v) for v in value) if isinstance(value, (list, tuple)) else _float(value)
     except (TypeError, ValueError, OverflowError):
         raise ParamError(f"{what}: {key} must be a number, got {value!r}") from None
+    if isinstance(out, tuple) != (key in _RECTANGLES) or (isinstance(out, tuple) and len(out) != 4):
+        shape = "[x_min, x_max, y_min, y_max]" if key in _RECTANGLES else "one number"
+        raise ParamError(f"{what}: {key} must be {shape}, got {value!r}")
     if not all(math.isfinite(v) or (key in _MAY_BE_INFINITE and not math.isnan(v))
                for v in (out if isinstance(out, tuple) else (out,))):
         raise ParamError(f"{what}: {key} must be finite, got {value!r}")
@@ -81,7 +89,9 @@ def _float(value) -> float:
 
 
 def _rough_size(nums: dict) -> None:
-    """Refuse a rough terrain whose grid would not fit: extent / resolution per axis."""
+    """Refuse a rough terrain whose grid would not fit (extent / resolution per axis) or
+    whose filter would take too long (grid points x kernel taps, the kernel 4 correlation
+    lengths / resolution wide)."""
     x_min, x_max, y_min, y_max = nums.get("extent", (-2.0, 20.0, -5.0, 5.0))
     res = nums.get("resolution", 0.05)
     if res > 0:
@@ -90,6 +100,14 @@ def _rough_size(nums: dict) -> None:
             raise ParamError(f"terrain rough: extent {nums.get('extent', 'default')} at resolution {res:g} m "
                              f"is {points:.3g} grid points, more than the limit of {MAX_ROUGH_POINTS:.0e}",
                              hint="use a coarser resolution or a smaller extent")
+        x_ok = x_max > x_min and y_max > y_min
+        if x_ok and "correlation_length" in nums and nums["correlation_length"] > 0:
+            *_, work = _t.rough_grid_size((x_min, x_max, y_min, y_max), res, nums["correlation_length"])
+            if work > MAX_ROUGH_FILTER_WORK:
+                raise ParamError(f"terrain rough: correlation_length {nums['correlation_length']:g} m is "
+                                 f"{nums['correlation_length'] / res:.3g} times the resolution: filtering the grid "
+                                 f"takes {work:.3g} multiply-adds, more than the limit of {MAX_ROUGH_FILTER_WORK:.0e}",
+                                 hint="a correlation length of a few resolutions up to about a metre is rough ground")
 
 
 def make_terrain(spec) -> _t.TerrainModel:

@@ -20,6 +20,7 @@ from gaitflow.blocks.kernels.terrain import (
     UniformFriction,
     ground_reaction,
     ground_reaction_legs,
+    rough_grid_size,
 )
 
 GRID_HEIGHTS = np.random.default_rng(7).normal(0.0, 0.05, (12, 9))
@@ -265,6 +266,28 @@ def test_terrains_are_immutable():
     for terrain in (Flat(), Ramp(0.1, 0.0, 1.0), Bump(0.1, 1.0, 0.0), grid):
         with pytest.raises(dataclasses.FrozenInstanceError):
             terrain.x0 = 1.0
+
+
+def test_rough_grid_size_is_the_grid_made_and_its_filter_taps():
+    """The size a caller can bound before the grid is made (issue 12: a huge
+    correlation_length once meant a 59 GiB kernel): the grid's own shape, and per axis the
+    support of the filter's response to one impulse, 4 sigma each side."""
+    nx, ny, work = rough_grid_size(SMALL_ROUGH["extent"], SMALL_ROUGH["resolution"], SMALL_ROUGH["correlation_length"])
+    assert (nx, ny) == RandomRough(seed=0, **SMALL_ROUGH).grid.heights.shape == (141, 81)
+    from scipy.ndimage import gaussian_filter
+    impulse = np.zeros((101, 101))
+    impulse[50, 50] = 1.0
+    sigma = 0.5 * SMALL_ROUGH["correlation_length"] / 0.05
+    response = gaussian_filter(impulse, sigma, mode="constant")
+    taps = int(np.count_nonzero(response[:, 50])) + int(np.count_nonzero(response[50, :]))
+    assert taps == 2 * (2 * 16 + 1)
+    assert work == nx * ny * taps
+
+
+def test_a_resolution_coarser_than_the_extent_gives_two_points_per_axis():
+    rough = RandomRough(std=0.03, correlation_length=0.4, seed=0, extent=(0.0, 1.0, 0.0, 1.0), resolution=1e300)
+    assert rough.grid.heights.shape == (2, 2)
+    assert rough_grid_size((0.0, 1.0, 0.0, 1.0), 1e300, 0.4)[:2] == (2, 2)
 
 
 @pytest.mark.parametrize(

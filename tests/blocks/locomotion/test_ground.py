@@ -72,3 +72,43 @@ def test_one_mu_for_every_leg(contact):
     f_feet, slip = contact([[3.0, 4.0, 10.0], [0.3, 0.4, 10.0]], [UP, UP], 0.25, [True, True])
     np.testing.assert_allclose(f_feet, [[1.5, 2.0, 10.0], [0.3, 0.4, 10.0]], rtol=1e-15)
     assert slip.tolist() == [True, False]
+
+
+# ---- terrain and friction mappings: bounded, and each number of its shape (issue 12) -------
+ROUGH = {"kind": "rough", "std": 0.03, "correlation_length": 0.4, "seed": 1}
+
+
+@pytest.mark.parametrize("extra, message", [
+    ({"correlation_length": 1e8}, "terrain rough: correlation_length 1e+08 m is 2e+09 times the resolution: "
+                                  "filtering the grid takes 1.42e+15 multiply-adds, more than the limit of 1e+09"),
+    ({"resolution": 0.0005, "extent": [0, 1, 0, 1]}, "terrain rough: extent (0.0, 1.0, 0.0, 1.0) at resolution 0.0005 m "
+                                                      "is 4e+06 grid points, more than the limit of 4e+06"),
+    ({"extent": 5}, "terrain rough: extent must be [x_min, x_max, y_min, y_max], got 5"),
+    ({"extent": [1, 2, 3]}, "terrain rough: extent must be [x_min, x_max, y_min, y_max], got [1, 2, 3]"),
+    ({"flat_region": [1, 2]}, "terrain rough: flat_region must be [x_min, x_max, y_min, y_max], got [1, 2]"),
+    ({"resolution": [1, 2]}, "terrain rough: resolution must be one number, got [1, 2]"),
+    ({"correlation_length": [1]}, "terrain rough: correlation_length must be one number, got [1]"),
+])
+def test_a_rough_terrain_too_big_or_of_the_wrong_shape_is_a_param_error(extra, message):
+    """Found by the fuzz campaign: a huge correlation_length asked scipy for a 59 GiB filter
+    kernel (MemoryError); a scalar extent or a list resolution was a TypeError."""
+    from gaitflow.blocks.framework.params import ParamError
+    from gaitflow.blocks.locomotion.ground import make_terrain
+    with pytest.raises(ParamError) as info:
+        make_terrain({**ROUGH, **extra})
+    assert str(info.value).startswith(message)
+
+
+def test_the_largest_rough_terrain_allowed_is_made_in_bounded_memory():
+    """Just under both limits: the grid is made (about 0.4 GB at its peak, checked by the
+    fuzz campaign's memory figure) and has the std asked for."""
+    from gaitflow.blocks.locomotion.ground import make_terrain
+    terrain = make_terrain({**ROUGH, "extent": [0, 99.0, 0, 99.0], "resolution": 0.05})
+    assert terrain.grid.heights.shape == (1981, 1981)
+
+
+def test_a_friction_number_given_as_a_list_is_a_param_error():
+    from gaitflow.blocks.framework.params import ParamError
+    from gaitflow.blocks.locomotion.ground import make_friction
+    with pytest.raises(ParamError, match=r"friction patch: x_min must be one number, got \[3\]"):
+        make_friction({"kind": "patch", "mu_inside": 0.1, "mu_outside": 0.8, "x_min": [3], "x_max": 5})

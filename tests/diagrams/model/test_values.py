@@ -336,7 +336,7 @@ def test_creature_parts_that_are_not_mappings(tmp_path):
      "parameter 'terrain': terrain rough: seed must be a non-negative integer, got -1"),
     ("terrain: {kind: flat}", "terrain: {kind: rough, std: 0.03, correlation_length: 0.3, seed: 1, resolution: 1e-5}",
      "parameter 'terrain': terrain rough: extent default at resolution 1e-05 m is 2.2e+12 grid points, "
-     "more than the limit of 4e+07"),
+     "more than the limit of 4e+06"),
     ("terrain: {kind: flat}", "terrain: {kind: ramp, angle: 0.1, x_start: .nan}",
      "parameter 'terrain': terrain ramp: x_start must be finite, got nan"),
 ])
