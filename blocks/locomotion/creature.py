@@ -44,6 +44,8 @@ LEG_KEYS = ("name", "hip", "segments", "bend", "joint_limits", "reach", "stance_
 GAIT_KEYS = ("duty", "phase", "speed", "frequency")
 TOP_KEYS = ("name", "description", "body", "legs", "head", "tail", "gaits", "swing_height")
 JOINTS = ("hip_pitch", "hip_roll", "knee", "paw")
+#: Longest leg segment, m (the leg kinematics squares the lengths; a creature is not a mountain).
+MAX_SEGMENT = 1000.0
 
 
 @dataclass(frozen=True)
@@ -199,8 +201,9 @@ def parse_creature(data, where: Loc | None = None) -> Creature:
             _fail(f"leg names must be distinct strings, got {name!r}", leg, "name")
         segs = leg["segments"]
         if (not isinstance(segs, list) or not 2 <= len(segs) <= 3
-                or not all(_is_number(s) and s > 0 for s in segs)):
-            _fail(f"leg {name}: segments must be 2 or 3 positive lengths, got {segs!r}", leg, "segments")
+                or not all(_is_number(s) and 0 < s <= MAX_SEGMENT for s in segs)):
+            _fail(f"leg {name}: segments must be 2 or 3 positive lengths (at most {MAX_SEGMENT:g} m), got {segs!r}",
+                  leg, "segments")
         bend = leg.get("bend", "back")
         if bend not in ("back", "forward"):
             _fail(f"leg {name}: bend must be back or forward, got {bend!r}", leg, "bend")

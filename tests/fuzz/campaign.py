@@ -2,7 +2,7 @@
 forked child with a time limit and a memory limit, and the figures of the promise.
 
     .venv/bin/python tests/fuzz/campaign.py [-n 10000] [--seed 0] [--timeout 5] [--memory-mb 3000]
-                                           [--jobs 1] [--run-sample 0.05]
+                                           [--run-sample 0.05] [--show 3] [--keep DIR]
 
 Prints: inputs, clean errors with a location, errors without one, accepted, tracebacks
 (with their distinct places), timeouts, peak RSS of a child. ``--run-sample`` is the share
@@ -111,6 +111,7 @@ def main() -> int:
     ap.add_argument("--memory-mb", type=int, default=3000, help="RLIMIT_AS of a child")
     ap.add_argument("--run-sample", type=float, default=0.05, help="share of accepted diagrams also run")
     ap.add_argument("--show", type=int, default=3, help="examples to print per broken place")
+    ap.add_argument("--keep", type=Path, help="folder to copy each input that breaks the promise into")
     opts = ap.parse_args()
     rng = random.Random(opts.seed)
     counts: collections.Counter = collections.Counter()
@@ -127,6 +128,9 @@ def main() -> int:
             counts[outcome] += 1
             if place or outcome == "timeout":
                 places[place or "timeout"].append((args, data[:300], err[-600:]))
+                if opts.keep:
+                    opts.keep.mkdir(parents=True, exist_ok=True)
+                    (opts.keep / f"{i}_{outcome.replace(' ', '_')}_{path.parent.name}_{path.name}").write_bytes(data)
             if outcome == "accepted" and args[0] == "validate" and rng.random() < opts.run_sample:
                 ran += 1
                 run_args = ["run", args[1], "--duration", "0.05", "--no-plots", "--quiet", "--out", str(tmp / "run")]

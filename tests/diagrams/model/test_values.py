@@ -290,7 +290,9 @@ def creature_variant(tmp_path, old: str, new: str):
      "inertia must be a 3x3 tensor of finite numbers, got [[1, 0, 0], [0, 'a', 0], [0, 0, 1]]"),
     ("mass: 30.0", "mass: .inf", "mass: |.inf", "mass must be a finite number, got inf"),
     ("segments: [0.24, 0.25]", "segments: [0.24, x]", "segments: |[0.24, x]",
-     "leg LF: segments must be 2 or 3 positive lengths, got [0.24, 'x']"),
+     "leg LF: segments must be 2 or 3 positive lengths (at most 1000 m), got [0.24, 'x']"),
+    ("segments: [0.24, 0.25]", "segments: [1e200, 0.25]", "segments: |[1e200",   # was an OverflowError
+     "leg LF: segments must be 2 or 3 positive lengths (at most 1000 m), got [1e+200, 0.25]"),
     ("tail: {base: [-0.42, 0.0, 0.06], length: 0.40, pitch: -0.6}", "tail: x", "tail: |x",
      "tail must be a mapping, got 'x'"),
 ])
