@@ -23,6 +23,9 @@ from gaitflow.blocks.kernels.rigid_body import (
 )
 
 _ZERO3 = (0.0, 0.0, 0.0)
+#: No bounds but finite (a bounded parameter is finite): a start state or inertia of inf
+#: would reach math.cos or the integrator.
+_FINITE = (None, None)
 _ORIGIN = np.zeros(3)
 
 
@@ -34,12 +37,14 @@ class RigidBody(Block):
 
     params = (Param("mass", "float", 30.0, "body mass", "kg", bounds=(1e-9, None)),
               Param("inertia", "array", [[0.38, 0, 0], [0, 1.83, 0], [0, 0, 1.76]], "body-frame inertia tensor",
-                    "kg m^2", shape=(3, 3)),
-              Param("c_start", "array", [0.0, 0.0, 0.55], "start position of the c.o.g.", "m", shape=(3,)),
-              Param("rpy_start", "array", [0.0, 0.0, 0.0], "start roll, pitch, yaw", "rad", shape=(3,)),
-              Param("v_start", "array", [0.0, 0.0, 0.0], "start velocity, world", "m/s", shape=(3,)),
-              Param("omega_start", "array", [0.0, 0.0, 0.0], "start angular velocity, body frame", "rad/s", shape=(3,)),
-              Param("gravity", "array", [0.0, 0.0, -9.81], "gravity, world", "m/s^2", shape=(3,)))
+                    "kg m^2", shape=(3, 3), bounds=_FINITE),
+              Param("c_start", "array", [0.0, 0.0, 0.55], "start position of the c.o.g.", "m", shape=(3,),
+                    bounds=_FINITE),
+              Param("rpy_start", "array", [0.0, 0.0, 0.0], "start roll, pitch, yaw", "rad", shape=(3,), bounds=_FINITE),
+              Param("v_start", "array", [0.0, 0.0, 0.0], "start velocity, world", "m/s", shape=(3,), bounds=_FINITE),
+              Param("omega_start", "array", [0.0, 0.0, 0.0], "start angular velocity, body frame", "rad/s", shape=(3,),
+                    bounds=_FINITE),
+              Param("gravity", "array", [0.0, 0.0, -9.81], "gravity, world", "m/s^2", shape=(3,), bounds=_FINITE))
     inputs = (Port("f_feet", None, unit="N", doc="force of the ground on the body through each leg, world (n, 3)"),
               Port("p_feet", None, unit="m", doc="where each leg touches, world (n, 3)"),
               Port("f_ext", (3,), unit="N", doc="external force at the c.o.g., world", default=_ZERO3),
