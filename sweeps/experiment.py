@@ -792,7 +792,7 @@ def _plots(data: MDict, exp: Experiment) -> tuple[list[dict], list[Loc]]:
         metrics = spec.pop(kind)
         metrics = metrics if isinstance(metrics, list) else [metrics]
         for m in metrics:
-            if m not in exp.metrics:
+            if not isinstance(m, str) or m not in exp.metrics:
                 raise _err(f"plots: {m!r} is not a metric of this experiment", entry.loc(kind),
                            hint=did_you_mean(str(m), exp.metrics) or f"metrics: {', '.join(exp.metrics)}")
         need = {"heatmap": ("x", "y"), "line": ("x",), "variants": ()}[kind]

@@ -86,3 +86,14 @@ def test_plot_files_matplotlib_writes(tmp_path, file):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     assert Path(file).suffix.lower().lstrip(".") in plt.figure().canvas.get_supported_filetypes()
+
+
+@pytest.mark.parametrize("plot, needle", [("{heatmap: {a: 1}, x: u, y: u}", "{a: 1}"),
+                                          ("{line: [overshoot, [1]], x: u}", "[overshoot")])
+def test_a_plotted_metric_that_is_not_a_name_is_a_located_error(tmp_path, plot, needle):
+    """Found by the fuzz campaign: a mapping as the plotted metric was a TypeError
+    (unhashable) in the check."""
+    path = experiment(tmp_path, f"plots:\n  - {plot}\n")
+    e = error(path)
+    assert e.message.startswith("plots: ") and e.message.endswith("is not a metric of this experiment")
+    assert str(e.loc) == line_col(path, needle)
