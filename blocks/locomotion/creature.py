@@ -49,6 +49,8 @@ JOINTS = ("hip_pitch", "hip_roll", "knee", "paw")
 #: max_foot_force when a creature file leaves it out: 20 N per kg of body, about two body
 #: weights per foot (the dog's 600 N at 30 kg).
 DEFAULT_FORCE_PER_KG = 20.0
+#: Longest leg segment, m (the leg kinematics squares the lengths; a creature is not a mountain).
+MAX_SEGMENT = 1000.0
 
 
 @dataclass(frozen=True)
@@ -211,8 +213,9 @@ def parse_creature(data, where: Loc | None = None) -> Creature:
             _fail(f"leg names must be distinct strings, got {name!r}", leg, "name")
         segs = leg["segments"]
         if (not isinstance(segs, list) or not 2 <= len(segs) <= 3
-                or not all(_is_number(s) and s > 0 for s in segs)):
-            _fail(f"leg {name}: segments must be 2 or 3 positive lengths, got {segs!r}", leg, "segments")
+                or not all(_is_number(s) and 0 < s <= MAX_SEGMENT for s in segs)):
+            _fail(f"leg {name}: segments must be 2 or 3 positive lengths (at most {MAX_SEGMENT:g} m), got {segs!r}",
+                  leg, "segments")
         bend = leg.get("bend", "back")
         if bend not in ("back", "forward"):
             _fail(f"leg {name}: bend must be back or forward, got {bend!r}", leg, "bend")

@@ -118,9 +118,11 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
     while time.time() < deadline and not (out / "run.json").exists():
         time.sleep(0.5)
     assert (out / "run.json").exists(), "the save button wrote no run folder"
-    images = ROOT / "docs" / "images"
+    # the README's picture: written into docs/images only when asked (GAITFLOW_UPDATE_IMAGES=1)
+    images = ROOT / "docs" / "images" if os.environ.get("GAITFLOW_UPDATE_IMAGES") == "1" else tmp_path
     images.mkdir(parents=True, exist_ok=True)
     driver.save_screenshot(str(images / "live.png"))
+    assert (images / "live.png").stat().st_size > 10_000
 
     sig = np.load(out / "signals.npz")
     entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]

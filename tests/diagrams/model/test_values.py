@@ -290,7 +290,9 @@ def creature_variant(tmp_path, old: str, new: str):
      "inertia must be a 3x3 tensor of finite numbers, got [[1, 0, 0], [0, 'a', 0], [0, 0, 1]]"),
     ("mass: 30.0", "mass: .inf", "mass: |.inf", "mass must be a finite number, got inf"),
     ("segments: [0.31, 0.32]", "segments: [0.31, x]", "segments: |[0.31, x]",
-     "leg LF: segments must be 2 or 3 positive lengths, got [0.31, 'x']"),
+     "leg LF: segments must be 2 or 3 positive lengths (at most 1000 m), got [0.31, 'x']"),
+    ("segments: [0.31, 0.32]", "segments: [1e200, 0.32]", "segments: |[1e200",   # was an OverflowError
+     "leg LF: segments must be 2 or 3 positive lengths (at most 1000 m), got [1e+200, 0.32]"),
     ("tail: {base: [-0.42, 0.0, 0.06], length: 0.40, pitch: -0.6}", "tail: x", "tail: |x",
      "tail must be a mapping, got 'x'"),
 ])
@@ -336,7 +338,7 @@ def test_creature_parts_that_are_not_mappings(tmp_path):
      "parameter 'terrain': terrain rough: seed must be a non-negative integer, got -1"),
     ("terrain: {kind: flat}", "terrain: {kind: rough, std: 0.03, correlation_length: 0.3, seed: 1, resolution: 1e-5}",
      "parameter 'terrain': terrain rough: extent default at resolution 1e-05 m is 2.2e+12 grid points, "
-     "more than the limit of 4e+07"),
+     "more than the limit of 4e+06"),
     ("terrain: {kind: flat}", "terrain: {kind: ramp, angle: 0.1, x_start: .nan}",
      "parameter 'terrain': terrain ramp: x_start must be finite, got nan"),
 ])
