@@ -141,8 +141,60 @@ class SecondOrder(Block):
         return np.array([x[1], p.w * p.w * (p.k * u.u - x[0]) - 2.0 * p.D * p.w * x[1]])
 
 
+class LinearSystem(Block):
+    """The matrices of a state-space block, checked once (:meth:`set_matrices`): ports sized
+    by B and C, direct feedthrough when D is not zero. The base of the continuous and the
+    sampled state-space and transfer-function blocks."""
+
+    def set_matrices(self, A, B, C, D) -> None:
+        A, B, C = np.atleast_2d(A), np.atleast_2d(B), np.atleast_2d(C)
+        n = A.shape[0]
+        if A.shape != (n, n) or B.shape[0] != n or C.shape[1] != n:
+            raise ParamError(f"state-space sizes do not agree: A {A.shape}, B {B.shape}, C {C.shape}")
+        D = np.asarray(D, float)
+        D = np.zeros((C.shape[0], B.shape[1])) if D.shape == () and D == 0 else np.atleast_2d(D)
+        if D.shape != (C.shape[0], B.shape[1]):
+            raise ParamError(f"D has shape {D.shape}, expected {(C.shape[0], B.shape[1])}")
+        self.abcd = (A, B, C, D)
+        self._direct = bool(np.any(D))   # once, not at every output() call
+
+    def set_transfer_function(self, b, a) -> None:
+        """b(.)/a(.) in descending powers, realised in controllable canonical form."""
+        from scipy.signal import tf2ss
+        b, a = np.atleast_1d(b), np.atleast_1d(a)
+        if a.size == 0 or a[0] == 0:
+            raise ParamError("parameter 'a': the leading denominator coefficient must not be 0")
+        if b.size > a.size:
+            raise ParamError("the transfer function must be proper (len(b) <= len(a))")
+        A, B, C, D = tf2ss(b, a)
+        if A.size == 0:  # a pure gain: keep one inert state so the block stays regular
+            A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
+        self.set_matrices(A, B, C, D)
+
+    @property
+    def feedthrough(self):
+        return self._direct
+
+    def declare_ports(self):
+        A, B, C, D = self.abcd
+        m, q = B.shape[1], C.shape[0]
+        return ((Port("u", () if m == 1 else (m,), doc="input"),),
+                (Port("y", () if q == 1 else (q,), doc="output"),))
+
+    def start_state(self) -> np.ndarray:
+        return np.broadcast_to(self.p.x_start, (self.abcd[0].shape[0],)).astype(float).copy()
+
+    def y(self, x, u):
+        """C x + D u, a float for one output (without D, u may be None: not computed yet)."""
+        A, B, C, D = self.abcd
+        y = C @ x
+        if self._direct:
+            y = y + D @ np.atleast_1d(u)
+        return float(y[0]) if y.size == 1 and self.output_ports[0].shape == () else y
+
+
 @register("continuous.StateSpace")
-class StateSpace(Block):
+class StateSpace(LinearSystem):
     """dx/dt = A x + B u, y = C x + D u (u and y vectors, or scalars for one column/row)."""
 
     params = (Param("A", "array", doc="state matrix (n x n)"),
@@ -152,48 +204,17 @@ class StateSpace(Block):
               Param("x_start", "array", 0.0, "start state"))
 
     def __init__(self, name, p):
-        A, B, C = np.atleast_2d(p.A), np.atleast_2d(p.B), np.atleast_2d(p.C)
-        n = A.shape[0]
-        if A.shape != (n, n) or B.shape[0] != n or C.shape[1] != n:
-            raise ParamError(f"state-space sizes do not agree: A {A.shape}, B {B.shape}, C {C.shape}")
-        D = np.zeros((C.shape[0], B.shape[1])) if p.D.shape == () and p.D == 0 else np.atleast_2d(p.D)
-        if D.shape != (C.shape[0], B.shape[1]):
-            raise ParamError(f"D has shape {D.shape}, expected {(C.shape[0], B.shape[1])}")
-        self._abcd = (A, B, C, D)
+        self.set_matrices(p.A, p.B, p.C, p.D)
         super().__init__(name, p)
 
-    @property
-    def feedthrough(self):
-        return self._direct
-
-    @property
-    def _abcd(self):
-        return self.__abcd
-
-    @_abcd.setter
-    def _abcd(self, value):
-        self.__abcd = value
-        self._direct = bool(np.any(value[3]))   # once, not at every output() call
-
-    def declare_ports(self):
-        A, B, C, D = self._abcd
-        m, q = B.shape[1], C.shape[0]
-        return ((Port("u", () if m == 1 else (m,), doc="input"),),
-                (Port("y", () if q == 1 else (q,), doc="output"),))
-
     def initial_continuous_state(self):
-        n = self._abcd[0].shape[0]
-        return np.broadcast_to(self.p.x_start, (n,)).astype(float).copy()
+        return self.start_state()
 
     def output(self, t, u, x, s):
-        A, B, C, D = self._abcd
-        y = C @ x
-        if self.feedthrough:   # without D the executor may pass u as None (not computed yet)
-            y = y + D @ np.atleast_1d(u.u)
-        return (float(y[0]) if y.size == 1 and self.output_ports[0].shape == () else y,)
+        return (self.y(x, u.u),)
 
     def derivative(self, t, u, x, s):
-        A, B, C, D = self._abcd
+        A, B, C, D = self.abcd
         return A @ x + B @ np.atleast_1d(u.u)
 
 
@@ -206,16 +227,7 @@ class TransferFunction(StateSpace):
               Param("x_start", "array", 0.0, "start state"))
 
     def __init__(self, name, p):
-        from scipy.signal import tf2ss
-        b, a = np.atleast_1d(p.b), np.atleast_1d(p.a)
-        if a.size == 0 or a[0] == 0:
-            raise ParamError("parameter 'a': the leading denominator coefficient must not be 0")
-        if b.size > a.size:
-            raise ParamError("the transfer function must be proper (len(b) <= len(a))")
-        A, B, C, D = tf2ss(b, a)
-        if A.size == 0:  # a pure gain: keep one inert state so the block stays regular
-            A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
-        self._abcd = (A, B, C, D)
+        self.set_transfer_function(p.b, p.a)
         Block.__init__(self, name, p)
 
 

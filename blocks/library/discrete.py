@@ -10,6 +10,7 @@ import numpy as np
 from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.library.continuous import LinearSystem
 
 _PERIOD = Param("period", "float", 0.01, "sample period", "s", bounds=(1e-9, None))
 _OFFSET = Param("offset", "float", 0.0, "time of the first sample", "s", bounds=(0.0, None))
@@ -94,7 +95,7 @@ class _Sampled(Block):
 
 
 @register("discrete.StateSpace")
-class StateSpace(_Sampled):
+class StateSpace(LinearSystem, _Sampled):
     """x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k], at each hit (u and y vectors, or
     scalars for one column/row)."""
 
@@ -106,53 +107,18 @@ class StateSpace(_Sampled):
     discrete_states = (State("x", None, doc="the state vector x[k]"),)
 
     def __init__(self, name, p):
-        self._abcd = _abcd(p.A, p.B, p.C, p.D)
-        super().__init__(name, p)
-
-    @property
-    def feedthrough(self):
-        return self._direct
-
-    @property
-    def _abcd(self):
-        return self.__abcd
-
-    @_abcd.setter
-    def _abcd(self, value):
-        self.__abcd = value
-        self._direct = bool(np.any(value[3]))   # once, not at every output() call
-
-    def declare_ports(self):
-        A, B, C, D = self._abcd
-        m, q = B.shape[1], C.shape[0]
-        return ((Port("u", () if m == 1 else (m,), doc="input"),),
-                (Port("y", () if q == 1 else (q,), doc="output"),))
+        self.set_matrices(p.A, p.B, p.C, p.D)
+        Block.__init__(self, name, p)
 
     def initial_discrete_state(self):
-        n = self._abcd[0].shape[0]
-        return {"x": np.broadcast_to(self.p.x_start, (n,)).astype(float).copy()}
+        return {"x": self.start_state()}
 
     def output(self, t, u, x, s):
-        A, B, C, D = self._abcd
-        y = C @ s.d["x"]
-        if self.feedthrough:
-            y = y + D @ np.atleast_1d(u[0])
-        return (float(y[0]) if self.output_ports[0].shape == () else y,)
+        return (self.y(s.d["x"], u[0]),)
 
     def update(self, t, u, x, s):
-        A, B, C, D = self._abcd
+        A, B, C, D = self.abcd
         return {"x": A @ s.d["x"] + B @ np.atleast_1d(u[0])}
-
-
-def _abcd(A, B, C, D):
-    A, B, C = np.atleast_2d(A), np.atleast_2d(B), np.atleast_2d(C)
-    n = A.shape[0]
-    if A.shape != (n, n) or B.shape[0] != n or C.shape[1] != n:
-        raise ParamError(f"state-space sizes do not agree: A {A.shape}, B {B.shape}, C {C.shape}")
-    D = np.zeros((C.shape[0], B.shape[1])) if D.shape == () and D == 0 else np.atleast_2d(D)
-    if D.shape != (C.shape[0], B.shape[1]):
-        raise ParamError(f"D has shape {D.shape}, expected {(C.shape[0], B.shape[1])}")
-    return A, B, C, D
 
 
 @register("discrete.TransferFunction")
@@ -165,16 +131,7 @@ class TransferFunction(StateSpace):
               Param("x_start", "array", 0.0, "start state"), _PERIOD, _OFFSET)
 
     def __init__(self, name, p):
-        from scipy.signal import tf2ss
-        b, a = np.atleast_1d(p.b), np.atleast_1d(p.a)
-        if a.size == 0 or a[0] == 0:
-            raise ParamError("parameter 'a': the leading denominator coefficient must not be 0")
-        if b.size > a.size:
-            raise ParamError("the transfer function must be proper (len(b) <= len(a))")
-        A, B, C, D = tf2ss(b, a)
-        if A.size == 0:
-            A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
-        self._abcd = (A, B, C, D)
+        self.set_transfer_function(p.b, p.a)
         Block.__init__(self, name, p)
 
 

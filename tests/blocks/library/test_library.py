@@ -283,7 +283,7 @@ def test_state_space_refuses_sizes_that_disagree():
 
 
 def _frequency_response(blk, s: complex) -> complex:
-    A, B, C, D = blk._abcd
+    A, B, C, D = blk.abcd
     return complex((C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D)[0, 0])
 
 
@@ -305,7 +305,7 @@ def test_transfer_function_output_and_derivative():
     # one state: x' = -3 x + u, y = 2 x (up to the realisation's scaling: check y and y')
     x = np.array([0.5])
     (y,) = out(blk, u=[1.0], x=x)
-    A, B, C, D = blk._abcd
+    A, B, C, D = blk.abcd
     assert y == pytest.approx(float((C @ x)[0]))
     ydot = float((C @ blk.derivative(0.0, blk.Inputs(1.0,), x, None))[0])
     assert ydot == pytest.approx(-3.0 * y + 2.0 * 1.0)
