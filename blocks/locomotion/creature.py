@@ -132,14 +132,20 @@ def _fail(message: str, node=None, key=None, hint: str | None = None):
     raise GaitflowError(f"creature: {message}", _loc(node, key), hint)
 
 
+#: The largest magnitude of any number in a creature file (lengths in m, masses in kg, ...):
+#: far beyond any animal, and small enough that the geometry's squares stay finite.
+MAX_NUMBER = 1e6
+
+
 def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            and abs(v) <= MAX_NUMBER)
 
 
 def _number(node, key, positive=False, what=None, default=None) -> float:
     value = node.get(key, default)
     if not _is_number(value):
-        _fail(f"{what or key} must be a finite number, got {value!r}", node, key)
+        _fail(f"{what or key} must be a finite number of magnitude at most {MAX_NUMBER:g}, got {value!r}", node, key)
     if positive and not value > 0:
         _fail(f"{what or key} must be positive, got {value!r}", node, key)
     return float(value)
@@ -148,7 +154,8 @@ def _number(node, key, positive=False, what=None, default=None) -> float:
 def _vector(node, key, size, what=None) -> np.ndarray:
     value = node[key]
     if not isinstance(value, list) or len(value) != size or not all(_is_number(v) for v in value):
-        _fail(f"{what or key} must be a list of {size} finite numbers, got {value!r}", node, key)
+        _fail(f"{what or key} must be a list of {size} finite numbers (magnitude at most {MAX_NUMBER:g}), "
+              f"got {value!r}", node, key)
     return np.array(value, dtype=float)
 
 
