@@ -11,9 +11,7 @@ import sys
 from pathlib import Path
 
 from gaitflow.blocks.framework.errors import GaitflowError
-
-EXIT_RUN_FAILED = 1
-EXIT_USAGE = 2
+from gaitflow.cli.exits import EXIT_RUN_FAILED, EXIT_USAGE  # noqa: F401  (EXIT_RUN_FAILED: the commands here)
 
 
 def _parser() -> argparse.ArgumentParser:

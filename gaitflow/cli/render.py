@@ -81,8 +81,10 @@ def _overlays(text: str) -> tuple[str, ...]:
 
 
 def pictures(args, run_dir: Path, out: Path, video: bool, gif: bool, filmstrip: bool, plots: str | None,
-             committed: bool = True) -> list[Path]:
-    """Write the pictures asked for into ``out`` (an existing folder); returns the files written."""
+             committed: bool = True, everything: bool = False) -> list[Path]:
+    """Write the pictures asked for into ``out`` (an existing folder); returns the files
+    written. ``everything``: render's default (no picture named), where a run without an
+    animal gets its plots only instead of an error."""
     from gaitflow.viz.recording import load_recording
     from gaitflow.viz.video import parse_size, write_filmstrip, write_video
     rec = load_recording(run_dir, committed)
@@ -90,7 +92,7 @@ def pictures(args, run_dir: Path, out: Path, video: bool, gif: bool, filmstrip: 
     overlays = _overlays(args.overlays)
     written: list[Path] = []
     if (video or gif or filmstrip) and rec.creature is None:
-        if not getattr(args, "_everything", False):
+        if not everything:
             raise GaitflowError(f"{run_dir}: no animal to draw (the diagram has no gait.GaitController)",
                                 hint="plots still work: --plots")
         video = gif = filmstrip = False          # render's default: the plots there are
@@ -138,12 +140,12 @@ def render(args) -> int:
                view=args.view).show()
         return 0
     everything = not (args.video or args.gif or args.filmstrip or args.plots)
-    args._everything = everything
     out = check_out(args.out) if args.out else run_dir
     with RunFolder(out, keep=True) as tmp:   # the pictures join the folder together, at the end
         written = pictures(args, tmp if out == run_dir else run_dir, tmp, video=args.video or everything,
                            gif=args.gif, filmstrip=args.filmstrip or everything,
-                           plots="all" if everything else args.plots, committed=out != run_dir)
+                           plots="all" if everything else args.plots, committed=out != run_dir,
+                           everything=everything)
     written = [out / p.relative_to(tmp) for p in written]
     print("wrote " + (", ".join(str(p) for p in written) if written else "nothing (no signals for these pictures)"))
     return 0

@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-EXIT_RUN_FAILED = 1
+from gaitflow.cli.exits import EXIT_RUN_FAILED
 
 
 def add_parsers(sub) -> None:
