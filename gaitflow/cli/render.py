@@ -21,9 +21,11 @@ def _add_picture_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", default="640x480", metavar="WxH", help="video frame size (default 640x480)")
     p.add_argument("--start", type=float, help="video from this time [s] (default: the run's start)")
     p.add_argument("--end", type=float, help="video up to this time [s] (default: the run's end)")
-    p.add_argument("--view", default="follow", choices=list(VIEWS), help="where the camera stands (default follow)")
-    p.add_argument("--overlays", default=",".join(OVERLAYS), metavar="LIST",
-                   help=f"comma list of {', '.join(OVERLAYS)}, or none (default: all)")
+    p.add_argument("--view", choices=list(VIEWS),
+                   help="where the camera stands (default: follow in a video, side in a filmstrip)")
+    p.add_argument("--overlays", metavar="LIST",
+                   help=f"comma list of {', '.join(OVERLAYS)}, or none (default: all in a video; "
+                        "support and forces in a filmstrip)")
     p.add_argument("--antialias", action="store_true", help="smooth edges in the video (about 4x slower)")
     p.add_argument("--filmstrip-frames", type=int, default=5, metavar="N", help="snapshots in the filmstrip (default 5)")
     p.add_argument("--filmstrip-size", default="320x260", metavar="WxH", help="size of one snapshot (default 320x260)")
@@ -69,8 +71,11 @@ def _split(text: str | None) -> list[str]:
     return [s.strip() for s in str(text or "").split(",") if s.strip()]
 
 
-def _overlays(text: str) -> tuple[str, ...]:
+def _overlays(text: str | None) -> tuple[str, ...]:
+    """The overlays a --overlays text names (None: all of them)."""
     from gaitflow.viz.scene import OVERLAYS
+    if text is None:
+        return tuple(OVERLAYS)
     items = _split(text)
     if items == ["none"]:
         return ()
@@ -89,22 +94,25 @@ def pictures(args, run_dir: Path, out: Path, video: bool, gif: bool, filmstrip: 
     from gaitflow.viz.video import parse_size, write_filmstrip, write_video
     rec = load_recording(run_dir, committed)
     size = parse_size(args.size)
-    overlays = _overlays(args.overlays)
+    overlays = _overlays(args.overlays) if args.overlays is not None else None
     written: list[Path] = []
     if (video or gif or filmstrip) and rec.creature is None:
         if not everything:
             raise GaitflowError(f"{run_dir}: no animal to draw (the diagram has no gait.GaitController)",
                                 hint="plots still work: --plots")
         video = gif = filmstrip = False          # render's default: the plots there are
-    common = dict(fps=args.fps, start=args.start, end=args.end, overlays=overlays, view=args.view,
+    common = dict(fps=args.fps, start=args.start, end=args.end, overlays=_overlays(args.overlays),
+                  view=args.view or "follow",
                   antialias=args.antialias, progress=args.progress)
     if video:
         written.append(write_video(rec, out / "video.mp4", size=size, **common))
     if gif:
         written.append(write_video(rec, out / "video.gif", size=size, **common))
     if filmstrip:
+        strip = {k: v for k, v in (("view", args.view), ("overlays", overlays)) if v is not None}
         written.append(write_filmstrip(rec, out / "filmstrip.png", n=args.filmstrip_frames,
-                                       t0=getattr(args, "filmstrip_time", None), size=parse_size(args.filmstrip_size)))
+                                       t0=getattr(args, "filmstrip_time", None), size=parse_size(args.filmstrip_size),
+                                       **strip))
     if plots:
         from gaitflow.viz.plots import plot_run
         which = None if plots == "all" else _split(plots)
@@ -137,7 +145,7 @@ def render(args) -> int:
             raise GaitflowError("no display for an interactive window (DISPLAY is not set)",
                                 hint="write a video instead: gaitflow render RUN_DIR --video")
         Player(load_recording(run_dir), size=parse_size(args.size), fps=args.fps, overlays=_overlays(args.overlays),
-               view=args.view).show()
+               view=args.view or "follow").show()
         return 0
     everything = not (args.video or args.gif or args.filmstrip or args.plots)
     out = check_out(args.out) if args.out else run_dir

@@ -129,3 +129,25 @@ def test_run_with_video_and_plots(tmp_path):
     names = {p.name for p in (tmp_path / "trot").iterdir()}
     assert {"signals.npz", "signals.png", "video.mp4", "filmstrip.png", "plots"} <= names
     assert (tmp_path / "trot" / "plots" / "footfall.png").exists()
+
+
+def test_the_filmstrip_takes_view_and_overlays(tmp_path, monkeypatch):
+    """--view and --overlays reach the filmstrip (before: its own defaults, whatever was asked)."""
+    import gaitflow.viz.video as video
+    from gaitflow.cli.main import main
+    seen = {}
+    real = video.write_filmstrip
+
+    def spy(rec, path, **kw):
+        seen.update(kw)
+        return real(rec, path, **kw)
+
+    monkeypatch.setattr(video, "write_filmstrip", spy)
+    run = tmp_path / "run"
+    assert main(["run", "dog_trot", "--duration", "1.5", "--out", str(run), "--no-plots", "--quiet"]) == 0
+    assert main(["render", str(run), "--filmstrip", "--view", "front", "--overlays", "forces",
+                 "--filmstrip-frames", "2", "--filmstrip-size", "160x120"]) == 0
+    assert seen["view"] == "front" and seen["overlays"] == ("forces",)
+    seen.clear()
+    assert main(["render", str(run), "--filmstrip", "--filmstrip-frames", "2", "--filmstrip-size", "160x120"]) == 0
+    assert "view" not in seen and "overlays" not in seen        # the filmstrip's own defaults: side, support + forces
