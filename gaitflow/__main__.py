@@ -19,7 +19,7 @@ except KeyboardInterrupt:
     import sys
     print("interrupted", file=sys.stderr)
     code = 130
-except ImportError:   # a Ctrl-C inside an extension module's import
+except Exception:   # a Ctrl-C inside an import's C code surfaces as another exception
     import sys
 
     from gaitflow.solvers.output import was_interrupted

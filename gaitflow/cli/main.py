@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from gaitflow.blocks.framework.errors import GaitflowError
-from gaitflow.cli.exits import EXIT_RUN_FAILED, EXIT_USAGE  # noqa: F401  (EXIT_RUN_FAILED: the commands here)
+from gaitflow.cli.exits import EXIT_INTERRUPTED, EXIT_RUN_FAILED, EXIT_USAGE
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -78,17 +78,18 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
-    except ImportError:
-        # a Ctrl-C inside an extension module's import (numpy's) comes out as an ImportError
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:   # output piped into e.g. head
+        sys.stderr.close()
+        return 0
+    except Exception:
+        # a Ctrl-C inside an import's C code (numpy's) surfaces as another exception, an
+        # ImportError or a RuntimeError from class creation: it is still an interruption
         from gaitflow.solvers.output import was_interrupted
         if not was_interrupted():
             raise
         print("interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:   # output piped into e.g. head
-        sys.stderr.close()
-        return 0
+        return EXIT_INTERRUPTED
     finally:
         if restore is not None:
             restore()
