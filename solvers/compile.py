@@ -246,7 +246,13 @@ class CompiledSystem:
             self.log_dtypes.append(dtypes[dtype])
             self.log_exprs.append(expr)
         # continuous-rate blocks needed by the state derivatives
-        needed, stack = set(), [i for i, sl in enumerate(self.state_slices) if sl is not None]
+        self.minor_blocks = sorted(self._continuous_sources([i for i, sl in enumerate(self.state_slices)
+                                                             if sl is not None]))
+
+    def _continuous_sources(self, starts: list[int]) -> set[int]:
+        """The blocks ``starts`` and every continuous-rate block they read from, through
+        continuous-rate blocks (a sampled block's outputs are held: the walk stops there)."""
+        needed, stack = set(), list(starts)
         while stack:
             i = stack.pop()
             if i in needed:
@@ -256,7 +262,7 @@ class CompiledSystem:
                 k = self.index[src.block]
                 if self.group_of[k] is None:
                     stack.append(k)
-        self.minor_blocks = sorted(needed)
+        return needed
 
     # ---- code generation --------------------------------------------------------
     def _state_expr(self, i: int) -> str | None:
@@ -411,18 +417,9 @@ class CompiledSystem:
         (discrete outputs are held)."""
         variant = "events"
         lines = ["def events(t, X, S, H):", "    xs = X.tolist()"]
-        needed, stack = set(), list(self.event_blocks)
-        while stack:
-            i = stack.pop()
-            if i in needed:
-                continue
-            needed.add(i)
-            for src in self.sources_of[i]:
-                k = self.index[src.block]
-                if self.group_of[k] is None:
-                    stack.append(k)
-                else:
-                    needed.add(k)
+        needed = self._continuous_sources(self.event_blocks)
+        needed |= {self.index[s.block] for i in needed for s in self.sources_of[i]
+                   if self.group_of[self.index[s.block]] is not None}   # sampled sources: their held outputs
         for i in sorted(needed):
             if self.group_of[i] is not None:
                 outs = self._outs(i)
