@@ -231,6 +231,33 @@ class TransferFunction(StateSpace):
         Block.__init__(self, name, p)
 
 
+#: The parameters every PID shares (continuous.PID, discrete.PID).
+PID_PARAMS = (Param("Kp", "float", 1.0, "proportional gain"),
+              Param("Ki", "float", 0.0, "integral gain", "1/s"),
+              Param("Kd", "float", 0.0, "derivative gain", "s"),
+              Param("N", "float", 100.0, "derivative filter: the derivative acts below N rad/s", "rad/s",
+                    bounds=(1e-9, None)),
+              Param("b", "float", 1.0, "set-point weight of the proportional term"),
+              Param("c", "float", 1.0, "set-point weight of the derivative term"),
+              Param("y_min", "float", -np.inf, "lower output limit"),
+              Param("y_max", "float", np.inf, "upper output limit"),
+              Param("anti_windup", "str", "back_calculation", "how the integral stops winding up",
+                    choices=("back_calculation", "clamping", "none")),
+              Param("Tt", "float", 1.0, "tracking time constant of back-calculation (and of manual mode)", "s",
+                    bounds=(1e-9, None)))
+
+
+def pid_integral_rate(p, e: float, v: float, y: float) -> float:
+    """dI/dt of a PID with error e, unlimited output v and limited output y, by its
+    anti-windup scheme: back-calculation adds (y - v)/Tt; clamping stops while the output
+    is limited and e would drive it further; none integrates regardless."""
+    if p.anti_windup == "back_calculation":
+        return p.Ki * e + (y - v) / p.Tt
+    if p.anti_windup == "clamping" and ((v > p.y_max and e > 0) or (v < p.y_min and e < 0)):
+        return 0.0
+    return p.Ki * e
+
+
 @register("continuous.PID")
 class PID(Block):
     """PID controller in the standard (Åström–Hägglund) form with set-point weights:
@@ -242,20 +269,7 @@ class PID(Block):
     ``none`` integrates regardless. Bumpless transfer: while ``manual`` is above 0.5 the output
     is ``track`` and I follows it (at rate 1/Tt), so switching back does not jump."""
 
-    params = (Param("Kp", "float", 1.0, "proportional gain"),
-              Param("Ki", "float", 0.0, "integral gain", "1/s"),
-              Param("Kd", "float", 0.0, "derivative gain", "s"),
-              Param("N", "float", 100.0, "derivative filter: the derivative acts below N rad/s", "rad/s",
-                    bounds=(1e-9, None)),
-              Param("b", "float", 1.0, "set-point weight of the proportional term"),
-              Param("c", "float", 1.0, "set-point weight of the derivative term"),
-              Param("y_min", "float", -np.inf, "lower output limit"),
-              Param("y_max", "float", np.inf, "upper output limit"),
-              Param("anti_windup", "str", "back_calculation", "how the integral stops winding up",
-                    choices=("back_calculation", "clamping", "none")),
-              Param("Tt", "float", 1.0, "tracking time constant of back-calculation and of manual mode", "s",
-                    bounds=(1e-9, None)),
-              Param("I_start", "float", 0.0, "integral term at t = 0"))
+    params = PID_PARAMS + (Param("I_start", "float", 0.0, "integral term at t = 0"),)
     inputs = (Port("u_s", (), doc="set-point r"),
               Port("u_m", (), doc="measurement m"),
               Port("track", (), doc="output while manual (bumpless transfer)", default=0.0),
@@ -290,10 +304,6 @@ class PID(Block):
         y = min(max(v, p.y_min), p.y_max)
         if u[3] > 0.5:
             di = (u[2] - v) / p.Tt
-        elif p.anti_windup == "back_calculation":
-            di = p.Ki * e + (y - v) / p.Tt
-        elif p.anti_windup == "clamping" and ((v > p.y_max and e > 0) or (v < p.y_min and e < 0)):
-            di = 0.0
         else:
-            di = p.Ki * e
+            di = pid_integral_rate(p, e, v, y)
         return np.array([di, p.N * (p.c * r - m - x[1])])

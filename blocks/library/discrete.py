@@ -10,7 +10,7 @@ import numpy as np
 from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.library.continuous import LinearSystem
+from gaitflow.blocks.library.continuous import PID_PARAMS, LinearSystem, pid_integral_rate
 
 _PERIOD = Param("period", "float", 0.01, "sample period", "s", bounds=(1e-9, None))
 _OFFSET = Param("offset", "float", 0.0, "time of the first sample", "s", bounds=(0.0, None))
@@ -177,19 +177,7 @@ class PID(_Sampled):
     D[k] = (D[k-1] + Kd N (d[k] - d[k-1])) / (1 + N T), d = c r - m; y limited to
     [y_min, y_max]."""
 
-    params = (Param("Kp", "float", 1.0, "proportional gain"),
-              Param("Ki", "float", 0.0, "integral gain", "1/s"),
-              Param("Kd", "float", 0.0, "derivative gain", "s"),
-              Param("N", "float", 100.0, "derivative filter bandwidth", "rad/s", bounds=(1e-9, None)),
-              Param("b", "float", 1.0, "set-point weight of the proportional term"),
-              Param("c", "float", 1.0, "set-point weight of the derivative term"),
-              Param("y_min", "float", -np.inf, "lower output limit"),
-              Param("y_max", "float", np.inf, "upper output limit"),
-              Param("anti_windup", "str", "back_calculation", "how the integral stops winding up",
-                    choices=("back_calculation", "clamping", "none")),
-              Param("Tt", "float", 1.0, "tracking time constant of back-calculation", "s", bounds=(1e-9, None)),
-              Param("I_start", "float", 0.0, "integral term at the first hit"),
-              _PERIOD, _OFFSET)
+    params = PID_PARAMS + (Param("I_start", "float", 0.0, "integral term at the first hit"), _PERIOD, _OFFSET)
     inputs = (Port("u_s", (), doc="set-point r"), Port("u_m", (), doc="measurement m"))
     outputs = (Port("y", (), doc="control output, limited to [y_min, y_max]"),)
     discrete_states = (State("I", (), doc="the integral term"), State("D", (), doc="the filtered derivative term"),
@@ -214,10 +202,5 @@ class PID(_Sampled):
     def update(self, t, u, x, s):
         p = self.p
         e, dk, D, v, y = self._terms(u, s.d)
-        if p.anti_windup == "back_calculation":
-            di = p.Ki * e + (y - v) / p.Tt
-        elif p.anti_windup == "clamping" and ((v > p.y_max and e > 0) or (v < p.y_min and e < 0)):
-            di = 0.0
-        else:
-            di = p.Ki * e
+        di = pid_integral_rate(p, e, v, y)
         return {"I": s.d["I"] + p.period * di, "D": D, "d": dk, "started": True}
