@@ -11,8 +11,8 @@ A creature file::
     legs:                                 # in the order every per-leg signal uses
       - name: LF
         hip: [0.24, 0.09, -0.05]          # hip in the body frame (at the c.o.g.), m
-        segments: [0.26, 0.26]            # upper to lower; 2 for a front leg, 3 for a hind leg
-        bend: back                        # which way the middle joint points: back or forward
+        segments: [0.26, 0.26]            # upper to lower; 2 for a front leg, 3 for a hind leg (up to 4)
+        bend: back                        # which way the middle joint points: back, forward, outward, inward
         joint_limits: {hip_pitch: [-1.2, 1.0], hip_roll: [-0.5, 0.5], knee: [0.0, 2.6], paw: [-1.5, 1.5]}
         reach: {forward: 0.30, backward: 0.30, lateral: 0.14}   # operational range of the foot, m
         stance_offset: [0.0, 0.02]        # neutral foot (x, y) relative to the hip, m
@@ -45,7 +45,15 @@ LEG_KEYS = ("name", "hip", "segments", "bend", "joint_limits", "reach", "stance_
 GAIT_KEYS = ("duty", "phase", "speed", "frequency")
 TOP_KEYS = ("name", "description", "body", "legs", "head", "tail", "gaits", "swing_height", "max_foot_force",
             "leg_length")
-JOINTS = ("hip_pitch", "hip_roll", "knee", "paw")
+JOINTS = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle", "paw")
+#: Which way a leg's middle joint points. back and forward: in the leg's fore-aft plane
+#: (rolled sideways by hip_roll), a mammal's legs; outward and inward: in the vertical plane
+#: through the hip and the foot (turned by hip_yaw), a spider's or an insect's sprawled legs
+#: (outward: the knee up and away from the body; docs/creature-format.md).
+BENDS = ("back", "forward", "outward", "inward")
+SPRAWLED_BENDS = ("outward", "inward")
+#: The fewest and most segments a leg may have.
+SEGMENTS = (2, 4)
 #: max_foot_force when a creature file leaves it out: 20 N per kg of body, about two body
 #: weights per foot (the dog's 600 N at 30 kg).
 DEFAULT_FORCE_PER_KG = 20.0
@@ -58,7 +66,7 @@ class Leg:
     name: str
     hip_B: np.ndarray           # (3,)
     segments: tuple[float, ...]
-    bend: str                   # "back" or "forward"
+    bend: str                   # one of BENDS
     joint_limits: dict[str, tuple[float, float]]
     reach: tuple[float, float, float]   # forward, backward, lateral
     stance_offset: np.ndarray   # (2,)
@@ -66,6 +74,11 @@ class Leg:
     @property
     def length(self) -> float:
         return float(sum(self.segments))
+
+    @property
+    def sprawled(self) -> bool:
+        """An outward or inward leg: its plane is the vertical one through hip and foot."""
+        return self.bend in SPRAWLED_BENDS
 
 
 @dataclass(frozen=True)
@@ -219,13 +232,14 @@ def parse_creature(data, where: Loc | None = None) -> Creature:
         if not isinstance(name, str) or name in [l.name for l in legs]:
             _fail(f"leg names must be distinct strings, got {name!r}", leg, "name")
         segs = leg["segments"]
-        if (not isinstance(segs, list) or not 2 <= len(segs) <= 3
+        if (not isinstance(segs, list) or not SEGMENTS[0] <= len(segs) <= SEGMENTS[1]
                 or not all(_is_number(s) and 0 < s <= MAX_SEGMENT for s in segs)):
-            _fail(f"leg {name}: segments must be 2 or 3 positive lengths (at most {MAX_SEGMENT:g} m), got {segs!r}",
-                  leg, "segments")
+            _fail(f"leg {name}: segments must be 2, 3 or 4 positive lengths (at most {MAX_SEGMENT:g} m), "
+                  f"got {segs!r}", leg, "segments")
         bend = leg.get("bend", "back")
-        if bend not in ("back", "forward"):
-            _fail(f"leg {name}: bend must be back or forward, got {bend!r}", leg, "bend")
+        if bend not in BENDS:
+            _fail(f"leg {name}: bend must be one of {', '.join(BENDS)}, got {bend!r}", leg, "bend",
+                  hint="back or forward: a mammal's leg; outward: a spider's or an insect's sprawled leg")
         limits = {}
         jl = leg.get("joint_limits") or {}
         _keys(jl, JOINTS, (), f"leg {name} joint_limits", leg, "joint_limits")
@@ -314,8 +328,8 @@ def creature_schema() -> dict:
     leg = {"type": "object", "additionalProperties": False, "required": ["name", "hip", "segments", "reach"],
            "properties": {
                "name": {"type": "string"}, "hip": vec3,
-               "segments": {"type": "array", "items": pos, "minItems": 2, "maxItems": 3},
-               "bend": {"enum": ["back", "forward"]},
+               "segments": {"type": "array", "items": pos, "minItems": SEGMENTS[0], "maxItems": SEGMENTS[1]},
+               "bend": {"enum": list(BENDS)},
                "joint_limits": {"type": "object", "additionalProperties": False,
                                 "properties": {j: pair for j in JOINTS}},
                "reach": {"type": "object", "additionalProperties": False,

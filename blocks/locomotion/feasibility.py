@@ -7,8 +7,8 @@ a ``file:line:col`` through the located YAML mapping. The checks:
 
 - **standing** (§2, Figure 1): at ``body.height`` each hip stands ``height + hip z`` above
   level ground; the neutral foot (``stance_offset`` under the hip) must be reached by the
-  leg within its joint limits: no floating (hips higher than the leg reaches), no crouch
-  beyond the joint limits;
+  leg within its joint limits: no floating (hips higher than the leg reaches: a sprawled
+  leg, its foot r out, at most sqrt(L^2 - r^2)), no crouch beyond the joint limits;
 - **workspace**: every corner and edge of the leg's ``reach`` box about the neutral foot,
   at standing height, must be reached (the gait controller, §7, sets feet down inside 90 %
   of it and jams a stance foot that leaves it). Reached means the legs' inverse kinematics
@@ -262,17 +262,25 @@ def check_standing(creature: Creature) -> list[Finding]:
         lo, hi = span[i]
         fit = (f"this leg stands with body.height between {lo:.3f} and {hi:.3f} m" if np.isfinite(lo)
                else "this leg reaches no foot under its hip at any height")
+        out_r = float(np.hypot(*leg.stance_offset))
         if dist[i] > leg.length:
+            sprawl = ""
+            if out_r > 0.1 * leg.length:   # a sprawled leg stands lower than its length
+                top = math.sqrt(max(leg.length ** 2 - out_r ** 2, 0.0))
+                sprawl = (f"; with its foot {out_r:.3f} m out from the hip the straightened leg stands its hip at "
+                          f"most sqrt(L^2 - r^2) = {top:.3f} m high")
             out.append(Finding(
                 "error", f"leg {leg.name} cannot reach the ground: standing at body.height {creature.height:g} "
                 f"its hip is {heights[i]:.3f} m high and its neutral foot {dist[i]:.3f} m away, but the leg is "
-                f"{leg.length:.3f} m long (the body would float)", ("body", "height"),
-                f"{fit}; or make its segments longer (they sum to {leg.length:.3f} m)"))
+                f"{leg.length:.3f} m long (the body would float{sprawl})", ("body", "height"),
+                f"{fit}; or make its segments longer (they sum to {leg.length:.3f} m)"
+                + ("; or bring its stance_offset in" if sprawl else "")))
         else:
+            joints = {2: "knee (middle joint)", 3: "knee and paw", 4: "knee and ankle"}[len(leg.segments)]
             out.append(Finding(
                 "error", f"leg {leg.name} cannot stand at body.height {creature.height:g}: its neutral foot "
                 f"{dist[i]:.3f} m from the hip needs a crouch beyond its joint limits", ("legs", i, "joint_limits"),
-                f"{fit}; or widen the knee (middle joint) limits"))
+                f"{fit}; or widen the {joints} limits"))
     return out
 
 

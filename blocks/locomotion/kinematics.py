@@ -71,30 +71,44 @@ class LegKinematics(Block):
 
     Per leg, in the body frame with d = R^T (p_foot - c) - hip:
 
-    1. hip_roll from the foot's sideways angle, phi = atan2(d_y, -d_z) (clamped): the
-       leg's plane is the one through the body x axis with the foot below the hip;
-    2. the foot in the leg plane: X = d_x, Z = d . w; its distance D and angle
-       beta = atan2(X, Z) from straight down;
-    3. 3-segment legs: the paw segment's angle follows the rule
-       ``a3 = a_down + paw_tilt (beta - a_down)``, a_down being the world's vertical seen
-       in the leg plane: paw_tilt = 0 keeps the paw segment vertical, 1 lines it up with
-       the hip-foot line; 0.5 (default) tilts it half as far as the leg swings, the way a
-       dog's hind metatarsus leans back at push-off and forward at set-down. When that
-       would leave the paw joint out of reach of the two upper segments, a3 turns toward
-       beta just enough to reach it (so every foot a straightened leg reaches is reached);
-    4. the two upper segments from the hip to the paw joint (the tip itself on 2-segment
-       legs): the law of cosines, the middle joint on the side ``bend`` says;
+    1. the leg's plane. ``bend: back|forward``: hip_roll from the foot's sideways angle,
+       phi = atan2(d_y, -d_z) (clamped): the plane through the body x axis with the foot
+       below the hip, in-plane axes e_x and w. ``bend: outward|inward`` (sprawled legs):
+       hip_yaw from the foot's forward angle, psi = atan2(d_x, |d_y|) (> 0 forward,
+       clamped): the plane through the body z axis and the foot, in-plane axes
+       u = (sin psi, +-cos psi, 0) (away from the midline) and -e_z;
+    2. the foot in the leg plane: X along the first axis, Z along the second (down); its
+       distance D and angle beta = atan2(X, Z) from straight down;
+    3. 3- and 4-segment legs: the last segment's angle follows the rule
+       ``a_last = a_down + paw_tilt (beta - a_down)``, a_down being the world's vertical
+       seen in the leg plane: paw_tilt = 0 keeps it vertical, 1 lines it up with the
+       hip-foot line; 0.5 (default) tilts it half as far as the leg swings, the way a
+       dog's hind metatarsus leans back at push-off and forward at set-down. A sprawled
+       leg's last segment (a spider's tarsus) stays vertical (tilt 0: its swing is the
+       hip's yaw, not a pitch). When that would leave the last joint out of reach of the
+       upper segments, a_last turns toward beta just enough to reach it (so every foot a
+       straightened leg reaches is reached);
+    4. the upper segments from the hip to that joint (the tip itself on 2-segment legs),
+       the bend on the side ``bend`` says: two segments by the law of cosines; three (a
+       4-segment leg) as an arc whose two middle joints share the bend equally,
+       knee = ankle = theta, where cos theta is the root of the quadratic
+       |L1 + L2 e^(i theta) + L3 e^(2 i theta)|^2 = DP^2 (exact);
     5. a hip_pitch out of its limits stays at the limit, and the segments below the hip
        reach for the foot on their own (a 3-segment leg often still gets there: the paw
-       joint gives way; a 2-segment leg aims its lower segment at the foot);
+       joint gives way; a 2-segment leg aims its lower segment at the foot; a 4-segment
+       leg's second and third segments reach the tarsus joint by the law of cosines);
     6. every angle is clamped to its joint limits, and forward kinematics of the clamped
        angles gives ``points``. A foot out of reach gets the leg stretched straight toward
        it (then clamped), and ``reach_error`` = |tip - p_foot| (0 within 1e-9 m): whatever
        the cause (too far, too close, a joint limit), it says how far the tip missed.
 
     Angle conventions: see the module docstring (hip_roll > 0 abducts; hip_pitch > 0
-    swings the leg forward; ankle > 0 means the joint points backward, as on a front leg).
-    On a 2-segment leg the paw angle is 0 and the paw joint in ``points`` is the tip.
+    swings the leg forward, or on a sprawled leg outward and up from straight down;
+    knee > 0 means the joint points backward, or inward and down). ``joints`` per leg:
+    hip_pitch, hip_roll (hip_yaw on a sprawled leg), then the joints from the knee down
+    (knee, paw on 3 segments; knee, ankle, paw on 4), 0 where a leg has fewer. ``points``
+    per leg: the hip and the end of each segment, padded with the tip (on a 2-segment leg
+    of a creature with at most 3 segments: hip, knee, tip, tip).
     """
 
     params = (_CREATURE,
@@ -105,8 +119,9 @@ class LegKinematics(Block):
     inputs = (Port("p_feet", None, unit="m", doc="foot (leg tip) positions, world (n, 3)"),
               Port("c", (3,), unit="m", doc="c.o.g. position, world"),
               Port("R", (3, 3), doc="rotation body -> world"))
-    outputs = (Port("joints", None, unit="rad", doc="hip_pitch, hip_roll, ankle, paw per leg (n, 4)"),
-               Port("points", None, unit="m", doc="hip, middle joint, paw joint, tip per leg, world (n, 4, 3)"),
+    outputs = (Port("joints", None, unit="rad", doc="hip_pitch, hip_roll (or hip_yaw), knee, [ankle,] paw per leg "
+                    "(n, S + 1), S the most segments of a leg, at least 3"),
+               Port("points", None, unit="m", doc="hip, then each segment's end, per leg, world (n, S + 1, 3)"),
                Port("reach_error", None, unit="m", doc="distance from the reached tip to the foot (n)"))
 
     def __init__(self, name, p):
@@ -114,34 +129,49 @@ class LegKinematics(Block):
         legs = self.creature.legs
         n = len(legs)
         self.n = n
-        self._k = float(p.paw_tilt)
-        # Per leg, as floats: hip (3), side, bend, 3-segment (1/0), L1, L2, L3 (0 on a
-        # 2-segment leg), the joint limits lo, hi (4 each; no paw joint on 2 segments), and
-        # the law-of-cosines constants: cos = (D^2 - (L1 +- L2)^2 + L3^2) / (2 D L3) for
-        # the paw's reach, (DP^2 +- (L1^2 - L2^2)) / (2 L1|L2 DP) for the upper segments.
-        self._leg_constants = []
-        for leg in legs:
-            three = len(leg.segments) == 3
-            L1, L2 = (float(v) for v in leg.segments[:2])
-            L3 = float(leg.segments[2]) if three else 0.0
-            limits = [tuple(float(v) for v in leg.joint_limits[k]) for k in ("hip_pitch", "hip_roll", "knee", "paw")]
-            if not three:
-                limits[3] = (0.0, 0.0)
-            self._leg_constants.append((
-                *(float(v) for v in leg.hip_B), 1.0 if leg.hip_B[1] >= 0.0 else -1.0,
-                1.0 if leg.bend == "back" else -1.0, 1.0 if three else 0.0, L1, L2, L3,
-                tuple(lo for lo, _ in limits), tuple(hi for _, hi in limits),
-                (L1 + L2) ** 2 - L3 ** 2, (L1 - L2) ** 2 - L3 ** 2, 2.0 * (L3 if three else 1.0),
-                L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2, 2.0 * L1, 2.0 * L2))
+        #: S: the most segments of a leg (at least 3, the dog's (n, 4) joints and points)
+        self.n_segments = max(3, *(len(leg.segments) for leg in legs))
+        self._leg_constants = [self._constants(leg, float(p.paw_tilt)) for leg in legs]
         super().__init__(name, p)
 
+    @staticmethod
+    def _constants(leg, tilt: float) -> tuple:
+        """Per leg, as floats: hip (3), side, bend sign, segment count, sprawled (1/0), the
+        last segment's tilt - 1, the lengths (L1, L2, L3 as the upper chain and Ll the last
+        segment: 0 on a 2-segment leg), the joint limits lo, hi (hip_pitch, hip_roll or
+        hip_yaw, then the joints from the knee down, (0, 0) where there is none), and the
+        constants of the upper chain's reach: DP^2 between ``near`` + Ll^2 and ``far`` + Ll^2."""
+        segs = [float(v) for v in leg.segments]
+        nseg = len(segs)
+        sprawled = leg.sprawled
+        Ll = segs[-1] if nseg >= 3 else 0.0
+        upper = segs[:-1] if nseg >= 3 else segs
+        L1, L2 = upper[0], upper[1]
+        L3 = upper[2] if len(upper) == 3 else 0.0
+        names = ["hip_pitch", "hip_yaw" if sprawled else "hip_roll", "knee", "ankle", "paw"]
+        names = names[:2] + {2: ["knee", None, None], 3: ["knee", "paw", None], 4: ["knee", "ankle", "paw"]}[nseg]
+        limits = [tuple(float(v) for v in leg.joint_limits[k]) if k else (0.0, 0.0) for k in names]
+        if nseg == 4:       # the arc: f^2(c) = A c^2 + B c + C, c = cos theta; its least value on [-1, 1]
+            A, B, C = 4.0 * L1 * L3, 2.0 * L2 * (L1 + L3), L1 ** 2 + L2 ** 2 + L3 ** 2 - 2.0 * L1 * L3
+            c_min = max(-1.0, -B / (2.0 * A))
+            far, near = (L1 + L2 + L3) ** 2 - Ll ** 2, A * c_min ** 2 + B * c_min + C - Ll ** 2
+            arc = (A, B, C, c_min)
+        else:
+            far, near, arc = (L1 + L2) ** 2 - Ll ** 2, (L1 - L2) ** 2 - Ll ** 2, None
+        bend = 1.0 if leg.bend in ("back", "inward") else -1.0
+        return ((*(float(v) for v in leg.hip_B), 1.0 if leg.hip_B[1] >= 0.0 else -1.0, bend, nseg,
+                 1.0 if sprawled else 0.0, -1.0 if sprawled else tilt - 1.0, L1, L2, L3, Ll,
+                 tuple(lo for lo, _ in limits), tuple(hi for _, hi in limits),
+                 far, near, 2.0 * (Ll if nseg >= 3 else 1.0), L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2,
+                 2.0 * L1, 2.0 * L2, arc))
+
     def output_shapes(self, in_shapes):
-        n = self.n
+        n, m = self.n, self.n_segments + 1
         shape = in_shapes[0] if in_shapes else None
         if shape is not None and tuple(shape) != (n, 3):
             raise ParamError(f"p_feet must have shape ({n}, 3) for the {n} legs of {self.creature.name}, "
                              f"got {tuple(shape)}")
-        return [(n, 4), (n, 4, 3), (n,)]
+        return [(n, m), (n, m, 3), (n,)]
 
     def bind_shapes(self, in_shapes, out_shapes):
         self.output_shapes(in_shapes)
@@ -154,78 +184,118 @@ class LegKinematics(Block):
         return self.solve(np.asarray(u.p_feet, float), np.asarray(u.c, float), np.asarray(u.R, float))
 
     def solve(self, p_W: np.ndarray, c: np.ndarray, R: np.ndarray):
-        """joints (n, 4), points (n, 4, 3), reach_error (n) for feet p_W (see the class).
+        """joints (n, S + 1), points (n, S + 1, 3), reach_error (n) for feet p_W (see the class).
 
-        Leg by leg on plain floats: for four to six legs that is several times faster
+        Leg by leg on plain floats: for four to eight legs that is several times faster
         than numpy, each of whose calls costs about a microsecond whatever its size."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
         cx, cy, cz = c.tolist()
-        k1 = self._k - 1.0
+        width = self.n_segments + 1
         joints, points, errors = [], [], []
         for (px, py, pz), leg in zip(p_W.tolist(), self._leg_constants):
-            (hx, hy, hz, side, bend, three, L1, L2, L3, lo, hi, far, near, two_L3, c12, c21,
-             two_L1, two_L2) = leg
+            (hx, hy, hz, side, bend, nseg, sprawled, k1, L1, L2, L3, Ll, lo, hi, far, near, two_Ll, c12, c21,
+             two_L1, two_L2, arc) = leg
             ex, ey, ez = px - cx, py - cy, pz - cz           # body frame, from the hip
             dx = ex * r00 + ey * r10 + ez * r20 - hx
             dy = ex * r01 + ey * r11 + ez * r21 - hy
             dz = ex * r02 + ey * r12 + ez * r22 - hz
-            roll = min(max(side * math.atan2(dy, 0.0 - dz), lo[1]), hi[1])   # (0.0 - dz: no -0.0)
-            phi = side * roll
-            sp, cp = math.sin(phi), math.cos(phi)
-            Z = sp * dy - cp * dz                            # along the leg plane's down axis
-            D = math.hypot(dx, Z)
-            beta = math.atan2(dx, Z)
+            if sprawled:      # the vertical plane through the hip and the foot
+                rot = min(max(math.atan2(dx, side * dy), lo[1]), hi[1])
+                sy, cyw = math.sin(rot), math.cos(rot)
+                e1, e2 = (sy, side * cyw, 0.0), (0.0, 0.0, -1.0)
+                X, Z = sy * dx + side * cyw * dy, 0.0 - dz
+                a_down = math.atan2(-(r20 * sy + r21 * side * cyw), r22)
+            else:             # the fore-aft plane, rolled sideways
+                rot = min(max(side * math.atan2(dy, 0.0 - dz), lo[1]), hi[1])   # (0.0 - dz: no -0.0)
+                phi = side * rot
+                sp, cp = math.sin(phi), math.cos(phi)
+                e1, e2 = (1.0, 0.0, 0.0), (0.0, sp, -cp)
+                X, Z = dx, sp * dy - cp * dz                 # Z along the leg plane's down axis
+                a_down = math.atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
+            D = math.hypot(X, Z)
+            beta = math.atan2(X, Z)
 
-            # paw segment (3-segment legs): the rule, then turned toward beta if out of reach
-            a_down = math.atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
+            # last segment (3 and 4 segments): the rule, then turned toward beta if out of reach
             dev = k1 * (beta - a_down)
-            Dt = max(D, _TINY) * two_L3
+            Dt = max(D, _TINY) * two_Ll
             dev_max = math.acos(_unit((D * D - far) / Dt))
             dev_min = min(math.acos(_unit((D * D - near) / Dt)), dev_max)
-            a3 = beta + math.copysign(min(max(abs(dev), dev_min), dev_max), dev)
-            PX = dx - L3 * math.sin(a3)                      # L3 = 0 on 2-segment legs
-            PZ = Z - L3 * math.cos(a3)
+            a_last = beta + math.copysign(min(max(abs(dev), dev_min), dev_max), dev)
+            PX = X - Ll * math.sin(a_last)                   # Ll = 0 on 2-segment legs
+            PZ = Z - Ll * math.cos(a_last)
 
-            # two upper segments, hip -> P, law of cosines
+            # the upper segments, hip -> P
             DP = max(math.hypot(PX, PZ), _TINY)
             bP = math.atan2(PX, PZ)
-            gam = math.acos(_unit((DP * DP + c12) / (two_L1 * DP)))
-            dlt = math.acos(_unit((DP * DP + c21) / (two_L2 * DP)))
-            j0 = bP - bend * gam
-            j2 = bend * (gam + dlt)
-            j3 = (a3 - j0 - j2) * three
-            if j0 < lo[0] or j0 > hi[0]:
-                j0, j2, j3 = self._hip_at_limit(j0, dx, Z, leg)
-            j = (min(max(j0, lo[0]), hi[0]), min(max(roll, lo[1]), hi[1]),
-                 min(max(j2, lo[2]), hi[2]), min(max(j3, lo[3]), hi[3]))
-            joints.append(j)
+            if nseg == 4:
+                j = self._arc(bP, DP, X, Z, a_last, leg)
+                j[1] = rot
+            else:
+                gam = math.acos(_unit((DP * DP + c12) / (two_L1 * DP)))
+                dlt = math.acos(_unit((DP * DP + c21) / (two_L2 * DP)))
+                j0 = bP - bend * gam
+                j2 = bend * (gam + dlt)
+                j3 = (a_last - j0 - j2) * (nseg == 3)
+                if j0 < lo[0] or j0 > hi[0]:
+                    j0, j2, j3 = self._hip_at_limit(j0, X, Z, leg)
+                j = [j0, rot, j2, j3, 0.0]
+            j = [min(max(v, a), b) for v, a, b in zip(j, lo, hi)]
+            joints.append(j[:width])
 
             # forward kinematics of the clamped angles (body frame, then world)
-            a1 = j[0]
-            a2 = a1 + j[2]
-            a3 = a2 + j[3]
             pts = [(hx, hy, hz)]
             bx, by, bz = hx, hy, hz
-            for a, L in ((a1, L1), (a2, L2), (a3, L3)):
+            a = 0.0
+            for k, L in enumerate((L1, L2, L3, Ll)[:nseg] if nseg == 4 else (L1, L2, Ll)[:nseg]):
+                a += j[0] if k == 0 else j[k + 1]
                 sa, ca = math.sin(a) * L, math.cos(a) * L
-                bx, by, bz = bx + sa, by + ca * sp, bz - ca * cp
+                bx, by, bz = bx + sa * e1[0] + ca * e2[0], by + sa * e1[1] + ca * e2[1], bz + sa * e1[2] + ca * e2[2]
                 pts.append((bx, by, bz))
+            pts += [pts[-1]] * (width - len(pts))
             world = [(r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
                       r20 * x + r21 * y + r22 * z + cz) for x, y, z in pts]
             points.append(world)
-            tx, ty, tz = world[3]
+            tx, ty, tz = world[-1]
             err = math.sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
             errors.append(0.0 if err < REACH_TOLERANCE else err)
         return np.array(joints), np.array(points), np.array(errors)
 
     @staticmethod
+    def _arc(bP, DP, X, Z, a_last, leg) -> list:
+        """A 4-segment leg's upper three segments to the tarsus joint P (at distance DP and
+        angle bP from the hip): knee = ankle = theta, cos theta the larger root of
+        A c^2 + B c + C = DP^2 (straight beyond reach, folded to the least distance short of
+        it). Returns [hip_pitch, 0 (the hip's yaw or roll: the caller's), knee, ankle, paw]
+        before the clamping."""
+        (_, _, _, _, bend, _, _, _, L1, L2, L3, Ll, lo, hi, _, _, _, _, _, _, _, (A, B, C, c_min)) = leg
+        q = C - DP * DP
+        disc = B * B - 4.0 * A * q
+        c = (-B + math.sqrt(disc)) / (2.0 * A) if disc > 0.0 else c_min
+        c = min(max(c, c_min), 1.0)
+        theta = bend * math.acos(c)
+        alpha = math.atan2(L2 * math.sin(theta) + L3 * math.sin(2.0 * theta),
+                           L1 + L2 * c + L3 * math.cos(2.0 * theta))
+        a1 = bP - alpha
+        if lo[0] <= a1 <= hi[0]:
+            return [a1, 0.0, theta, theta, a_last - a1 - 2.0 * theta]
+        # the hip at its limit: the second and third segments reach P from the knee
+        a1 = min(max(a1, lo[0]), hi[0])
+        PX, PZ = X - Ll * math.sin(a_last) - L1 * math.sin(a1), Z - Ll * math.cos(a_last) - L1 * math.cos(a1)
+        DK = max(math.hypot(PX, PZ), _TINY)
+        g2 = math.acos(_unit((DK * DK + L2 * L2 - L3 * L3) / (2.0 * L2 * DK)))
+        d2 = math.acos(_unit((DK * DK + L3 * L3 - L2 * L2) / (2.0 * L3 * DK)))
+        a2 = math.atan2(PX, PZ) - bend * g2
+        a3 = a2 + bend * (g2 + d2)
+        return [a1, 0.0, _wrap(a2 - a1), a3 - a2, _wrap(a_last - a3)]
+
+    @staticmethod
     def _hip_at_limit(j0, X, Z, leg):
-        """A leg whose hip would leave its range: the hip stays at its limit and the
-        segments below it reach for the foot on their own. On a 3-segment leg the paw
-        joint bends against the middle joint (the zig-zag of a hind leg) and the foot is
-        often still reached; a 2-segment leg aims its lower segment at the foot.
-        Returns (hip_pitch, ankle, paw) before the clamping to the limits."""
-        (_, _, _, _, bend, three, L1, L2, L3, lo, hi, _, _, two_L3, _, _, _, _) = leg
+        """A 2- or 3-segment leg whose hip would leave its range: the hip stays at its limit
+        and the segments below it reach for the foot on their own. On a 3-segment leg the
+        paw joint bends against the middle joint (the zig-zag of a hind leg) and the foot
+        is often still reached; a 2-segment leg aims its lower segment at the foot.
+        Returns (hip_pitch, knee, paw) before the clamping to the limits."""
+        (_, _, _, _, bend, nseg, _, _, L1, L2, _, L3, lo, hi, _, _, two_L3, _, _, _, _, _) = leg
         a1 = min(max(j0, lo[0]), hi[0])
         KX = X - L1 * math.sin(a1)                  # knee -> foot, in the leg plane
         KZ = Z - L1 * math.cos(a1)
@@ -235,7 +305,12 @@ class LegKinematics(Block):
         d2 = math.acos(_unit((L3 * L3 + DK * DK - L2 * L2) / (two_L3 * DK)))
         s = -bend
         a2 = bK - s * g2
-        return a1, (a2 - a1 + math.pi) % (2.0 * math.pi) - math.pi, s * (g2 + d2) * three
+        return a1, _wrap(a2 - a1), s * (g2 + d2) * (nseg == 3)
+
+
+def _wrap(a: float) -> float:
+    """An angle in [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 # ---- head, neck and tail ---------------------------------------------------------------

@@ -291,9 +291,9 @@ def creature_variant(tmp_path, old: str, new: str):
     ("mass: 30.0", "mass: .inf", "mass: |.inf", "mass must be a finite number of magnitude at most 1e+06, got inf"),
     ("mass: 30.0", "mass: 1e300", "mass: |1e300", "mass must be a finite number of magnitude at most 1e+06, got 1e+300"),
     ("segments: [0.31, 0.32]", "segments: [0.31, x]", "segments: |[0.31, x]",
-     "leg LF: segments must be 2 or 3 positive lengths (at most 1000 m), got [0.31, 'x']"),
+     "leg LF: segments must be 2, 3 or 4 positive lengths (at most 1000 m), got [0.31, 'x']"),
     ("segments: [0.31, 0.32]", "segments: [1e200, 0.32]", "segments: |[1e200",   # was an OverflowError
-     "leg LF: segments must be 2 or 3 positive lengths (at most 1000 m), got [1e+200, 0.32]"),
+     "leg LF: segments must be 2, 3 or 4 positive lengths (at most 1000 m), got [1e+200, 0.32]"),
     ("tail: {base: [-0.42, 0.0, 0.06], length: 0.40, pitch: -0.6}", "tail: x", "tail: |x",
      "tail must be a mapping, got 'x'"),
 ])
