@@ -9,7 +9,8 @@ actor's 4x4 matrix, so a frame costs a few matrix products, not new meshes:
 * each leg: one tapered segment per leg segment, between the joint positions the run
   recorded (``legs.points``: hip, middle joint, paw joint, tip), a ball at every joint and
   a paw at the tip. A 2-segment front leg has its paw joint on the tip; a 3-segment hind
-  leg shows the paw segment and its extra joint (Figure 1);
+  leg shows the paw segment and its extra joint (Figure 1); a 4-segment sprawled leg (a
+  spider's) its coxa, femur, tibia and tarsus;
 * neck, head and tail from ``head.points`` (neck base, head joint, nose, tail base, tail
   tip): a tapered neck, a skull with muzzle, nose, eyes and ears, a curved tapered tail.
 
@@ -128,7 +129,7 @@ def _merged(parts):
 @dataclass
 class Pose:
     """What a frame needs: c.o.g. (3), rotation body -> world (3, 3), leg joint points
-    (n, 4, 3) world, head/tail points (5, 3) world (or None: the rest pose)."""
+    (n, S + 1, 3) world, head/tail points (5, 3) world (or None: the rest pose)."""
 
     c: np.ndarray
     R: np.ndarray
@@ -161,10 +162,10 @@ class AnimalGeometry:
         self.hips = hips
         self.front_x = float(hips[:, 0].max())
         self.rear_x = float(hips[:, 0].min())
-        # segment radii: thick thigh, thinner shank, thin paw segment
+        # segment radii: thick thigh, thinner shank, thin paw segment (a sprawled 4-segment leg: slender)
         self.seg_radius = []
         for leg in c.legs:
-            f = (0.19, 0.12, 0.095) if len(leg.segments) == 2 else (0.24, 0.13, 0.10)
+            f = {2: (0.19, 0.12), 3: (0.24, 0.13, 0.10), 4: (0.06, 0.07, 0.055, 0.04)}[len(leg.segments)]
             self.seg_radius.append(tuple(min(W * f[k], 0.3 * s) for k, s in enumerate(leg.segments)))
 
     def rest_head_points(self) -> np.ndarray:
@@ -257,13 +258,10 @@ class AnimalActors:
         for i, leg in enumerate(g.creature.legs):
             segs, joints = [], []
             radii = g.seg_radius[i]
-            for k in range(3):
+            for k in range(len(leg.segments)):
                 taper = (0.62 if len(leg.segments) == 3 else 0.78) if k == 0 else 0.85
-                if k < len(leg.segments):
-                    segs.append(plotter.add_mesh(frustum(taper), color=pal["leg"], **kw))
-                else:
-                    segs.append(None)
-            for k in range(4):   # hip, middle, paw joint, tip
+                segs.append(plotter.add_mesh(frustum(taper), color=pal["leg"], **kw))
+            for k in range(len(leg.segments) + 1):   # hip, each joint, tip
                 joints.append(plotter.add_mesh(sphere, color=pal["joint"] if k else pal["coat"], **kw))
             self.leg_segments.append(segs)
             self.leg_joints.append(joints)
@@ -299,23 +297,20 @@ class AnimalActors:
             pts = pose.legs[i]
             radii = g.seg_radius[i]
             nseg = len(leg.segments)
-            ends = [pts[0], pts[1], pts[2] if nseg == 3 else pts[3], pts[3]]
+            ends = pts[:nseg + 1]          # hip, each segment's end (legs.points pads with the tip)
             for k in range(nseg):
                 m, _ = segment_matrix(ends[k], ends[k + 1], radii[k], up=fwd)
                 self.leg_segments[i][k].user_matrix = m
-            joint_r = [0.9 * radii[0], 0.85 * radii[min(1, nseg - 1)], 0.9 * radii[-1], 0.9 * radii[-1]]
-            for k in range(4):
-                if k == 2 and nseg == 2:
-                    self.leg_joints[i][k].user_matrix = sphere_matrix(ends[3], 1e-6)
-                    continue
-                pos = pts[0] if k == 0 else ends[k]
-                self.leg_joints[i][k].user_matrix = sphere_matrix(pos, joint_r[k])
+            joint_r = [0.9 * radii[0], *(0.85 * radii[k] for k in range(1, nseg - 1)),
+                       0.9 * radii[-1] if nseg > 2 else 0.85 * radii[1], 0.9 * radii[-1]]
+            for k in range(nseg + 1):
+                self.leg_joints[i][k].user_matrix = sphere_matrix(ends[k], joint_r[k])
             # paw: at the tip, pointing along the body's heading, level with the ground
             h = np.array([fwd[0], fwd[1], 0.0])
             h = h / (np.linalg.norm(h) or 1.0)
             side = np.array([-h[1], h[0], 0.0])
             paw_R = np.column_stack([h, side, [0.0, 0.0, 1.0]])
-            self.paws[i].user_matrix = frame_matrix(paw_R, pts[3] - np.array([0.0, 0.0, 0.6 * radii[-1] * 1.05]))
+            self.paws[i].user_matrix = frame_matrix(paw_R, pts[nseg] - np.array([0.0, 0.0, 0.6 * radii[-1] * 1.05]))
         # neck, head, tail
         hp = pose.head if pose.head is not None else (g.rest_head_points() @ R.T + c)
         neck_base, pivot, nose, tail_base, tail_tip = hp

@@ -146,7 +146,7 @@ class Track:
                 feet = hips - np.array([0.0, 0.0, creature.height])
             mid = 0.5 * (hips + feet)
             legs = np.stack([hips, mid, feet, feet], axis=2)
-        self.legs = unhold(self.t, legs.reshape(len(self.t), n, 4, 3))
+        self.legs = unhold(self.t, legs.reshape(len(self.t), n, -1, 3))
         self.head = rec.get("head.points")
         if self.head is not None:
             self.head = unhold(self.t, self.head)
@@ -155,7 +155,7 @@ class Track:
         self.slip = rec.get("contact.slip")
         self.feet = rec.get("gait.p_feet")
         if self.feet is None:
-            self.feet = self.legs[:, :, 3]
+            self.feet = self.legs[:, :, -1]
         self.ball = rec.get("ball.position")
         self.v_d = rec.get("v_d")
         self.yaw_d = rec.get("yaw_d")
