@@ -52,6 +52,13 @@ def test_schema_of_the_creature_format_accepts_the_shipped_creatures(capsys):
     bad = json.loads(json.dumps(load_file(DOG)))
     bad["body"]["mas"] = 3.0
     assert check(bad, schema)
+    # the spider's sprawled 4-segment legs are in the format; a fifth segment or another bend is not
+    assert "spider" in shipped.names("creature")
+    wrong = json.loads(json.dumps(load_file(shipped.find("spider", "creature"))))
+    wrong["legs"][0]["bend"] = "sideways"
+    assert check(wrong, schema)
+    leg = schema["properties"]["legs"]["items"]["properties"]
+    assert (leg["segments"]["minItems"], leg["segments"]["maxItems"]) == (2, 4)   # (maxItems: not in check)
 
 
 def test_extends_a_shipped_diagram_by_name_from_any_folder(tmp_path, monkeypatch):

@@ -11,11 +11,13 @@ import pytest
 from gaitflow.blocks.locomotion.creature import parse_creature
 from gaitflow.blocks.locomotion.feasibility import (
     SET_DOWN_SHARE,
+    box_scale,
     check_creature,
     creature_errors,
     max_band_speed,
     reach_errors,
     stance_length,
+    standing_range,
     support,
 )
 from gaitflow.diagrams import shipped
@@ -129,3 +131,59 @@ def test_errors_are_located_in_text_too():
     data = load_text(DOG_TEXT.replace("height: 0.50", "height: 2.0"), "cat.yaml")
     errors = creature_errors(parse_creature(data), data, "cat.yaml")
     assert str(errors[0].loc).startswith("cat.yaml:")
+
+
+# ---- the spider: sprawled (bend: outward), four-segment legs --------------------------------
+SPIDER_TEXT = shipped.path("creatures", "spider.yaml").read_text()
+
+
+def spider_variant(tmp_path, old: str, new: str):
+    assert old in SPIDER_TEXT, old
+    path = tmp_path / "spider.yaml"
+    path.write_text(SPIDER_TEXT.replace(old, new))
+    data = load_file(path)
+    return parse_creature(data), data, path
+
+
+def test_the_spider_passes_and_stands_lower_than_its_legs():
+    """The shipped spider has no error; its sprawled legs (0.34 m) stand it at 0.10 m, its
+    feet 0.20 m out: reached, and the highest it could stand is the straightened leg's
+    sqrt(L^2 - r^2) (an independent reference: the leg's length and its foot's sprawl)."""
+    spider = parse_creature(load_file(shipped.find("spider", "creature")))
+    assert check_creature(spider) == [] or all(f.severity == "warning" for f in check_creature(spider))
+    assert all(leg.sprawled and len(leg.segments) == 4 for leg in spider.legs)
+    top = standing_range(spider)[:, 1]
+    for leg, hi in zip(spider.legs, top):
+        r = float(np.hypot(*leg.stance_offset))
+        assert r > 0.5 * leg.length                       # sprawled: the feet far outside the hips
+        expected = math.sqrt(leg.length ** 2 - r ** 2) - leg.hip_B[2]
+        assert expected - 0.004 <= hi <= expected         # the height grid's step is 3.3 mm
+    assert np.all(box_scale(spider) == 1.0)
+
+
+def test_a_spider_standing_too_high_for_its_sprawl_is_refused(tmp_path):
+    creature, data, path = spider_variant(tmp_path, "height: 0.10", "height: 0.30")
+    errors = creature_errors(creature, data, str(path))
+    assert len(errors) == 8 and all("cannot reach the ground" in e.message for e in errors)
+    e = errors[2]                                          # L2: foot (0.03, 0.20) out, leg 0.34 m
+    assert "sqrt(L^2 - r^2) = 0.273 m" in e.message and e.loc.line == line_of(path, "height: 0.30")
+    assert "stance_offset" in e.hint and float(e.hint.split(" and ")[1].split(" m")[0]) == pytest.approx(0.273, abs=0.004)
+
+
+def test_a_spider_whose_knees_cannot_fold_is_refused(tmp_path):
+    creature, data, path = spider_variant(tmp_path, "knee: [-2.8, 0.0], ankle: [-2.8, 0.0]",
+                                          "knee: [-0.3, 0.0], ankle: [-0.3, 0.0]")
+    errors = creature_errors(creature, data, str(path))
+    assert errors and all("crouch beyond its joint limits" in e.message for e in errors)
+    assert "knee and ankle" in errors[0].hint
+
+
+def test_a_spider_reach_box_wider_than_its_sprawl_is_refused(tmp_path):
+    creature, data, path = spider_variant(tmp_path, "lateral: 0.04", "lateral: 0.16")
+    errors = creature_errors(creature, data, str(path))
+    assert len(errors) == 8 and all("of its reach box" in e.message for e in errors)
+    # the box the hint gives for L1 (the smallest: the front and rear legs reach least) fits all
+    assert errors[0].hint.startswith("reach: {forward: 0.049, backward: 0.049, lateral: 0.112}")
+    fits = parse_creature(load_text(SPIDER_TEXT.replace("{forward: 0.07, backward: 0.07, lateral: 0.04}",
+                                                        errors[0].hint.split("reach: ")[1].split(" fits")[0])))
+    assert not [e for e in creature_errors(fits) if "reach box" in e.message]   # (its stances then are too long)

@@ -337,6 +337,182 @@ def test_leg_kinematics_is_fast():
     assert best < 1e-3
 
 
+# ---- sprawled legs (bend: outward | inward), four segments ----------------------------
+SPIDER = creature("spider")
+
+
+def fk_sprawled(cr: dict, joints: np.ndarray, c, R) -> np.ndarray:
+    """World hip and segment ends (n, S + 1, 3) of the documented sprawled-leg conventions:
+    hip_yaw psi (column 1) about body z turns the leg's vertical plane, whose outward axis
+    is u = (sin psi, +-cos psi, 0); segment k lies at the absolute angle hip_pitch + the
+    joints above it (columns 2...), from straight down (-z) toward u."""
+    width = joints.shape[1]
+    out = []
+    for leg, q in zip(cr["legs"], joints):
+        side = 1.0 if leg["hip"][1] >= 0 else -1.0
+        u, down = np.array([math.sin(q[1]), side * math.cos(q[1]), 0.0]), np.array([0.0, 0.0, -1.0])
+        p = np.array(leg["hip"], float)
+        pts, a = [p], 0.0
+        for L, dj in zip(leg["segments"], (q[0], *q[2:])):
+            a += dj
+            p = p + L * (math.sin(a) * u + math.cos(a) * down)
+            pts.append(p)
+        pts += [p] * (width - len(pts))
+        out.append([c + R @ x for x in pts])
+    return np.array(out)
+
+
+def spider_with(segments=None, bend="outward") -> dict:
+    """The shipped spider with other segments (same length) or another bend; an inward leg
+    gets the knee and ankle limits mirrored and its hip free to point the coxa down."""
+    cr = copy.deepcopy(SPIDER)
+    for leg in cr["legs"]:
+        if segments is not None:
+            leg["segments"] = list(segments)
+        leg["bend"] = bend
+        if bend == "inward":
+            for k in ("knee", "ankle"):
+                leg["joint_limits"][k] = [0.0, 2.8]
+            leg["joint_limits"]["hip_pitch"] = [-1.5, 3.0]
+    return cr
+
+
+def spider_feet(cr: dict, rng, c, R, dz=0.02) -> np.ndarray:
+    """Random feet inside each leg's reach box about its neutral foot, up to dz above or
+    below the standing height (the checker says the box is reached)."""
+    feet = []
+    for leg in cr["legs"]:
+        r = leg["reach"]
+        d = np.array([*leg["stance_offset"], -(cr["body"]["height"] + leg["hip"][2])])
+        d += [rng.uniform(-r["backward"], r["forward"]), rng.uniform(-1, 1) * r["lateral"], rng.uniform(-dz, dz)]
+        feet.append(c + R @ (np.array(leg["hip"]) + d))
+    return np.array(feet)
+
+
+@pytest.mark.parametrize("segments", [(0.04, 0.12, 0.13, 0.05), (0.16, 0.13, 0.05), (0.20, 0.14)])
+def test_sprawled_legs_round_trip(segments):
+    """Any foot in the reach box is reached exactly (reach_error 0) with the body tilted and
+    turned: forward kinematics of the angles reproduces the foot and the points, the joints
+    stay within their limits, and a 4-segment leg's two middle joints share the bend."""
+    cr = spider_with(segments)
+    blk = legs_block(cr)
+    lo, hi = limits_of(cr)
+    rng = np.random.default_rng(11)
+    arcs = 0
+    for _ in range(150):
+        c = np.array([*rng.uniform(-2, 2, 2), cr["body"]["height"]])
+        R = rot(*rng.uniform([-0.1, -0.1, -math.pi], [0.1, 0.1, math.pi]))
+        feet = spider_feet(cr, rng, c, R)
+        joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
+        width = max(3, len(segments)) + 1
+        assert joints.shape == (8, width) and points.shape == (8, width, 3)
+        np.testing.assert_array_equal(err, 0.0)
+        np.testing.assert_allclose(fk_sprawled(cr, joints, c, R)[:, -1], feet, atol=1e-9)
+        np.testing.assert_allclose(points, fk_sprawled(cr, joints, c, R), atol=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(np.diff(points, axis=1), axis=2)[:, :len(segments)],
+                                   np.tile(segments, (8, 1)), atol=1e-12)
+        assert np.all(joints >= lo[:, :width] - 1e-12) and np.all(joints <= hi[:, :width] + 1e-12)
+        if len(segments) == 4:                  # the arc, unless the hip is at its limit (step 5)
+            arc = (joints[:, 0] > lo[:, 0]) & (joints[:, 0] < hi[:, 0])
+            np.testing.assert_allclose(joints[arc, 2], joints[arc, 3], atol=1e-12)
+            arcs += arc.sum()
+    assert len(segments) < 4 or arcs > 1000
+
+
+def limits_of(cr: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Joint limits in the columns of ``joints``: hip_pitch, hip_yaw, then the knee down."""
+    rows = []
+    for leg in cr["legs"]:
+        names = {2: ["knee"], 3: ["knee", "paw"], 4: ["knee", "ankle", "paw"]}[len(leg["segments"])]
+        row = [leg["joint_limits"][k] for k in ["hip_pitch", "hip_yaw", *names]]
+        rows.append(row + [[0.0, 0.0]] * (max(5, len(row)) - len(row)))
+    lim = np.array(rows)
+    return lim[:, :, 0], lim[:, :, 1]
+
+
+def test_four_segment_leg_recovers_the_angles_of_its_rule():
+    """IK(FK(q)) = q for every q of the documented rule: knee = ankle = theta (the arc) and
+    the tarsus vertical (paw = -(hip_pitch + 2 theta), body level). The arc's distance
+    |L1 + L2 e^(i theta) + L3 e^(2 i theta)| has a unique theta on its branch."""
+    blk = legs_block(SPIDER)
+    lo, hi = limits_of(SPIDER)
+    rng = np.random.default_rng(12)
+    c, R = np.array([0.3, -0.2, 0.1]), np.eye(3)
+    checked = 0
+    for _ in range(200):
+        q = np.zeros((8, 5))
+        q[:, 0] = rng.uniform(1.6, 3.1, 8)
+        q[:, 1] = rng.uniform(-1.0, 1.0, 8)
+        q[:, 2] = q[:, 3] = rng.uniform(-2.0, -0.2, 8)
+        q[:, 4] = -(q[:, 0] + 2 * q[:, 2])
+        pts = fk_sprawled(SPIDER, q, c, R)
+        outward = np.array([np.dot(p[-1] - p[0], [math.sin(a), (1 if leg["hip"][1] >= 0 else -1) * math.cos(a), 0])
+                            for p, a, leg in zip(pts, q[:, 1], SPIDER["legs"])])
+        keep = outward > 0.02                       # the foot away from the midline: psi is its angle
+        keep &= np.all((q >= lo) & (q <= hi), axis=1)   # and q within the limits
+        joints, _, err = blk.output(0.0, blk.Inputs(pts[:, -1], c, R), None, new_state(blk))
+        np.testing.assert_allclose(joints[keep], q[keep], atol=1e-9)
+        assert np.all(err[keep] == 0.0)
+        checked += keep.sum()
+    assert checked > 1000
+
+
+def test_an_out_of_reach_sprawled_foot_stretches_the_leg_toward_it():
+    """A foot 0.5 m from the hip (the leg is 0.34 m): the leg lies straight along the
+    hip-foot line and reach_error is the distance beyond reach, 0.5 - 0.34."""
+    blk = legs_block(SPIDER)
+    c, R = np.array([0.0, 0.0, 0.1]), np.eye(3)
+    hips = np.array([leg["hip"] for leg in SPIDER["legs"]]) + c
+    beta, psi, D = 1.1, 0.4, 0.5
+    side = np.sign(hips[:, 1] - c[1])
+    u = np.column_stack([np.full(8, math.sin(psi)), side * math.cos(psi), np.zeros(8)])
+    direction = math.sin(beta) * u + math.cos(beta) * np.array([0.0, 0.0, -1.0])
+    joints, points, err = blk.output(0.0, blk.Inputs(hips + D * direction, c, R), None, new_state(blk))
+    np.testing.assert_allclose(err, D - 0.34, atol=1e-12)
+    np.testing.assert_allclose(joints, np.tile([beta, psi, 0.0, 0.0, 0.0], (8, 1)), atol=1e-9)
+    along = np.array([0.0, 0.04, 0.16, 0.29, 0.34])
+    np.testing.assert_allclose(points, hips[:, None] + along[None, :, None] * direction[:, None], atol=1e-9)
+
+
+@pytest.mark.parametrize("bend", ["outward", "inward"])
+def test_an_outward_knee_is_above_and_outside_the_hip_foot_line(bend):
+    """In the leg's vertical plane, the knee and the ankle (the arc's joints) of an outward leg
+    lie above the hip-foot line and farther from the body's midline than the line at their
+    height (a spider's knee: up and out); an inward leg's lie below and inside it. At the
+    neutral stance the outward ankle (the femur-tibia joint, the leg's highest) stands above
+    the hip."""
+    cr = spider_with(bend=bend)
+    blk = legs_block(cr)
+    rng = np.random.default_rng(13)
+    c, R = np.array([0.0, 0.0, cr["body"]["height"]]), np.eye(3)
+    sign = 1.0 if bend == "outward" else -1.0
+    for trial in range(60):
+        feet = spider_feet(cr, rng, c, R) if trial else c + np.array(
+            [np.array(leg["hip"]) + [*leg["stance_offset"], -cr["body"]["height"]] for leg in cr["legs"]])
+        _, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
+        assert np.all(err == 0.0)
+        hip, foot = points[:, 0], points[:, -1]
+
+        def lateral(p):                                  # distance from the midline (body level)
+            return np.abs(p[:, 1] - c[1])
+        for k in (1, 2):
+            joint = points[:, k]
+            s = (joint[:, 2] - hip[:, 2]) / (foot[:, 2] - hip[:, 2])        # the line at the joint's height
+            line_lateral = lateral(hip) + s * (lateral(foot) - lateral(hip))
+            t = (lateral(joint) - lateral(hip)) / (lateral(foot) - lateral(hip))  # ... at its lateral place
+            line_z = hip[:, 2] + t * (foot[:, 2] - hip[:, 2])
+            assert np.all(sign * (lateral(joint) - line_lateral) > 1e-3)
+            assert np.all(sign * (joint[:, 2] - line_z) > 1e-3)
+        if trial == 0 and bend == "outward":
+            assert np.all(points[:, 2, 2] > hip[:, 2] + 0.03)
+
+
+def test_spider_leg_block_declarations():
+    blk = legs_block(SPIDER)
+    assert blk.n_segments == 4 and blk.out_shapes == [(8, 5), (8, 5, 3), (8,)]
+    assert legs_block(DOG).out_shapes == [(4, 4), (4, 4, 3), (4,)]
+
+
 # ---- head, neck, tail --------------------------------------------------------------------
 def step(blk, s, t, u):
     """One sample hit as the executor runs it: outputs, then the update."""

@@ -294,6 +294,10 @@ def creature_variant(tmp_path, old: str, new: str):
      "leg LF: segments must be 2, 3 or 4 positive lengths (at most 1000 m), got [0.31, 'x']"),
     ("segments: [0.31, 0.32]", "segments: [1e200, 0.32]", "segments: |[1e200",   # was an OverflowError
      "leg LF: segments must be 2, 3 or 4 positive lengths (at most 1000 m), got [1e+200, 0.32]"),
+    ("segments: [0.31, 0.32]", "segments: [0.1, 0.1, 0.1, 0.1, 0.23]", "segments: |[0.1",
+     "leg LF: segments must be 2, 3 or 4 positive lengths (at most 1000 m), got [0.1, 0.1, 0.1, 0.1, 0.23]"),
+    ("bend: back", "bend: sideways", "bend: |sideways",
+     "leg LF: bend must be one of back, forward, outward, inward, got 'sideways'"),
     ("tail: {base: [-0.42, 0.0, 0.06], length: 0.40, pitch: -0.6}", "tail: x", "tail: |x",
      "tail must be a mapping, got 'x'"),
 ])
