@@ -2,8 +2,8 @@
 leg length and a mass, with a Froude-scaled gait table (docs/creature-format.md, "How the
 numbers must relate").
 
-Geometric similarity from a template (the shipped dog for four legs, the hexapod for six
-or eight, a biped of the same proportions for two): every length times s = L / L_template,
+Geometric similarity from a template (the shipped dog for four legs, the hexapod for six,
+the spider for eight: its sprawled four-segment legs, a biped of the same proportions for two): every length times s = L / L_template,
 the inertia of the body box of the given mass. Dynamic similarity (Froude: the same
 v^2 / (g L)) for the gaits: speeds times sqrt(s), stride frequencies times 1 / sqrt(s), so
 the stance length duty v / f scales as L and fits the scaled reach. The reach box is then
@@ -27,14 +27,14 @@ LIKE = {
     "cat": ("quadruped", (1.45, 0.40, 0.40)),
     "horse": ("quadruped", (1.10, 0.42, 0.50)),
     "hexapod": ("sprawled", (1.39, 0.50, 0.22)),
-    "spider": ("sprawled", (1.10, 0.70, 0.30)),
+    "spider": ("spider", (0.88, 0.53, 0.24)),
     "biped": ("biped", (0.45, 0.60, 0.90)),
 }
 _DEFAULT_LIKE = {2: "biped", 4: "dog", 6: "hexapod", 8: "spider"}
 
 
 #: The shipped creature each kind of body plan is scaled from.
-TEMPLATES = {"quadruped": "dog", "sprawled": "hexapod", "biped": "dog"}
+TEMPLATES = {"quadruped": "dog", "sprawled": "hexapod", "spider": "spider", "biped": "dog"}
 
 
 def template_name(like: str | None, legs: int) -> str:
@@ -87,7 +87,7 @@ def make_creature(template, legs: int, mass: float, leg_length: float, like: str
         raise GaitflowError(f"new-creature: no body plan {like!r} for {legs} legs", cmd,
                             hint=f"--like one of {', '.join(LIKE)} (or 2, 4, 6 or 8 legs for a default)")
     kind, (lx, wy, hz) = LIKE[like]
-    wanted = {"quadruped": (4,), "sprawled": (6, 8), "biped": (2,)}[kind]
+    wanted = {"quadruped": (4,), "sprawled": (6, 8), "spider": (8,), "biped": (2,)}[kind]
     if legs not in wanted:
         raise GaitflowError(f"new-creature: --like {like} has {' or '.join(map(str, wanted))} legs, not {legs}",
                             cmd, hint="give --legs to match, or another --like")
@@ -98,9 +98,9 @@ def make_creature(template, legs: int, mass: float, leg_length: float, like: str
     size = [lx * leg_length, wy * leg_length, hz * leg_length]
     out = {"name": name or f"{like}_{legs}_legs", "description": f"gaitflow new-creature --legs {legs} "
            f"--mass {mass:g} --leg-length {leg_length:g} --like {like}"}
-    if kind == "quadruped":
+    if kind in ("quadruped", "spider"):      # the template's own legs, scaled (the spider's: bend outward)
         new_legs = copy.deepcopy(template["legs"])
-        sx = lx / LIKE["dog"][1][0]
+        sx = lx / LIKE[TEMPLATES[kind]][1][0]
         for leg in new_legs:
             leg["hip"] = [leg["hip"][0] * s * sx, leg["hip"][1] * s, leg["hip"][2] * s]
             leg["segments"] = [v * s for v in leg["segments"]]

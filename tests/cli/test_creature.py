@@ -117,6 +117,8 @@ def test_new_creature_writes_a_file_the_checker_passes(tmp_path, capsys, legs, m
     creature = parse_creature(load_file(out))
     assert creature.n_legs == legs and creature.mass == mass
     assert creature.leg_length == pytest.approx(length, rel=1e-3)
+    if like == "spider":     # the shipped spider's plan: sprawled legs of four segments
+        assert all(leg.bend == "outward" and len(leg.segments) == 4 for leg in creature.legs)
 
 
 def test_new_creature_gaits_are_froude_scaled():
