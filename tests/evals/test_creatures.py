@@ -1,6 +1,6 @@
 """Any creature (issue 14): the shipped dog's feet are reached (reach error below 1 cm in
-walk, trot and pursuit), the hexapod's tripod is reported statically stable, and a
-swaying gait's forward speed is its displacement over time."""
+walk, trot and pursuit), the hexapod's tripod is reported statically stable, a swaying
+gait's forward speed is its displacement over time, and the eight-legged spider walks."""
 from __future__ import annotations
 
 import numpy as np
@@ -41,3 +41,36 @@ def test_forward_speed_of_the_swaying_wave_gait_is_its_displacement_over_time():
     assert m["forward_speed"] == pytest.approx(displacement, rel=2e-3)
     assert m["mean_speed"] > m["forward_speed"]
     assert m["speed_error_pct"] == pytest.approx(abs(m["forward_speed"] - 0.1) / 0.1 * 100)
+
+
+@pytest.mark.parametrize("gait, speed", [(1, None), (0, 0.08)])
+def test_the_spider_walks_20_s_at_its_commanded_speed_with_its_feet_reached(gait, speed):
+    """Issue 14's gallery: the eight-legged spider (sprawled four-segment legs, bend outward)
+    walks 20 s on flat ground in its alternating tetrapod (spider_walk, 0.2 m/s) and in its
+    wave gait, without falling, within 5 % of the commanded forward speed, every foot
+    reached within 1 cm, statically stable (four or six feet down) and its knees up: the
+    femur-tibia joint above the hip, outside it, at every sample."""
+    changes = {"gait.start_gait": gait} | ({"command.speed": [[0.0, speed]]} if speed else {})
+    d = load_diagram("spider_walk", changes)
+    assert d.settings.duration == 20.0
+    r = simulate(d, progress=False)
+    m = r.metrics
+    assert r.status == "ok" and not m["fell"] and m["fall"] is None
+    commanded = speed or 0.2
+    assert m["commanded_speed"] == pytest.approx(commanded)
+    assert abs(m["forward_speed"] - commanded) / commanded < 0.05
+    assert m["reach_error_m"]["max"] < 0.01 and np.max(r["legs.reach_error"]) < 0.01
+    name = ("wave", "tetrapod")[gait]
+    assert set(m["static_stability"]) == {name} and m["static_stability"][name] >= 0.95
+    assert m["min_feet_down"] == (6, 4)[gait] and m["no_foot_down_s"] == 0.0
+    points = r["legs.points"]
+    assert points.shape[1:] == (8, 5, 3)
+    hip, knee = points[:, :, 0], points[:, :, 2]
+    c = r["body.c"][:, None, :]
+    assert np.all(knee[..., 2] > hip[..., 2] + 0.01)
+    # outside: farther from the body's centre, sideways to its heading, than the hip (and the foot's line)
+    yaw = r["body.rpy"][:, 2][:, None]
+
+    def lateral(p):
+        return np.abs(-(p[..., 0] - c[..., 0]) * np.sin(yaw) + (p[..., 1] - c[..., 1]) * np.cos(yaw))
+    assert np.all(lateral(knee) > lateral(hip) + 0.05)
