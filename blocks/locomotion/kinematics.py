@@ -29,6 +29,17 @@ on 3-segment legs, the ``paw`` joint. Sign conventions, all in radians:
 Leg plane frame (body coordinates), for phi = hip_roll (left leg) or -hip_roll (right):
 down axis w = (0, sin phi, -cos phi); a segment at absolute angle a points along
 sin(a) e_x + cos(a) w.
+
+Sprawled legs (``bend: outward`` or ``inward``: a spider's, an insect's). The first hip
+rotation is ``hip_yaw`` psi about the body z axis (> 0 swings the foot forward), which
+turns the leg's plane: the vertical plane through the hip holding the body z axis and
+the outward axis u = (sin psi, +-cos psi, 0) (+ for a left leg, away from the midline).
+In it, a segment at absolute angle a points along sin(a) u - cos(a) e_z: 0 straight down,
+pi/2 straight out, more than pi/2 up and out; ``hip_pitch`` is the first segment's angle,
+each joint below adds to it as above. An outward leg's knee points up and away from the
+body (its knee angle <= 0), an inward leg's down and in (>= 0). Any leg has 2 to 4
+segments (4: a robot spider's coxa, femur, tibia, tarsus); the joints below the hip are
+``knee``, ``ankle`` (4 segments only) and ``paw`` (above the last segment).
 """
 from __future__ import annotations
 
