@@ -14,6 +14,7 @@ RUNS = {
     "dog_bump": ("dog_bump", 3.0, {"terrain": {"kind": "bump", "height": 0.12, "width": 1.2, "center_x": 1.2}}),
     "dog_pursuit": ("dog_pursuit", 2.5, {}),
     "hexapod_tripod": ("hexapod_tripod", 2.0, {}),
+    "spider_walk": ("spider_walk", 1.5, {}),
 }
 
 

@@ -50,6 +50,28 @@ def test_geometry_from_the_creature_files(run_dirs):
     assert hi[0] - lo[0] > 0.9 * dog.L
 
 
+def test_the_spider_is_drawn_with_its_four_segments_where_the_run_put_them(run_dirs):
+    """legs.points of a 4-segment creature is (n, 5, 3): each leg's four segments are drawn
+    between consecutive recorded points (the unit segment's ends land on them), a ball on
+    each of its five joints, the knees up and out of the hips."""
+    rec = load_recording(run_dirs["spider_walk"])
+    assert rec.get("legs.points").shape[1:] == (8, 5, 3)
+    with Scene(rec, size=(120, 90), overlays=()) as scene:
+        scene.frame(1.0)
+        pose = scene.track.pose(1.0)
+        actors = scene.animal
+        assert [len(s) for s in actors.leg_segments] == [4] * 8 and [len(j) for j in actors.leg_joints] == [5] * 8
+        for i in range(8):
+            pts = pose.legs[i]
+            for k in range(4):
+                m = np.asarray(actors.leg_segments[i][k].user_matrix)
+                np.testing.assert_allclose(m[:3, 3], pts[k], atol=1e-9)
+                np.testing.assert_allclose(m[:3, :3] @ [0, 0, 1] + m[:3, 3], pts[k + 1], atol=1e-9)
+            for k in range(5):
+                np.testing.assert_allclose(np.asarray(actors.leg_joints[i][k].user_matrix)[:3, 3], pts[k], atol=1e-9)
+            assert pts[2, 2] > pts[0, 2] + 0.03                         # the knee above the hip
+
+
 def test_hull():
     pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], float)
     hull = convex_hull_2d(pts)
