@@ -507,6 +507,39 @@ def test_an_outward_knee_is_above_and_outside_the_hip_foot_line(bend):
             assert np.all(points[:, 2, 2] > hip[:, 2] + 0.03)
 
 
+def test_a_four_segment_mammal_leg_reaches_its_feet_in_its_rolled_plane():
+    """bend: forward with four segments (the dog's hind legs split into [0.20, 0.15, 0.15,
+    0.13]): feet in range are reached exactly, the segments in the hip_roll-tilted plane
+    of the documented conventions, the arc's knee = ankle pointing forward."""
+    cr = copy.deepcopy(DOG)
+    for leg in cr["legs"][2:]:
+        leg["segments"] = [0.20, 0.15, 0.15, 0.13]
+        leg["joint_limits"]["ankle"] = [-2.6, 0.0]
+    blk = legs_block(cr)
+    rng = np.random.default_rng(14)
+    arcs = 0
+    for _ in range(100):
+        c, R = random_pose(rng)
+        feet = feet_in_range(cr, rng, c, R, down=(0.75, 0.95))
+        joints, points, err = blk.output(0.0, blk.Inputs(feet, c, R), None, new_state(blk))
+        assert joints.shape == (4, 5)
+        np.testing.assert_array_equal(err, 0.0)
+        for i, leg in enumerate(cr["legs"]):
+            q = joints[i]
+            phi = q[1] if leg["hip"][1] >= 0 else -q[1]
+            down, fwd = np.array([0.0, math.sin(phi), -math.cos(phi)]), np.array([1.0, 0.0, 0.0])
+            p, a = np.array(leg["hip"], float), 0.0
+            for L, dj in zip(leg["segments"], (q[0], *q[2:])):
+                a += dj
+                p = p + L * (math.sin(a) * fwd + math.cos(a) * down)
+            np.testing.assert_allclose(c + R @ p, feet[i], atol=1e-9)
+        hind = np.abs(joints[2:, 0]) < 1.3                  # the hip within its limits: the arc
+        assert np.all(joints[2:, 2][hind] < 0)
+        np.testing.assert_allclose(joints[2:, 2][hind], joints[2:, 3][hind], atol=1e-12)
+        arcs += hind.sum()
+    assert arcs > 150
+
+
 def test_spider_leg_block_declarations():
     blk = legs_block(SPIDER)
     assert blk.n_segments == 4 and blk.out_shapes == [(8, 5), (8, 5, 3), (8,)]
