@@ -141,8 +141,14 @@ def make_creature(template, legs: int, mass: float, leg_length: float, like: str
                    for k, v in template["tail"].items()}
     out["gaits"] = gaits
     out["swing_height"] = template["swing_height"] * s
-    _fit(out)
-    return _rounded(out)
+    return fitted(out)
+
+
+def fitted(data: dict) -> dict:
+    """A creature mapping fitted to its legs (reach boxes cut, gaits stepping fast enough)
+    and rounded: what new-creature and import-creature write."""
+    _fit(data)
+    return _rounded(data)
 
 
 def _fit(data: dict) -> None:

@@ -1,4 +1,4 @@
-"""The ``gaitflow`` command line: run, validate, blocks, schema, sweep, sweep-plot, render, graph,\nnew-creature.
+"""The ``gaitflow`` command line: run, validate, blocks, schema, sweep, sweep-plot, render, graph,\nnew-creature, import-creature.
 
 User errors print ``file:line:col: error: ...`` and exit non-zero, never a traceback:
 2 for a bad diagram or command line, 1 for a run that stopped or failed.
@@ -48,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     schema.add_argument("--creature", action="store_true", help="the creature file's schema")
     from gaitflow.cli.creature import add_parser as _add_creature_parser
     _add_creature_parser(sub)  # new-creature
+    from gaitflow.cli.import_creature import add_parser as _add_import_parser
+    _add_import_parser(sub)    # import-creature
 
     from gaitflow.cli.sweep import add_parsers as _add_sweep_parsers
     _add_sweep_parsers(sub)   # sweep, sweep-plot
@@ -72,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
         return {"run": _run, "validate": _validate, "blocks": _blocks, "schema": _schema,
                 "sweep": _sweep, "sweep-plot": _sweep_plot, "render": _render, "graph": _graph,
                 "linearize": _linearize, "analyze": _analyze,
-                "compile": _compile, "live": _live, "new-creature": _new_creature}[args.command](args)
+                "compile": _compile, "live": _live, "new-creature": _new_creature,
+                "import-creature": _import_creature}[args.command](args)
     except GaitflowError as exc:
         print(exc.format(), file=sys.stderr)
         return EXIT_USAGE
@@ -163,6 +166,11 @@ def _with_creature(args) -> list[str]:
 def _new_creature(args) -> int:
     from gaitflow.cli.creature import new_creature
     return new_creature(args)
+
+
+def _import_creature(args) -> int:
+    from gaitflow.cli.import_creature import import_creature_command
+    return import_creature_command(args)
 
 
 def _blocks(args) -> int:
