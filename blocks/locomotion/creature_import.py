@@ -270,7 +270,11 @@ def import_creature(model: RobotModel, template: Callable[[int], dict], height: 
     data["legs"] = new_legs
     for part in ("head", "tail"):
         data.pop(part, None)
-    problems = [f for f in check_standing(parse_creature(data)) if f.severity == "error"]
+    try:
+        creature = parse_creature(data)
+    except GaitflowError as exc:   # e.g. an inertia that is not positive definite (point masses on a line)
+        _fail(model, f"the measured creature is not valid: {exc.message}", model.bodies[trunk].loc, exc.hint)
+    problems = [f for f in check_standing(creature) if f.severity == "error"]
     if problems:
         _fail(model, f"the imported legs cannot stand: {problems[0].message}", model.bodies[trunk].loc,
               hint=(problems[0].hint + "; " if problems[0].hint else "")

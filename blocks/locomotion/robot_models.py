@@ -246,15 +246,16 @@ def read_urdf(robot: Element, file: str) -> RobotModel:
             inertia = r @ local @ r.T
         index[name] = len(bodies)
         bodies.append(ModelBody(name, parent, mass, com, inertia, origin, rotation, joints, el.loc))
-        for child in children[name]:
+        for child in reversed(children[name]):
             j = parent_of[child][1]
             xyz, rot = _origin(j)
             o = origin + rotation @ xyz
             moving = j.attrib.get("type", "fixed") in MOVING_URDF_JOINTS
-            add(child, index[name], o, rotation @ rot, [o] if moving else [])
+            todo.append((child, index[name], o, rotation @ rot, [o] if moving else []))
 
-    for root in roots:
-        add(root, -1, np.zeros(3), np.eye(3), [])
+    todo = [(root, -1, np.zeros(3), np.eye(3), []) for root in reversed(roots)]
+    while todo:                   # depth first, parents before children (no recursion: chains may be long)
+        add(*todo.pop())
     if len(bodies) != len(links):
         _fail("the joints form a loop", robot.loc)
     return RobotModel(file, "URDF", robot.attrib.get("name", Path(file).stem), bodies, robot.loc)

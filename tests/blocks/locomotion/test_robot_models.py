@@ -97,3 +97,15 @@ def test_mjcf_that_mujoco_refuses_is_located(tmp_path):
     with pytest.raises(GaitflowError, match="MuJoCo cannot compile") as e:
         read_model(path)
     assert e.value.loc.line == 3
+
+
+def test_a_long_urdf_chain_is_read_without_recursion(tmp_path):
+    n = 3000
+    links = "".join(f'<link name="l{i}"/>' for i in range(n))
+    joints = "".join(f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+                     f'<origin xyz="0 0 -0.001"/></joint>' for i in range(n - 1))
+    path = tmp_path / "chain.urdf"
+    path.write_text(f'<robot name="chain">{links}{joints}</robot>')
+    m = read_model(path)
+    assert len(m.bodies) == n and m.bodies[-1].parent == n - 2
+    assert m.bodies[-1].origin[2] == pytest.approx(-0.001 * (n - 1))
