@@ -200,11 +200,11 @@ def find_legs(model: RobotModel, segments: int | None = None):
         pts_B = (np.array(points) - com) @ R
         if segments is not None:
             pts_B = reduce_segments(pts_B, segments)
-        legs.append((chain, pts_B, model.bodies[f]))
-    feet_B = np.array([pts[-1] for _, pts, _ in legs])
+        legs.append((chain, pts_B))
+    feet_B = np.array([pts[-1] for _, pts in legs])
     names = _short_names(feet_B)
     out = []
-    for (chain, pts, _foot), name in sorted(zip(legs, names), key=lambda t: _order(t[1])):
+    for (chain, pts), name in sorted(zip(legs, names), key=lambda t: _order(t[1])):
         n = len(pts) - 1
         where = model.bodies[chain[0]].loc
         bodies = [model.bodies[i].name for i in chain]
@@ -256,6 +256,10 @@ def import_creature(model: RobotModel, template: Callable[[int], dict], height: 
     size = [float(span[0] + 0.3 * leg_length), float(span[1] + 0.1 * leg_length), float(0.4 * leg_length)]
     data["body"] = {"mass": mass, "inertia": inertia.tolist(), "size": size, "height": float(height)}
     by_name = {leg["name"]: leg for leg in data["legs"]}
+    if sorted(by_name) != sorted(l.name for l in legs):
+        _fail(model, f"the {n} feet are not in pairs, left and right (y > 0 and y < 0 in the trunk's axes): "
+              + ", ".join(f"{l.bodies[-1]} at y = {l.foot_B[1]:.3g} m" for l in legs), model.bodies[trunk].loc,
+              hint="the trunk's axes are the body's: x forward, y to the left, z up")
     new_legs = []
     for l in legs:
         leg = by_name[l.name]

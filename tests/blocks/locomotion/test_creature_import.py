@@ -136,3 +136,11 @@ def test_too_many_segments_asks_for_segments(tmp_path):
     assert "--segments 3" in e.value.hint
     data, _ = import_creature(read_model(path), template, segments=3)
     assert len(data["legs"][2]["segments"]) == 3 and len(data["legs"][0]["segments"]) == 2
+
+
+def test_feet_not_in_left_right_pairs_is_a_located_error(tmp_path):
+    text = (MODELS / "box_dog.urdf").read_text().replace('<origin xyz="-0.3 -0.1 0"/>', '<origin xyz="-0.3 0.3 0"/>')
+    path = _urdf(tmp_path, text)
+    with pytest.raises(GaitflowError, match="not in pairs") as e:
+        import_creature(read_model(path), template)
+    assert e.value.loc.line > 1 and "x forward" in e.value.hint
