@@ -144,3 +144,16 @@ def test_feet_not_in_left_right_pairs_is_a_located_error(tmp_path):
     with pytest.raises(GaitflowError, match="not in pairs") as e:
         import_creature(read_model(path), template)
     assert e.value.loc.line > 1 and "x forward" in e.value.hint
+
+
+def test_stance_offset_is_the_pose_foot_or_under_the_hip(tmp_path):
+    # the front left foot 4 cm ahead of its hip and 3 cm out: the shin's end moved
+    text = (MODELS / "box_dog.urdf").read_text().replace(
+        '<child link="front_left_foot"/><origin xyz="0.05 0 -0.3"/>',
+        '<child link="front_left_foot"/><origin xyz="0.09 0.03 -0.3"/>')
+    path = _urdf(tmp_path, text)
+    data, _ = import_creature(read_model(path), template, height=0.45)
+    assert np.allclose(data["legs"][0]["stance_offset"], [0.04, 0.03], atol=1e-4)
+    assert np.allclose(data["legs"][1]["stance_offset"], [0.0, 0.0], atol=1e-4)
+    data, _ = import_creature(read_model(path), template, height=0.45, feet="under-hips")
+    assert np.allclose(data["legs"][0]["stance_offset"], [0.0, 0.03], atol=1e-4)

@@ -109,3 +109,11 @@ def test_a_long_urdf_chain_is_read_without_recursion(tmp_path):
     m = read_model(path)
     assert len(m.bodies) == n and m.bodies[-1].parent == n - 2
     assert m.bodies[-1].origin[2] == pytest.approx(-0.001 * (n - 1))
+
+
+def test_mjcf_without_mujoco_says_how_to_install_it(monkeypatch):
+    import sys
+    monkeypatch.setitem(sys.modules, "mujoco", None)     # import mujoco raises ImportError
+    with pytest.raises(GaitflowError, match="needs the mujoco package") as e:
+        read_model(MODELS / "box_dog.xml")
+    assert "gaitflow[import]" in e.value.hint and e.value.loc.line == 3
