@@ -76,6 +76,7 @@ class RobotModel:
     name: str
     bodies: list
     loc: Loc
+    warnings: list = field(default_factory=list)   # what MuJoCo's compiler warned of
 
     def children(self) -> list[list[int]]:
         out = [[] for _ in self.bodies]
@@ -279,6 +280,9 @@ def read_mjcf(path: Path, root: Element) -> RobotModel:
     except ImportError:
         _fail("reading MJCF needs the mujoco package", root.loc,
               hint="pip install 'gaitflow[import]' (mujoco and dm_control), or give a URDF file")
+    warnings: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda text: warnings.append(" ".join(str(text).split())))   # not MUJOCO_LOG.TXT
     try:
         model = mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:   # MuJoCo's compiler: ValueError with "line N" when it knows it
@@ -286,6 +290,8 @@ def read_mjcf(path: Path, root: Element) -> RobotModel:
         m = re.search(r"line (\d+)", text)
         loc = Loc(file, int(m.group(1)), 1) if m else root.loc
         _fail("MuJoCo cannot compile the model: " + " ".join(text.split()), loc)
+    finally:
+        mujoco.set_mju_user_warning(previous)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     by_name, in_order = _mjcf_body_locs(root)
@@ -300,8 +306,12 @@ def read_mjcf(path: Path, root: Element) -> RobotModel:
         rot_i = data.ximat[b].reshape(3, 3)
         inertia = rot_i @ np.diag(model.body_inertia[b]) @ rot_i.T
         parent = int(model.body_parentid[b]) - 1
+        numbers = [model.body_mass[b], model.body_inertia[b], data.xipos[b], data.xpos[b], *joints]
+        if not all(np.all(np.isfinite(v)) for v in numbers):
+            _fail(f"body {name!r}: MuJoCo computed a mass, inertia or position that is not finite", loc,
+                  hint="; ".join(warnings) or "a NaN or an infinity among the model's numbers")
         bodies.append(ModelBody(name or f"body{b}", parent, float(model.body_mass[b]), np.array(data.xipos[b]),
                                 inertia, np.array(data.xpos[b]), data.xmat[b].reshape(3, 3).copy(), joints, loc))
     if not bodies:
         _fail("the MJCF model has no body in its <worldbody>", root.loc)
-    return RobotModel(file, "MJCF", root.attrib.get("model", path.stem), bodies, root.loc)
+    return RobotModel(file, "MJCF", root.attrib.get("model", path.stem), bodies, root.loc, warnings)

@@ -3,6 +3,7 @@
 docs/creature-format.md "Import a creature")."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from gaitflow.blocks.framework.errors import DiagramError, GaitflowError, Loc
@@ -58,6 +59,8 @@ def import_creature_command(args) -> int:
     if args.segments is not None and args.segments < 2:
         raise GaitflowError("import-creature: --segments must be 2 or more", cmd)
     model = read_model(args.file)
+    for text in model.warnings:
+        print(f"{model.loc}: warning: import: MuJoCo: {text}", file=sys.stderr)
     data, report = import_creature(model, _template, args.standing_height, args.segments, args.feet,
                                    args.name)
     errors = creature_errors(parse_creature(data))

@@ -117,3 +117,15 @@ def test_mjcf_without_mujoco_says_how_to_install_it(monkeypatch):
     with pytest.raises(GaitflowError, match="needs the mujoco package") as e:
         read_model(MODELS / "box_dog.xml")
     assert "gaitflow[import]" in e.value.hint and e.value.loc.line == 3
+
+
+def test_a_nan_in_mjcf_is_a_located_error_and_no_log_file(tmp_path, monkeypatch):
+    pytest.importorskip("mujoco")
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "nan.xml"
+    path.write_text((MODELS / "box_dog.xml").read_text().replace('mass="0.5"', 'mass="nan"', 1))
+    with pytest.raises(GaitflowError, match="'front_left_shin': MuJoCo computed a mass") as e:
+        read_model(path)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and "NaN" in e.value.hint
+    line = next(i for i, s in enumerate(path.read_text().splitlines(), 1) if 'name="front_left_shin"' in s)
+    assert e.value.loc.line == line
