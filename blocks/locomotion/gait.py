@@ -27,6 +27,7 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels.balance import capture_offsets, lip_frequency, lip_predict, nearest_support_point
 from gaitflow.blocks.kernels.rigid_body import wrap_angle
 from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
@@ -70,7 +71,17 @@ class GaitController(Block):
               Param("slide_speed", "float", 0.6, "speed of a slipping stance foot along its push", "m/s", bounds=(0.0, None)),
               Param("start_gait", "int", 0, "index of the gait to start in", bounds=(0, None)),
               Param("k_sway", "float", 2.0, "lateral sway toward the next support triangle, per second "
-                    "(static gaits, duty > 0.5; 0: none)", "1/s", bounds=(0.0, None)))
+                    "(static gaits, duty > 0.5; 0: none)", "1/s", bounds=(0.0, None)),
+              Param("balance", "str", "off", "off (the paper's placement), or capture: balance on a line or a "
+                    "point of support by capture-point foot placement and weight shift (bipeds, three legs)",
+                    choices=("off", "capture")),
+              Param("k_capture", "float", 1.0, "balance: capture: share of the capture-point placement "
+                    "(1: the LIP's own)", bounds=(0.0, None)),
+              Param("shift_tolerance", "float", 1.0, "balance: capture: a lift-off waits until the capture "
+                    "point is this share of b_lat from its target across the heading", bounds=(0.0, None)),
+              Param("weight_shift", "float", 1.0, "balance: capture: lateral velocity asked of the body toward "
+                    "the next support before a lift-off, per LIP frequency w and metre off it (0: none)",
+                    bounds=(0.0, None)))
     discrete_states = (State("phi", doc="phase clock, 0..1"),
                        State("beta", doc="gait index, fractional while blending"),
                        State("target", doc="gait index being blended to"),
@@ -112,6 +123,7 @@ class GaitController(Block):
         self._offsets_list = self._offsets_B.tolist()
         self._phases = [list(map(float, g.phase)) for g in c.gaits]
         self._duties = [float(g.duty) for g in c.gaits]
+        self._omega = lip_frequency(c.height)
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
         super().__init__(name, p)
@@ -203,6 +215,8 @@ class GaitController(Block):
         duty, offsets = self._blend(beta)
         freq = self._frequency(beta, speed)
         phi = (d["phi"] + freq * h) % 1.0
+        if p.balance == "capture" and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw):
+            phi = d["phi"]                     # weight shift first: the clock waits at the lift-off
         t_stance = duty / freq
         cyaw, syaw = math.cos(yaw), math.sin(yaw)
         # world yaw rate: third row of R (Z-Y-X) times omega_B
@@ -235,6 +249,9 @@ class GaitController(Block):
             sx = nx + (vx - wz * ay) * tt + ex
             sy_ = ny + (vy + wz * ax) * tt + ey
             set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
+        if p.balance == "capture":
+            self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
+                                   cyaw, syaw, vdx, vdy, ex, ey)
         # ground under the points feet may go to
         zs = self._terrain.heights_at([q[0] for q in set_down + neutral],
                                       [q[1] for q in set_down + neutral])
@@ -293,11 +310,76 @@ class GaitController(Block):
             self._place_swing_feet(foot, swing_queries)
         if jammed_now:
             s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
-        v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy)
+        v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
         return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
                 "start": start, "mid": mid,
                 "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
                 "jam_count": jams, "freq": freq, "psi": psi, "v_body": v_body}
+
+    def _lift_waits(self, d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw) -> bool:
+        """``balance: capture``: a stance foot due to lift waits (the phase clock holds)
+        while the capture point is, across the heading, farther than b_lat + 1 cm from the
+        weight-shift target over the support left without it (:meth:`_shift_target`):
+        the weight is shifted before the lift-off."""
+        state, foot, n = d["state"], d["foot"], len(d["state"])
+        due = [i for i in range(n) if state[i] == STANCE and (phi - offsets[i]) % 1.0 >= duty]
+        rest = [(foot[j][0], foot[j][1]) for j in range(n) if state[j] == STANCE and j not in due]
+        if not due or not rest:
+            return False
+        w = self._omega
+        gx, gy = cx + vx / w, cy + vy / w
+        tx, ty, b_lat = self._shift_target(gx, gy, rest, [foot[i] for i in due], due, freq)
+        return abs(-math.sin(yaw) * (gx - tx) + math.cos(yaw) * (gy - ty)) > self.p.shift_tolerance * b_lat
+
+    def _shift_target(self, x, y, rest, lifting, due, freq):
+        """Where the capture point should be before the legs ``due`` lift (``lifting``
+        their feet), over the support ``rest`` left: its point nearest (x, y), moved b_lat
+        (kernels.balance.capture_offsets) toward the lifting feet: the periodic LIP gait's
+        capture point at a lift-off. Returns (x, y, b_lat)."""
+        qx, qy = nearest_support_point(x, y, rest)
+        n = len(self._offsets_list)
+        width = max(2.0 * abs(self._offsets_list[i][1]) for i in due)
+        _, b_lat = capture_offsets(self._omega, 1.0 / (freq * n), 0.0, width)
+        lx = sum(q[0] for q in lifting) / len(lifting) - qx
+        ly = sum(q[1] for q in lifting) / len(lifting) - qy
+        norm = math.hypot(lx, ly)
+        if norm > 1e-9:
+            qx, qy = qx + b_lat * lx / norm, qy + b_lat * ly / norm
+        return qx, qy, b_lat
+
+    def _capture_set_down(self, set_down, neutral, state, foot, psi, duty, freq, cx, cy, vx, vy,
+                          cyaw, syaw, vdx, vdy, ex, ey):
+        """``balance: capture``: each swing foot's set-down point from the capture point
+        xi = c + c_dot / w that the linear inverted pendulum over the support now (the
+        stance feet's hull point nearest the c.o.g.) reaches at touchdown, b_fwd behind it
+        and b_lat outward (kernels.balance.capture_offsets, steps evenly spread over the
+        stride), plus the velocity correction; kept inside 90 % of the reach about the
+        neutral foot at touchdown."""
+        w, n = self._omega, len(state)
+        stance = [(foot[j][0], foot[j][1]) for j in range(n) if state[j] == STANCE]
+        px, py = nearest_support_point(cx, cy, stance)
+        step_time = 1.0 / (freq * n)
+        b_fwd, _ = capture_offsets(w, step_time, (cyaw * vdx + syaw * vdy) * step_time, 0.0)
+        k = self.p.k_capture
+        e_fwd = cyaw * ex + syaw * ey            # the Raibert correction along the heading only:
+        ex, ey = cyaw * e_fwd, syaw * e_fwd      # across it the capture point already has it
+        for i in range(n):
+            if state[i] not in (LIFT, PLACE):
+                continue
+            tau = (1.0 - psi[i]) / freq if psi[i] >= duty else 0.0
+            if (px, py) == (cx, cy):            # inside a polygon: the body is held, no pendulum
+                tx, tvx, ty, tvy = cx + vx * tau, vx, cy + vy * tau, vy
+            else:
+                tx, tvx = lip_predict(cx, vx, px, w, tau)
+                ty, tvy = lip_predict(cy, vy, py, w, tau)
+            ox, oy = self._offsets_list[i]
+            _, b_lat = capture_offsets(w, step_time, 0.0, 2.0 * abs(oy))
+            lat = math.copysign(b_lat, oy) if oy else 0.0
+            # the capture point at touchdown, the periodic gait's offsets, the Raibert correction
+            gx = tx + k * tvx / w - cyaw * b_fwd - syaw * lat + ex
+            gy = ty + k * tvy / w - syaw * b_fwd + cyaw * lat + ey
+            nx, ny = tx + cyaw * ox - syaw * oy, ty + syaw * ox + cyaw * oy   # the neutral foot then
+            set_down[i] = self._clamp(gx - nx, gy - ny, nx, ny, cyaw, syaw, i, 0.9)
 
     def _place_swing_feet(self, foot, queries):
         """Feet in the air between two ground points, lifted swing_height * shape above the
@@ -325,19 +407,26 @@ class GaitController(Block):
         lat = min(max(lat, -share * reach[2]), share * reach[2])
         return (nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat)
 
-    def _sway(self, cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy):
+    def _sway(self, cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx=0.0, vy=0.0, freq=1.0):
         """v_d plus a lateral velocity toward the centroid of the next support (all feet
         but the next to lift, swing feet at their set-down points), scaled from 1 at duty
         >= 0.75 to 0 at duty 0.5 (a trot balances dynamically)."""
-        weight = min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
+        capture = self.p.balance == "capture"
+        weight = self._omega * self.p.weight_shift if capture else \
+            min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
         stance = [i for i, st in enumerate(state) if st == STANCE]
         if weight == 0.0 or not stance:
             return [vdx, vdy]
         next_lift = max(stance, key=lambda i: psi[i])
         pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
                for i in range(len(state)) if i != next_lift]
-        ox = sum(q[0] for q in pts) / len(pts) - cx
-        oy = sum(q[1] for q in pts) / len(pts) - cy
+        if capture:      # weight shift: the capture point to its target before the lift-off
+            qx, qy, _ = self._shift_target(cx + vx / self._omega, cy + vy / self._omega, pts,
+                                           [foot[next_lift]], [next_lift], freq)
+            ox, oy = qx - cx, qy - cy
+        else:            # sway: toward the next support's centroid
+            ox = sum(q[0] for q in pts) / len(pts) - cx
+            oy = sum(q[1] for q in pts) / len(pts) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
         return [vdx - syaw * lateral, vdy + cyaw * lateral]
 
