@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["lip_frequency", "lip_predict", "nearest_support_point", "capture_offsets"]
+__all__ = ["lip_frequency", "lip_predict", "nearest_support_point", "capture_offsets", "normal_toward"]
 
 
 def lip_frequency(height: float, g: float = 9.81) -> float:
@@ -61,6 +61,28 @@ def capture_offsets(w: float, step_time: float, step_length: float, width: float
     and duration step_time (s) with the feet width (m) apart (module docstring)."""
     e = math.exp(w * max(step_time, 1e-6))
     return step_length / (e - 1.0), width / (e + 1.0)
+
+
+def normal_toward(feet: list, toward: tuple, across: tuple) -> tuple[float, float]:
+    """The unit vector across the support ``feet`` that points to the side of ``toward``:
+    the normal of the line through its two feet farthest apart; for one foot, +-``across``
+    (a unit vector, e.g. across the heading)."""
+    best, a, b = -1.0, None, None
+    for i in range(len(feet)):
+        for j in range(i + 1, len(feet)):
+            d = (feet[j][0] - feet[i][0]) ** 2 + (feet[j][1] - feet[i][1]) ** 2
+            if d > best:
+                best, a, b = d, feet[i], feet[j]
+    if best > 1e-12:
+        nx, ny = -(b[1] - a[1]), b[0] - a[0]
+        norm = math.hypot(nx, ny)
+        nx, ny = nx / norm, ny / norm
+        ref = feet[0]
+    else:
+        nx, ny = across
+        ref = feet[0]
+    side = (toward[0] - ref[0]) * nx + (toward[1] - ref[1]) * ny
+    return (nx, ny) if side >= 0.0 else (-nx, -ny)
 
 
 def _on_segment(x, y, a, b):

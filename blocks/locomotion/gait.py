@@ -27,7 +27,13 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.kernels.balance import capture_offsets, lip_frequency, lip_predict, nearest_support_point
+from gaitflow.blocks.kernels.balance import (
+    capture_offsets,
+    lip_frequency,
+    lip_predict,
+    nearest_support_point,
+    normal_toward,
+)
 from gaitflow.blocks.kernels.rigid_body import wrap_angle
 from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
@@ -249,7 +255,8 @@ class GaitController(Block):
             sx = nx + (vx - wz * ay) * tt + ex
             sy_ = ny + (vy + wz * ax) * tt + ey
             set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
-        if p.balance == "capture":
+        import os
+        if p.balance == "capture" and not os.environ.get("NOCAP"):
             self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
                                    cyaw, syaw, vdx, vdy, ex, ey)
         # ground under the points feet may go to
@@ -318,18 +325,33 @@ class GaitController(Block):
 
     def _lift_waits(self, d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw) -> bool:
         """``balance: capture``: a stance foot due to lift waits (the phase clock holds)
-        while the capture point is, across the heading, farther than b_lat + 1 cm from the
-        weight-shift target over the support left without it (:meth:`_shift_target`):
-        the weight is shifted before the lift-off."""
+        while the capture point is still on the lifting feet's side of its weight-shift
+        target over the support left without them (:meth:`_shift_target`), across that
+        support (a line's normal; across the heading for one foot), by more than
+        ``shift_tolerance`` x b_lat (at least 5 mm): the weight shifts before the lift-off.
+        Over a polygon of three or more feet that holds the capture point, no wait; nor
+        when a due foot is beyond 80 % of its backward reach (it would jam)."""
         state, foot, n = d["state"], d["foot"], len(d["state"])
         due = [i for i in range(n) if state[i] == STANCE and (phi - offsets[i]) % 1.0 >= duty]
         rest = [(foot[j][0], foot[j][1]) for j in range(n) if state[j] == STANCE and j not in due]
         if not due or not rest:
             return False
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        for i in due:                # a foot about to leave its reach behind lifts regardless
+            ox, oy = self._offsets_list[i]
+            fwd = cyaw * (foot[i][0] - cx) + syaw * (foot[i][1] - cy) - ox
+            if fwd < -0.8 * self._reach_list[i][1]:
+                return False
         w = self._omega
         gx, gy = cx + vx / w, cy + vy / w
-        tx, ty, b_lat = self._shift_target(gx, gy, rest, [foot[i] for i in due], due, freq)
-        return abs(-math.sin(yaw) * (gx - tx) + math.cos(yaw) * (gy - ty)) > self.p.shift_tolerance * b_lat
+        if len(rest) >= 3 and nearest_support_point(gx, gy, rest) == (gx, gy):
+            return False
+        lifting = [foot[i] for i in due]
+        tx, ty, b_lat = self._shift_target(gx, gy, rest, lifting, due, freq)
+        mx = sum(q[0] for q in lifting) / len(lifting)
+        my = sum(q[1] for q in lifting) / len(lifting)
+        ux, uy = normal_toward(rest, (mx, my), (-math.sin(yaw), math.cos(yaw)))
+        return (gx - tx) * ux + (gy - ty) * uy > max(self.p.shift_tolerance * b_lat, 0.005)
 
     def _shift_target(self, x, y, rest, lifting, due, freq):
         """Where the capture point should be before the legs ``due`` lift (``lifting``
@@ -337,6 +359,8 @@ class GaitController(Block):
         (kernels.balance.capture_offsets) toward the lifting feet: the periodic LIP gait's
         capture point at a lift-off. Returns (x, y, b_lat)."""
         qx, qy = nearest_support_point(x, y, rest)
+        if len(rest) >= 2:                     # a line carries the body: the capture point on it
+            return qx, qy, 0.0
         n = len(self._offsets_list)
         width = max(2.0 * abs(self._offsets_list[i][1]) for i in due)
         _, b_lat = capture_offsets(self._omega, 1.0 / (freq * n), 0.0, width)
@@ -373,9 +397,20 @@ class GaitController(Block):
                 tx, tvx = lip_predict(cx, vx, px, w, tau)
                 ty, tvy = lip_predict(cy, vy, py, w, tau)
             ox, oy = self._offsets_list[i]
+            if len(stance) >= 2:
+                # over a line: Raibert's point along the heading, and across it the neutral
+                # foot about the capture point (the lateral velocity captured)
+                rx, ry = set_down[i]
+                along = cyaw * rx + syaw * ry
+                across = -syaw * (tx + k * tvx / w) + cyaw * (ty + k * tvy / w) + oy
+                nx, ny = neutral[i]
+                set_down[i] = self._clamp(cyaw * along - syaw * across - nx, syaw * along + cyaw * across - ny,
+                                          nx, ny, cyaw, syaw, i, 0.9)
+                continue
+            # over a point: the feet take turns, b_fwd back and b_lat outward of the capture
+            # point at touchdown, plus the Raibert correction
             _, b_lat = capture_offsets(w, step_time, 0.0, 2.0 * abs(oy))
             lat = math.copysign(b_lat, oy) if oy else 0.0
-            # the capture point at touchdown, the periodic gait's offsets, the Raibert correction
             gx = tx + k * tvx / w - cyaw * b_fwd - syaw * lat + ex
             gy = ty + k * tvy / w - syaw * b_fwd + cyaw * lat + ey
             nx, ny = tx + cyaw * ox - syaw * oy, ty + syaw * ox + cyaw * oy   # the neutral foot then
@@ -410,7 +445,10 @@ class GaitController(Block):
     def _sway(self, cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx=0.0, vy=0.0, freq=1.0):
         """v_d plus a lateral velocity toward the centroid of the next support (all feet
         but the next to lift, swing feet at their set-down points), scaled from 1 at duty
-        >= 0.75 to 0 at duty 0.5 (a trot balances dynamically)."""
+        >= 0.75 to 0 at duty 0.5 (a trot balances dynamically). With ``balance: capture``
+        instead the weight shift: w x weight_shift x the c.o.g.'s distance, across the next
+        support, from the capture point's target over it (:meth:`_shift_target`), so the
+        capture point reaches the target; its lateral part."""
         capture = self.p.balance == "capture"
         weight = self._omega * self.p.weight_shift if capture else \
             min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
@@ -423,7 +461,9 @@ class GaitController(Block):
         if capture:      # weight shift: the capture point to its target before the lift-off
             qx, qy, _ = self._shift_target(cx + vx / self._omega, cy + vy / self._omega, pts,
                                            [foot[next_lift]], [next_lift], freq)
-            ox, oy = qx - cx, qy - cy
+            ux, uy = normal_toward(pts, foot[next_lift], (-syaw, cyaw))
+            across = (qx - cx) * ux + (qy - cy) * uy          # across the support only: along
+            ox, oy = across * ux, across * uy                 # it the body keeps v_d
         else:            # sway: toward the next support's centroid
             ox = sum(q[0] for q in pts) / len(pts) - cx
             oy = sum(q[1] for q in pts) / len(pts) - cy

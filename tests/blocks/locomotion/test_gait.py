@@ -170,3 +170,73 @@ def test_motion_command_limits_the_turn_rate_of_its_feed_forward(command):
 def test_motion_command_refuses_tables_that_go_back_in_time(command):
     with pytest.raises(DiagramError, match="times increasing"):
         command(speed=[[1.0, 0.0], [0.5, 1.0]])
+
+
+# ---- balance on a line or a point of support (balance: capture) ---------------------------
+BIPED = creature_to_dict(parse_creature(load_file(shipped.path("creatures", "biped.yaml"))))
+
+
+@pytest.fixture
+def biped(blocks):
+    def make(**params):
+        still = dict(STILL, c=np.array([0.0, 0.0, 1.0]), slip=np.zeros(2, bool), f_cmd=np.zeros((2, 3)))
+        blk = blocks.build("gait.GaitController", still, creature=BIPED, period=H, **params)
+        return blocks.Stepper(blk), still
+    return make
+
+
+def test_capture_placement_sets_the_swing_foot_off_the_predicted_capture_point(biped):
+    """R in swing over L: the set-down point is the capture point the pendulum over L reaches
+    at touchdown (xi(tau) = p + (xi - p) e^(w tau), the LIP's closed form), b_lat outward
+    and b_fwd back (W / (E + 1), L / (E - 1) with E = e^(w T), T = 1 / (2 f))."""
+    g, _ = biped(balance="capture", k_velocity=0.0)
+    blk = g.block
+    w = math.sqrt(9.81 / 1.0)
+    c, v, vd = np.array([0.02, 0.01]), np.array([0.5, -0.15]), 0.6
+    left = (0.0, 0.1)
+    freq, duty, psi_r = 1.2, 0.6, 0.8
+    tau = (1 - psi_r) / freq
+    set_down = [(9.0, 9.0), (9.0, 9.0)]
+    neutral = [(c[0], c[1] + 0.1), (c[0], c[1] - 0.1)]
+    foot = [[*left, 0.0], [0.0, -0.1, 0.05]]
+    blk._capture_set_down(set_down, neutral, [STANCE, PLACE], foot, [0.3, psi_r], duty, freq, c[0], c[1],
+                          v[0], v[1], 1.0, 0.0, vd, 0.0, 0.0, 0.0)
+    assert set_down[0] == (9.0, 9.0)                                  # the stance foot's is not touched
+    xi_T = np.array(left) + (c + v / w - np.array(left)) * math.exp(w * tau)
+    T = 1 / (2 * freq)
+    E = math.exp(w * T)
+    expected = xi_T + np.array([-vd * T / (E - 1), -0.2 / (E + 1)])
+    assert set_down[1] == pytest.approx(tuple(expected), abs=1e-9)
+    # a faster sideways fall puts the foot further out, by (1 + sinh/cosh terms) e^(w tau) / w
+    set_down2 = [(9.0, 9.0), (9.0, 9.0)]
+    blk._capture_set_down(set_down2, neutral, [STANCE, PLACE], foot, [0.3, psi_r], duty, freq, c[0], c[1],
+                          v[0], v[1] - 0.05, 1.0, 0.0, vd, 0.0, 0.0, 0.0)
+    assert set_down2[1][1] - set_down[1][1] == pytest.approx(-0.05 / w * math.exp(w * tau), abs=1e-9)
+
+
+def test_the_weight_shifts_over_the_remaining_foot_before_the_lift_off(biped):
+    """At rest between the feet the biped's R is due to lift at phase 0.1 of the clock, but
+    the clock holds there (R stays down) while the capture point is not within
+    shift_tolerance x b_lat of its target, b_lat inside the L foot; once it is, R lifts."""
+    g, still = biped(balance="capture")
+    blk = g.block
+    for _ in range(400):
+        d = g.update(**still)
+    freq = d["freq"]
+    assert d["phi"] == pytest.approx(0.1, abs=freq * H)            # held at R's lift-off
+    assert d["state"] == [STANCE, STANCE]
+    w = math.sqrt(9.81)
+    b_lat = 0.2 / (math.exp(w / (2 * freq)) + 1)                   # W / (E + 1), T = 1 / (2 f)
+    tx, ty, b = blk._shift_target(0.0, 0.0, [(0.0, 0.1)], [[0.0, -0.1, 0.0]], [1], freq)
+    assert (tx, ty) == pytest.approx((0.0, 0.1 - b_lat)) and b == pytest.approx(b_lat)
+    assert 0.0 < ty < 0.1                                           # inside, between the feet, near L
+    # the body moving toward L with its capture point on the target: R lifts
+    moving = dict(still, c=np.array([0.0, 0.02, 1.0]), c_dot=np.array([0.0, (ty - 0.02) * w, 0.0]))
+    for _ in range(3):
+        d = g.update(**moving)
+    assert d["state"][1] == LIFT and d["phi"] > 0.1
+    # balance off: the same standing biped lifts R on time (phase 0.1 at step 26)
+    g, still = biped()
+    for _ in range(50):
+        d = g.update(**still)
+    assert d["state"][1] != STANCE
