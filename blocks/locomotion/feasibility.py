@@ -338,10 +338,13 @@ def check_support_and_force(creature: Creature) -> list[Finding]:
                 f"or leave it out (default {DEFAULT_FORCE_PER_KG:g} N/kg x mass = "
                 f"{DEFAULT_FORCE_PER_KG * creature.mass:.4g} N)"))
         if g.duty > 0.5 and not s.static:
+            # with fewer than four legs one foot up leaves a line or a point: no phases help
+            hint = ("a line or a point of support: walk it with gait.GaitController's balance: capture "
+                    "(docs/creature-format.md, \"Line and point support\")" if creature.n_legs < 4 else
+                    "phase offsets that keep three feet down around the c.o.g. (e.g. the walk's "
+                    "lift order LF, RH, RF, LH)")
             out.append(Finding("warning", f"gait {g.name} (duty {g.duty:g} > 0.5) is not statically stable: "
-                               f"{s.describe()}", ("gaits", g.name, "phase"),
-                               "phase offsets that keep three feet down around the c.o.g. (e.g. the walk's "
-                               "lift order LF, RH, RF, LH)"))
+                               f"{s.describe()}", ("gaits", g.name, "phase"), hint))
     return out
 
 

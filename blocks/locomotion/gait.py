@@ -67,6 +67,17 @@ class GaitController(Block):
     that will carry it when the next leg lifts, so the c.o.g. stays over the support
     triangle (§7's static stability) even when the weight is not centred between the
     feet (a dog carries about 60 % on its fore legs).
+
+    ``balance: capture`` (off by default; docs/creature-format.md, "Line and point
+    support") is for creatures whose support is a line or a point (a biped, a
+    three-legged dog), where the force distributor (§5) cannot make the moment about the
+    support and the c.o.g. moves as a linear inverted pendulum, w = sqrt(g / body.height)
+    (kernels.balance): a swing foot over a point is set down off the capture point
+    xi = c + c_dot / w predicted at touchdown (b_fwd back, b_lat outward: the periodic
+    gait's offsets; ``k_capture`` scales xi - c), over a line at Raibert's point along the
+    heading and the capture point plus its neutral offset across it; before a lift-off
+    the body is asked to bring the capture point over the support left (weight shift,
+    ``weight_shift``) and the phase clock waits until it is (``shift_tolerance``).
     """
 
     params = (_CREATURE, TERRAIN,

@@ -41,3 +41,26 @@ def test_forward_speed_of_the_swaying_wave_gait_is_its_displacement_over_time():
     assert m["forward_speed"] == pytest.approx(displacement, rel=2e-3)
     assert m["mean_speed"] > m["forward_speed"]
     assert m["speed_error_pct"] == pytest.approx(abs(m["forward_speed"] - 0.1) / 0.1 * 100)
+
+
+def test_the_biped_walks_20_s_balanced_on_a_line_and_a_point_of_support():
+    """balance: capture (issue 14): no fall, forward speed within 5 % of the command, every
+    foot within 1 cm of reach, a foot always down; the lateral sway stays bounded."""
+    r = simulate(load_diagram("biped_walk"), progress=False)
+    m = r.metrics
+    assert r.status == "ok" and r.t[-1] == pytest.approx(20.0) and not m["fell"]
+    v = r["command.v_d"][-1, 0]
+    assert abs(m["forward_speed"] - v) / v < 0.05, m["forward_speed"]
+    assert m["reach_error_m"]["max"] < 0.01 and m["no_foot_down_s"] == 0.0
+    assert np.ptp(r["body.c"][r.t >= 5.0, 1]) < 0.3                   # no sideways drift
+
+
+def test_the_three_legged_dog_walks_20_s_on_its_lines_of_support():
+    """No fall in 20 s and forward speed within 5 % of the command. Its reach error is not
+    yet below 1 cm everywhere (the lift-offs the weight shift delays jam some feet)."""
+    r = simulate(load_diagram("tripod_dog_walk"), progress=False)
+    m = r.metrics
+    assert r.status == "ok" and r.t[-1] == pytest.approx(20.0) and not m["fell"]
+    v = r["command.v_d"][-1, 0]
+    assert abs(m["forward_speed"] - v) / v < 0.05, m["forward_speed"]
+    assert m["reach_error_m"]["over_1cm_fraction"] < 0.01

@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from gaitflow.blocks.kernels.balance import capture_offsets, lip_frequency, lip_predict, nearest_support_point
+from gaitflow.blocks.kernels.balance import (
+    capture_offsets,
+    lip_frequency,
+    lip_predict,
+    nearest_support_point,
+    normal_toward,
+)
 
 
 def test_lip_prediction_is_the_pendulums_motion():
@@ -57,3 +63,12 @@ def test_the_nearest_support_point_of_a_point_a_line_and_a_polygon():
     assert nearest_support_point(0.0, 0.0, tri) == (0.0, 0.0)                 # inside: itself
     assert nearest_support_point(0.4, 0.0, tri) == pytest.approx((0.2, 0.0))  # outside: the edge
     assert nearest_support_point(1.0, 2.0, []) == (1.0, 2.0)                  # flight: no pivot
+
+
+def test_the_normal_across_a_support_points_to_the_given_side():
+    line = [(0.2, 0.09), (-0.2, 0.0), (0.0, 0.045)]
+    nx, ny = normal_toward(line, (0.2, -0.09), (0.0, 1.0))
+    assert math.hypot(nx, ny) == pytest.approx(1.0)
+    assert nx * 0.4 + ny * 0.09 == pytest.approx(0.0, abs=1e-12)       # across the line
+    assert (0.2 - 0.2) * nx + (-0.09 - 0.09) * ny > 0                     # toward the point
+    assert normal_toward([(0.0, 0.1)], (0.0, -0.1), (0.0, 1.0)) == (0.0, -1.0)   # one foot: +-across

@@ -125,6 +125,23 @@ def test_support_of_the_shipped_gaits():
     assert "statically stable, 3 feet down" in tripod.describe()
 
 
+def test_line_and_point_support_is_dynamic_with_its_carriers_and_the_balance_hint():
+    """The biped and the three-legged dog are not refused: their walks are reported dynamic,
+    carried by lines of two feet and (the biped) single feet, and the hint names the gait
+    controller's balance option, not phases that cannot help."""
+    biped = parse_creature(load_file(shipped.find("biped", "creature")))
+    tripod = parse_creature(load_file(shipped.find("tripod_dog", "creature")))
+    b, t = support(biped, biped.gait("walk")), support(tripod, tripod.gait("walk"))
+    assert not b.static and set(b.carriers) == {("L", "R"), ("L",), ("R",)} and b.min_feet == 1
+    assert not t.static and {("LF", "H"), ("RF", "H"), ("LF", "RF")} <= set(t.carriers) and t.min_feet == 2
+    for creature in (biped, tripod):
+        found = check_creature(creature)
+        assert [f.severity for f in found] == ["warning"]
+        assert "dynamic, carried by" in found[0].message and "balance: capture" in found[0].hint
+    dog = parse_creature(load_file(shipped.find("dog", "creature")))
+    assert all("balance" not in (f.hint or "") for f in check_creature(dog))
+
+
 def test_errors_are_located_in_text_too():
     data = load_text(DOG_TEXT.replace("height: 0.50", "height: 2.0"), "cat.yaml")
     errors = creature_errors(parse_creature(data), data, "cat.yaml")

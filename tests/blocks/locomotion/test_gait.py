@@ -240,3 +240,29 @@ def test_the_weight_shifts_over_the_remaining_foot_before_the_lift_off(biped):
     for _ in range(50):
         d = g.update(**still)
     assert d["state"][1] != STANCE
+
+
+def test_over_a_line_the_swing_foot_goes_raiberts_way_along_and_captures_across(blocks):
+    """The three-legged dog with LF up over the line RF-H: along the heading the set-down
+    point stays Raibert's, across it it is the neutral foot's lateral offset about the
+    capture point the pendulum over the line's nearest point reaches at touchdown."""
+    tripod = creature_to_dict(parse_creature(load_file(shipped.path("creatures", "tripod_dog.yaml"))))
+    still = dict(STILL, slip=np.zeros(3, bool), f_cmd=np.zeros((3, 3)))
+    blk = blocks.build("gait.GaitController", still, creature=tripod, period=H, balance="capture")
+    w = math.sqrt(9.81 / 0.5)
+    c, v = np.array([0.01, 0.0]), np.array([0.5, 0.12])
+    foot = [[0.3, 0.12, 0.0], [0.2, -0.09, 0.0], [-0.2, 0.0, 0.0]]        # LF up; RF, H down
+    raibert = (0.33, 0.07)
+    set_down = [raibert, (9.0, 9.0), (9.0, 9.0)]
+    neutral = [(c[0] + 0.2, c[1] + 0.09), (c[0] + 0.2, c[1] - 0.09), (c[0] - 0.2, c[1])]
+    freq, psi = 1.5, [0.9, 0.3, 0.6]
+    blk._capture_set_down(set_down, neutral, [PLACE, STANCE, STANCE], foot, psi, 0.8, freq, c[0], c[1],
+                          v[0], v[1], 1.0, 0.0, 0.6, 0.0, 0.0, 0.0)
+    # the line RF-H's point nearest the c.o.g., and the capture point over it at touchdown
+    a, b = np.array([0.2, -0.09]), np.array([-0.2, 0.0])
+    s_ = np.dot(c - a, b - a) / np.dot(b - a, b - a)
+    p = a + s_ * (b - a)
+    tau = (1 - psi[0]) / freq
+    xi_T = p + (c + v / w - p) * math.exp(w * tau)
+    assert set_down[0] == pytest.approx((raibert[0], xi_T[1] + 0.09), abs=1e-9)
+    assert set_down[1:] == [(9.0, 9.0), (9.0, 9.0)]
