@@ -25,7 +25,7 @@ legs:
     joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [-2.6, 0.0], paw: [-1.2, 1.2]}
     reach: {forward: 0.32, backward: 0.32, lateral: 0.14}
     stance_offset: [0.0, 0.0]
-head: {neck_base: [0.0, 0.0, 0.35], neck_length: 0.10, head_length: 0.20, neck_pitch: 1.4}
+head: {neck_base: [0.0, 0.0, 0.35], neck_length: 0.08, head_length: 0.14, neck_pitch: 1.5, ears: false}
 gaits:
   walk: {duty: 0.6, phase: {L: 0.0, R: 0.5}, speed: [0.0, 1.0], frequency: [1.0, 0.3]}
 swing_height: 0.08
