@@ -95,7 +95,7 @@ class GaitController(Block):
               Param("k_capture", "float", 1.0, "balance: capture: share of the capture-point placement "
                     "(1: the LIP's own)", bounds=(0.0, None)),
               Param("shift_tolerance", "float", 1.0, "balance: capture: a lift-off waits until the capture "
-                    "point is this share of b_lat from its target across the heading", bounds=(0.0, None)),
+                    "point is within this share of b_lat (at least 5 mm) of its target across the support", bounds=(0.0, None)),
               Param("weight_shift", "float", 1.0, "balance: capture: lateral velocity asked of the body toward "
                     "the next support before a lift-off, per LIP frequency w and metre off it (0: none)",
                     bounds=(0.0, None)))
@@ -266,8 +266,7 @@ class GaitController(Block):
             sx = nx + (vx - wz * ay) * tt + ex
             sy_ = ny + (vy + wz * ax) * tt + ey
             set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
-        import os
-        if p.balance == "capture" and not os.environ.get("NOCAP"):
+        if p.balance == "capture":
             self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
                                    cyaw, syaw, vdx, vdy, ex, ey)
         # ground under the points feet may go to
@@ -386,10 +385,11 @@ class GaitController(Block):
                           cyaw, syaw, vdx, vdy, ex, ey):
         """``balance: capture``: each swing foot's set-down point from the capture point
         xi = c + c_dot / w that the linear inverted pendulum over the support now (the
-        stance feet's hull point nearest the c.o.g.) reaches at touchdown, b_fwd behind it
-        and b_lat outward (kernels.balance.capture_offsets, steps evenly spread over the
-        stride), plus the velocity correction; kept inside 90 % of the reach about the
-        neutral foot at touchdown."""
+        stance feet's hull point nearest the c.o.g.) reaches at touchdown. Over one foot:
+        b_fwd behind it and b_lat outward (kernels.balance.capture_offsets, steps evenly
+        spread over the stride) plus the velocity correction, kept inside 90 % of the reach
+        about the neutral foot at touchdown; over a line: Raibert's point along the heading,
+        the capture point plus the neutral lateral offset across it."""
         w, n = self._omega, len(state)
         stance = [(foot[j][0], foot[j][1]) for j in range(n) if state[j] == STANCE]
         px, py = nearest_support_point(cx, cy, stance)
