@@ -25,6 +25,7 @@ A creature file::
              frequency: [1.45, 0.40]}
     swing_height: 0.08                    # foot lift, m
     max_foot_force: 600.0                 # force limit per foot (eq. 7), N; default 20 N/kg x mass
+    appearance: {preset: dog}             # pictures only (blocks/locomotion/appearance.py)
 
 Gaits are listed slow to fast; the controller moves up a gait above the lower gait's
 band end and down below the faster gait's band start (the overlap is the hysteresis).
@@ -32,19 +33,20 @@ band end and down below the faster gait's band start (the overlap is the hystere
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from gaitflow.blocks.framework.errors import GaitflowError, Loc
 from gaitflow.blocks.framework.values import plain
+from gaitflow.blocks.locomotion.appearance import appearance_schema, parse_appearance
 
 BODY_KEYS = ("mass", "inertia", "size", "height")
 LEG_KEYS = ("name", "hip", "segments", "bend", "joint_limits", "reach", "stance_offset")
 GAIT_KEYS = ("duty", "phase", "speed", "frequency")
 TOP_KEYS = ("name", "description", "body", "legs", "head", "tail", "gaits", "swing_height", "max_foot_force",
-            "leg_length")
+            "leg_length", "appearance")
 JOINTS = ("hip_pitch", "hip_roll", "knee", "paw")
 #: max_foot_force when a creature file leaves it out: 20 N per kg of body, about two body
 #: weights per foot (the dog's 600 N at 30 kg).
@@ -94,6 +96,7 @@ class Creature:
     head: dict[str, Any]
     tail: dict[str, Any]
     max_foot_force: float = 0.0
+    appearance: dict = field(default_factory=dict)   # how it is drawn (appearance.parse_appearance)
 
     @property
     def leg_length(self) -> float:
@@ -281,8 +284,9 @@ def parse_creature(data, where: Loc | None = None) -> Creature:
     for part in ("head", "tail"):
         if data.get(part) is not None and not isinstance(data[part], dict):
             _fail(f"{part} must be a mapping, got {data[part]!r}", data, part)
+    look = parse_appearance(data.get("appearance"), data)
     return Creature(data["name"], mass, inertia, size, height, tuple(legs), tuple(gaits), swing,
-                    plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}), force)
+                    plain(data.get("head", {}) or {}), plain(data.get("tail", {}) or {}), force, look)
 
 
 def creature_to_dict(c: Creature) -> dict:
@@ -300,6 +304,7 @@ def creature_to_dict(c: Creature) -> dict:
         "swing_height": c.swing_height,
         "max_foot_force": c.max_foot_force,
         "leg_length": c.leg_length,
+        **({"appearance": c.appearance} if c.appearance else {}),
     }
 
 
@@ -341,5 +346,6 @@ def creature_schema() -> dict:
             "swing_height": {"type": "number", "minimum": 0},
             "max_foot_force": pos,
             "leg_length": pos,
+            "appearance": appearance_schema(),
         },
     }

@@ -4,7 +4,7 @@
 # which puts 57 % of the weight on them, and the hind feet 4 cm wide of the hips). Front legs have two segments, hind legs three
 # (the paper's Figure 1), 0.63 m long with the hips 0.45 m high: long enough that every corner of
 # the reach box is reached (the creature checker; docs/creature-format.md). Gaits: walk and trot
-# with the walk-to-trot band measured in dogs.
+# with the walk-to-trot band measured in dogs. Drawn tan with a black saddle (appearance: the dog preset).
 name: german_shepherd
 body:
   mass: 30.0
@@ -48,3 +48,4 @@ gaits:
   # diagonal pairs together, two feet down
   trot: {duty: 0.5, phase: {LF: 0.0, RH: 0.0, RF: 0.5, LH: 0.5}, speed: [1.05, 4.0], frequency: [1.3, 0.45]}
 swing_height: 0.08
+appearance: {preset: dog}

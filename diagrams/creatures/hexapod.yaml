@@ -1,7 +1,7 @@
 # A six-legged walker: the same blocks as the dog, a different file. Legs front to back
 # on each side (L1 R1 L2 R2 L3 R3); three segments each. Gaits: the wave gait (one leg
 # up at a time, back to front on each side) and the tripod gait (L1, R2, L3 against
-# R1, L2, R3).
+# R1, L2, R3). Drawn as a grey robot (appearance: the robot preset).
 name: hexapod
 body:
   mass: 6.0
@@ -21,3 +21,4 @@ gaits:
   wave: {duty: 0.83, phase: {L3: 0.0, L2: 0.1667, L1: 0.3333, R3: 0.5, R2: 0.6667, R1: 0.8333}, speed: [0.0, 0.12], frequency: [0.8, 2.0]}
   tripod: {duty: 0.5, phase: {L1: 0.0, R2: 0.0, L3: 0.0, R1: 0.5, L2: 0.5, R3: 0.5}, speed: [0.08, 1.0], frequency: [1.2, 2.0]}
 swing_height: 0.05
+appearance: {preset: robot}
