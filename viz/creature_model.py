@@ -1,21 +1,25 @@
-"""The animal drawn from smooth primitives, proportioned from its creature file (paper §2, Figure 1).
+"""The creature drawn from smooth primitives, proportioned by its creature file (paper §2,
+Figure 1) and dressed by its ``appearance`` (blocks/locomotion/appearance.py).
 
 Every part is a small mesh made once in its own frame and moved each frame by its
 actor's 4x4 matrix, so a frame costs a few matrix products, not new meshes:
 
-* the body (rigid, §2): a rounded torso with a deeper chest over the fore hips and a
-  rump over the hind hips (the creature's ``body.size`` and the leg's ``hip`` positions),
-  for a dog a dark saddle on the back; placed by body.c and body.rpy;
+* the body (rigid, §2), by the look's ``build``: a ``quadruped``'s rounded torso with a deeper
+  chest over the fore hips and a rump over the hind hips (``body.size`` and the ``hip``
+  positions) with its markings (a dog's saddle, a tabby's stripes) and belly; a ``box``
+  (robot) torso with its hip joints; a spider's (``abdomen``) small body and round
+  abdomen behind; an ``upright`` trunk with shoulders and arms;
 * each leg: one tapered segment per leg segment, between the joint positions the run
   recorded (``legs.points``: hip, middle joint, paw joint, tip), a ball at every joint and
-  a paw at the tip. A 2-segment front leg has its paw joint on the tip; a 3-segment hind
-  leg shows the paw segment and its extra joint (Figure 1);
+  a paw, hoof, pad or tip at the foot. A 2-segment front leg has its paw joint on the tip; a
+  3-segment hind leg shows the paw segment and its extra joint (Figure 1);
 * neck, head and tail from ``head.points`` (neck base, head joint, nose, tail base, tail
-  tip): a tapered neck, a skull with muzzle, nose, eyes and ears, a curved tapered tail.
+  tip): a tapered neck (a horse's with its mane), the head by its shape (a dog's snout, a
+  cat's round head, a horse's long one, a robot's plain one) with muzzle, nose, eyes and
+  ears, and the tail by its kind (bushy and curved, thin and held up, long hair hanging).
+  An ``upright`` build carries its head on top of the trunk.
 
-The same code draws any creature: a hexapod gets its six legs and its short head from
-its own file. Ears are drawn on four-legged creatures unless the creature's ``head``
-mapping says ``ears: false`` (or ``ears: true`` for others); a tail of length 0 is not drawn.
+The look comes from the preset and the file's overrides, never from the number of legs.
 """
 from __future__ import annotations
 
@@ -23,14 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-#: Colours (RGB 0-1). A German Shepherd: tan with a black saddle and muzzle.
-DOG = {"coat": (0.78, 0.55, 0.30), "saddle": (0.20, 0.16, 0.13), "dark": (0.12, 0.10, 0.09),
-       "leg": (0.74, 0.52, 0.29), "paw": (0.35, 0.25, 0.18), "eye": (0.05, 0.05, 0.05),
-       "joint": (0.70, 0.49, 0.27), "tail": (0.45, 0.33, 0.22)}
-ROBOT = {"coat": (0.55, 0.60, 0.68), "saddle": (0.30, 0.34, 0.42), "dark": (0.18, 0.20, 0.24),
-         "leg": (0.62, 0.66, 0.72), "paw": (0.20, 0.22, 0.26), "eye": (0.9, 0.75, 0.1),
-         "joint": (0.30, 0.34, 0.42), "tail": (0.30, 0.34, 0.42)}
 
 
 # ---- small geometry ----------------------------------------------------------------------
@@ -136,14 +132,50 @@ class Pose:
     head: np.ndarray | None = None
 
 
+#: Leg segment radii per body width (thigh, shank, paw segment) for 2- and 3-segment legs,
+#: and the taper of the upper segment, by preset.
+LEG_BUILD = {
+    "dog": ((0.19, 0.12, 0.095), (0.24, 0.13, 0.10)),
+    "cat": ((0.17, 0.10, 0.09), (0.22, 0.11, 0.09)),
+    "horse": ((0.17, 0.075, 0.07), (0.22, 0.10, 0.07)),
+    "robot": ((0.19, 0.12, 0.095), (0.24, 0.13, 0.10)),
+    "spider": ((0.10, 0.08, 0.06), (0.10, 0.08, 0.06)),
+    "biped": ((0.30, 0.20, 0.15), (0.30, 0.20, 0.15)),
+}
+
+
+def _rot_y(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rot_x(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _cone(height: float, radius: float, color, flat: float = 0.55, tilt: float = 0.0, spread: float = 0.0,
+          at=(0.0, 0.0, 0.0)):
+    """An ear: a cone standing on z = 0, flattened front to back, leaned back by ``tilt``
+    and out by ``spread`` (rad), its base at ``at``."""
+    ear = _pv().Cone(center=(0.0, 0.0, 0.0), direction=(0.0, 0.0, 1.0), height=height, radius=radius,
+                     resolution=16, capping=True)
+    ear.points = ear.points * np.array([1.0, flat, 1.0])
+    ear.points = ear.points @ (_rot_x(spread) @ _rot_y(tilt)).T + np.asarray(at, float)
+    return _painted(ear.triangulate(), color)
+
+
 class AnimalGeometry:
-    """Proportions of the drawn animal, from the creature (a Creature or its mapping)."""
+    """Proportions and looks of the drawn creature, from the creature (a Creature or its mapping)."""
 
     def __init__(self, creature, head: dict | None = None, tail: dict | None = None):
+        from gaitflow.blocks.locomotion.appearance import resolve
         from gaitflow.blocks.locomotion.creature import parse_creature
         c = parse_creature(creature)
         self.creature = c
         self.n_legs = c.n_legs
+        self.look = look = resolve(c.appearance)
+        self.palette = look.colors
         L, W, H = (float(v) for v in c.size)
         self.L, self.W, self.H = L, W, H
         head = dict(c.head or {}) if head is None else head
@@ -153,18 +185,19 @@ class AnimalGeometry:
         self.head_length = float(head.get("head_length", 0.25 * L))
         self.neck_pitch = float(head.get("neck_pitch", 0.0))
         self.tail_base = np.array(tail.get("base", [-0.5 * L, 0.0, 0.25 * H]), float)
-        self.tail_length = float(tail.get("length", 0.0))
+        self.tail_length = float(tail.get("length", 0.0)) if look.tail != "none" else 0.0
         self.tail_pitch = float(tail.get("pitch", 0.0))
-        self.ears = bool(head.get("ears", c.n_legs == 4))
-        self.palette = DOG if c.n_legs == 4 else ROBOT
+        self.ears = look.ears != "none"
         hips = c.hips_B
         self.hips = hips
         self.front_x = float(hips[:, 0].max())
         self.rear_x = float(hips[:, 0].min())
+        self.upright = look.build == "upright"
         # segment radii: thick thigh, thinner shank, thin paw segment
+        two, three = LEG_BUILD[look.preset]
         self.seg_radius = []
         for leg in c.legs:
-            f = (0.19, 0.12, 0.095) if len(leg.segments) == 2 else (0.24, 0.13, 0.10)
+            f = two if len(leg.segments) == 2 else three
             self.seg_radius.append(tuple(min(W * f[k], 0.3 * s) for k, s in enumerate(leg.segments)))
 
     def rest_head_points(self) -> np.ndarray:
@@ -176,116 +209,310 @@ class AnimalGeometry:
         tip = self.tail_base + self.tail_length * np.array([-math.cos(tp), 0.0, math.sin(tp)])
         return np.array([self.neck_base, pivot, nose, self.tail_base, tip])
 
+    def head_top(self) -> np.ndarray:
+        """An upright build's neck base: the top of the trunk (body frame)."""
+        return np.array([0.5 * (self.front_x + self.rear_x), 0.0, 0.5 * self.H])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box (lo, hi; body frame, at the c.o.g.) that holds the standing creature:
+        the body box, the legs down to the ground (``body.height`` below the c.o.g.), the
+        feet at their stance offsets, the neck, head and tail at rest."""
+        L, W, H = self.L, self.W, self.H
+        mid = 0.5 * (self.front_x + self.rear_x)
+        pts = [np.array([mid - 0.5 * L, -0.5 * W, -0.5 * H]), np.array([mid + 0.5 * L, 0.5 * W, 0.5 * H])]
+        for leg in self.creature.legs:
+            foot = leg.hip_B + np.array([leg.stance_offset[0], leg.stance_offset[1], 0.0])
+            foot[2] = -self.creature.height
+            pts += [leg.hip_B, foot]
+        neck_base, pivot, nose, tail_base, tip = self.rest_head_points()
+        hl = self.head_length
+        if self.upright:
+            top = self.head_top()
+            pts += [top + np.array([0.0, 0.0, 2.2 * 0.55 * hl]), top + np.array([0.55 * hl, 0.0, 0.0])]
+        else:
+            pts += [neck_base, pivot, nose, pivot + np.array([0.0, 0.0, 0.45 * hl])]
+            if self.ears:
+                pts.append(pivot + np.array([0.0, 0.0, 0.7 * hl]))
+        if self.tail_length > 0:
+            pts += [tail_base, tip]
+            if self.look.tail == "long":
+                pts.append(tail_base + np.array([-0.35, 0.0, -0.85]) * self.tail_length)
+        pts = np.array(pts)
+        return pts.min(axis=0), pts.max(axis=0)
+
     # meshes in their own frames -------------------------------------------------------
     def body_mesh(self):
-        """Torso, chest, rump (and a dog's saddle), body frame (x forward, z up, at the c.o.g.)."""
+        """The body by the look's build, body frame (x forward, z up, at the c.o.g.)."""
+        build = self.look.build
+        if build == "quadruped":
+            return _merged(self._quadruped_body())
+        if build == "abdomen":
+            return _merged(self._abdomen_body())
+        if build == "upright":
+            return _merged(self._upright_body())
+        pal, L, W, H = self.palette, self.L, self.W, self.H
+        mid = 0.5 * (self.front_x + self.rear_x)
+        parts = [_ellipsoid((mid, 0.0, 0.0), (0.5 * L, 0.42 * W, 0.40 * H), pal["body"], n1=0.55, n2=0.8)]
+        for hip in self.hips:
+            parts.append(_ellipsoid((hip[0], hip[1], hip[2]), (0.05 * L, 0.05 * L, 0.05 * L), pal["joints"]))
+        return _merged(parts)
+
+    def _quadruped_body(self) -> list:
+        """Torso, chest, rump, the markings and belly, shoulder blades and thighs."""
         pal, L, W, H = self.palette, self.L, self.W, self.H
         fx, rx = self.front_x, self.rear_x
         mid = 0.5 * (fx + rx)
         span = max(fx - rx, 0.3 * L)
-        parts = [_ellipsoid((mid, 0.0, 0.0), (0.5 * L, 0.42 * W, 0.40 * H), pal["coat"], n1=0.55, n2=0.8)]
-        if self.n_legs == 4:
-            # deeper chest at the shoulders, rump over the hips, a tuck-up in between
-            parts.append(_ellipsoid((fx - 0.05 * span, 0.0, -0.06 * H), (0.30 * span, 0.50 * W, 0.56 * H),
-                                    pal["coat"]))
-            parts.append(_ellipsoid((rx + 0.06 * span, 0.0, 0.04 * H), (0.24 * span, 0.50 * W, 0.48 * H),
-                                    pal["coat"]))
+        coat = pal["body"]
+        parts = [_ellipsoid((mid, 0.0, 0.0), (0.5 * L, 0.42 * W, 0.40 * H), coat, n1=0.55, n2=0.8)]
+        # deeper chest at the shoulders, rump over the hips, a tuck-up in between
+        parts.append(_ellipsoid((fx - 0.05 * span, 0.0, -0.06 * H), (0.30 * span, 0.50 * W, 0.56 * H), coat))
+        parts.append(_ellipsoid((rx + 0.06 * span, 0.0, 0.04 * H), (0.24 * span, 0.50 * W, 0.48 * H), coat))
+        marks = self.look.markings
+        if "saddle" in marks:
             parts.append(_ellipsoid((mid + 0.02 * span, 0.0, 0.22 * H), (0.58 * span, 0.43 * W, 0.30 * H),
-                                    pal["saddle"]))
-            # shoulder blades and thighs where the legs join
-            for hip in self.hips:
-                hind = hip[0] < mid
-                r = 0.30 * W if hind else 0.24 * W
-                parts.append(_ellipsoid((hip[0] + (0.02 if hind else -0.01) * L, 0.92 * hip[1], hip[2] - 0.06 * H),
-                                        (1.35 * r, 0.62 * r, 1.45 * r), pal["coat"]))
-        else:
-            for hip in self.hips:
-                parts.append(_ellipsoid((hip[0], hip[1], hip[2]), (0.05 * L, 0.05 * L, 0.05 * L), pal["joint"]))
-        return _merged(parts)
+                                    pal["markings"]))
+        if "stripes" in marks:
+            # a tabby's bands across the back: thin upright slices standing out of the coat
+            for x in np.linspace(rx + 0.05 * span, fx - 0.12 * span, 6):
+                parts.append(_ellipsoid((x, 0.0, 0.10 * H), (0.035 * span, 0.47 * W, 0.40 * H), pal["markings"],
+                                        res=20))
+        if pal["belly"] != coat:
+            parts.append(_ellipsoid((mid, 0.0, -0.20 * H), (0.46 * span, 0.40 * W, 0.27 * H), pal["belly"]))
+        # shoulder blades and thighs where the legs join
+        for hip in self.hips:
+            hind = hip[0] < mid
+            r = 0.30 * W if hind else 0.24 * W
+            parts.append(_ellipsoid((hip[0] + (0.02 if hind else -0.01) * L, 0.92 * hip[1], hip[2] - 0.06 * H),
+                                    (1.35 * r, 0.62 * r, 1.45 * r), coat))
+        return parts
+
+    def _abdomen_body(self) -> list:
+        """A spider's: a small body over the hips and a round abdomen behind, patterned on top."""
+        pal, L, W, H = self.palette, self.L, self.W, self.H
+        fx, rx = self.front_x, self.rear_x
+        span = max(fx - rx, 0.3 * L)
+        mid = 0.5 * (fx + rx)
+        parts = [_ellipsoid((mid, 0.0, 0.0), (0.62 * span, 0.45 * W, 0.45 * max(H, 0.3 * W)), pal["body"])]
+        r = max(0.35 * L, 0.6 * W)
+        centre = np.array([rx - 0.75 * r, 0.0, 0.25 * r])
+        parts.append(_ellipsoid(centre, (1.05 * r, 0.85 * r, 0.8 * r), pal["belly"]))
+        if "stripes" in self.look.markings:      # a chevron of pale spots along the top
+            for k, x in enumerate(np.linspace(0.55, -0.55, 4)):
+                for side in (1.0, -1.0):
+                    y = side * (0.12 + 0.07 * k) * r
+                    z = math.sqrt(max(0.0, 1.0 - x * x - (y / (0.85 * r)) ** 2)) * 0.8 * r
+                    parts.append(_ellipsoid(centre + (x * r, y, z), (0.10 * r, 0.07 * r, 0.04 * r),
+                                            pal["markings"], res=10))
+        for hip in self.hips:
+            parts.append(_ellipsoid(hip, (0.6 * self.seg_radius[0][0],) * 3, pal["joints"], res=12))
+        return parts
+
+    def _upright_body(self) -> list:
+        """An upright trunk: chest, pelvis over the hips, shoulders and hanging arms."""
+        pal, L, W, H = self.palette, self.L, self.W, self.H
+        mid = 0.5 * (self.front_x + self.rear_x)
+        hip_z = float(np.mean(self.hips[:, 2]))
+        parts = [_ellipsoid((mid, 0.0, 0.12 * H), (0.45 * L, 0.42 * W, 0.38 * H), pal["body"], n1=0.8, n2=0.8),
+                 _ellipsoid((mid, 0.0, hip_z + 0.06 * H), (0.42 * L, 0.40 * W, 0.14 * H), pal["legs"]),
+                 _ellipsoid((mid, 0.0, 0.44 * H), (0.16 * L, 0.12 * W, 0.08 * H), pal["head"])]   # the neck
+        arm_r = 0.09 * W
+        for side in (1.0, -1.0):
+            shoulder = np.array([mid, side * 0.47 * W, 0.38 * H])
+            elbow = shoulder + np.array([0.02 * L, side * 0.05 * W, -0.36 * H])
+            hand = elbow + np.array([0.06 * L, 0.0, -0.30 * H])
+            parts.append(_ellipsoid(shoulder, (1.3 * arm_r,) * 3, pal["body"], res=14))
+            for a, b, r0, r1, col in ((shoulder, elbow, arm_r, 0.85 * arm_r, pal["body"]),
+                                      (elbow, hand, 0.8 * arm_r, 0.7 * arm_r, pal["head"])):
+                seg = frustum(r1 / r0)
+                m, _ = segment_matrix(a, b, r0, up=(1.0, 0.0, 0.0))
+                seg.points = seg.points @ m[:3, :3].T + m[:3, 3]
+                parts.append(_painted(seg, col))
+            parts.append(_ellipsoid(elbow, (0.85 * arm_r,) * 3, pal["body"], res=12))
+            parts.append(_ellipsoid(hand, (arm_r,) * 3, pal["head"], res=12))
+        return parts
 
     def head_mesh(self):
-        """Skull, muzzle, nose, eyes, ears in the head frame: x from the head joint to the
-        nose (length head_length), z up."""
-        pal, hl = self.palette, self.head_length
-        r = 0.27 * hl if self.n_legs == 4 else 0.35 * hl
-        parts = [_ellipsoid((0.24 * hl, 0.0, 0.03 * hl), (0.36 * hl, 1.0 * r, 0.92 * r), pal["coat"])]
-        if self.n_legs == 4:
-            # the muzzle tapers from the cheeks (coat) to a dark snout and nose
-            parts.append(_ellipsoid((0.52 * hl, 0.0, -0.07 * hl), (0.34 * hl, 0.62 * r, 0.58 * r), pal["coat"]))
-            parts.append(_ellipsoid((0.74 * hl, 0.0, -0.08 * hl), (0.26 * hl, 0.44 * r, 0.42 * r), pal["saddle"]))
-            parts.append(_ellipsoid((0.985 * hl, 0.0, -0.05 * hl), (0.06 * hl, 0.08 * hl, 0.06 * hl), pal["dark"]))
-            eye_x, eye_z, eye_y = 0.44 * hl, 0.13 * hl, 0.14 * hl
-        else:
-            eye_x, eye_z, eye_y = 0.45 * hl, 0.10 * hl, 0.18 * hl
-        for s in (1.0, -1.0):
-            parts.append(_ellipsoid((eye_x, s * eye_y, eye_z), (0.045 * hl,) * 3, pal["eye"], res=12))
-        if self.ears:
-            pv = _pv()
-            for s in (1.0, -1.0):
-                ear = pv.Cone(center=(0.0, 0.0, 0.0), direction=(0.0, 0.0, 1.0), height=0.42 * hl,
-                              radius=0.13 * hl, resolution=16, capping=True)
-                ear.points = ear.points * np.array([1.0, 0.55, 1.0])       # flattened front to back
-                tilt = np.radians(-15.0)                                    # leaning back a little
-                spread = s * np.radians(16.0)                               # and out to the side
-                Ry = np.array([[math.cos(tilt), 0, math.sin(tilt)], [0, 1, 0], [-math.sin(tilt), 0, math.cos(tilt)]])
-                Rx = np.array([[1, 0, 0], [0, math.cos(spread), -math.sin(spread)], [0, math.sin(spread), math.cos(spread)]])
-                ear.points = ear.points @ (Rx @ Ry).T + np.array([0.10 * hl, s * 0.13 * hl, 0.36 * hl])
-                parts.append(_painted(ear.triangulate(), pal["saddle"]))
+        """Skull, muzzle, nose, eyes, ears (and a mane's forelock or hair) by the head shape,
+        in the head frame: x from the head joint to the nose (length head_length), z up."""
+        shape = self.look.head
+        parts = (self._snout_head() if shape == "snout" else self._round_head() if shape == "round"
+                 else self._long_head() if shape == "long" else self._plain_head())
         return _merged(parts)
 
-    def paw_mesh(self, radius: float):
-        """A paw: a flattened ellipsoid pointing forward (+x), resting on z = 0 at its bottom."""
+    def _snout_head(self) -> list:
+        """A dog's: a skull, a muzzle tapering to a dark snout and nose, upright pointed ears."""
+        pal, hl, m = self.palette, self.head_length, self.look.muzzle
+        r = 0.27 * hl
+        parts = [_ellipsoid((0.24 * hl, 0.0, 0.03 * hl), (0.36 * hl, 1.0 * r, 0.92 * r), pal["head"])]
+        if m > 0:
+            parts.append(_ellipsoid(((1 - 0.96 * m) * hl, 0.0, -0.07 * hl), (0.68 * m * hl, 0.62 * r, 0.58 * r),
+                                    pal["head"]))
+            parts.append(_ellipsoid(((1 - 0.52 * m) * hl, 0.0, -0.08 * hl), (0.52 * m * hl, 0.44 * r, 0.42 * r),
+                                    pal["muzzle"]))
+            parts.append(_ellipsoid((0.985 * hl, 0.0, -0.05 * hl), (0.06 * hl, 0.08 * hl, 0.06 * hl), pal["nose"]))
+        for s in (1.0, -1.0):
+            parts.append(_ellipsoid((0.44 * hl, s * 0.14 * hl, 0.13 * hl), (0.045 * hl,) * 3, pal["eyes"], res=12))
+        if self.look.ears == "pointed":
+            for s in (1.0, -1.0):
+                parts.append(_cone(0.42 * hl, 0.13 * hl, pal["ears"], tilt=np.radians(-15.0),
+                                   spread=s * np.radians(16.0), at=(0.10 * hl, s * 0.13 * hl, 0.36 * hl)))
+        elif self.look.ears == "small":
+            for s in (1.0, -1.0):
+                parts.append(_cone(0.18 * hl, 0.07 * hl, pal["ears"], tilt=np.radians(-10.0),
+                                   spread=s * np.radians(12.0), at=(0.12 * hl, s * 0.12 * hl, 0.26 * hl)))
+        return parts
+
+    def _round_head(self) -> list:
+        """A cat's (or a spider's, a biped's): a round skull, a short muzzle with a small
+        nose, large eyes, triangular ears upright on top."""
+        pal, hl, m = self.palette, self.head_length, self.look.muzzle
+        r = 0.36 * hl
+        cx = 0.50 * hl
+        parts = [_ellipsoid((cx, 0.0, 0.04 * hl), (1.0 * r, 1.05 * r, 0.95 * r), pal["head"])]
+        front = cx + 0.92 * r
+        if m > 0:
+            # two cheek pads and a chin below the nose
+            for s in (1.0, -1.0):
+                parts.append(_ellipsoid((front - 0.35 * m * hl, s * 0.10 * hl, -0.10 * hl),
+                                        (0.55 * m * hl + 0.04 * hl, 0.13 * hl, 0.10 * hl), pal["muzzle"]))
+            parts.append(_ellipsoid((front + 0.02 * hl, 0.0, -0.03 * hl), (0.04 * hl, 0.055 * hl, 0.035 * hl),
+                                    pal["nose"], res=12))
+        if self.look.build == "abdomen":       # a spider's eyes: a cluster on the front
+            for y, z, rr in ((0.09, 0.10, 0.06), (0.03, 0.14, 0.07), (0.15, 0.04, 0.045)):
+                for s in (1.0, -1.0):
+                    parts.append(_ellipsoid((front - 0.03 * hl, s * y * hl, z * hl), (rr * hl,) * 3, pal["eyes"],
+                                            res=10))
+        else:
+            eye = 0.085 * hl
+            for s in (1.0, -1.0):
+                at = np.array([cx + 0.80 * r, s * 0.16 * hl, 0.10 * hl])
+                parts.append(_ellipsoid(at, (0.6 * eye, eye, eye), pal["eyes"], res=14))
+                parts.append(_ellipsoid(at + (0.45 * eye, 0.0, 0.0), (0.25 * eye, 0.28 * eye, 0.75 * eye),
+                                        (0.02, 0.02, 0.02), res=10))
+        if self.look.ears == "pointed":
+            for s in (1.0, -1.0):
+                parts.append(_cone(0.40 * hl, 0.16 * hl, pal["ears"], flat=0.45, tilt=np.radians(-8.0),
+                                   spread=s * np.radians(22.0), at=(cx - 0.05 * hl, s * 0.19 * hl, 0.26 * hl)))
+        elif self.look.ears == "small":      # at the sides (a biped's)
+            for s in (1.0, -1.0):
+                parts.append(_ellipsoid((cx - 0.05 * hl, s * 1.02 * r, 0.02 * hl), (0.08 * hl, 0.04 * hl, 0.12 * hl),
+                                        pal["ears"], res=12))
+        if self.look.mane and self.upright:  # hair: a cap over the back and top of the skull
+            parts.append(_ellipsoid((cx - 0.06 * hl, 0.0, 0.10 * hl), (0.97 * r, 1.04 * r, 0.93 * r), pal["mane"]))
+        return parts
+
+    def _long_head(self) -> list:
+        """A horse's: the jowl, a long face tapering to a deep muzzle, nostrils, eyes high
+        on the sides, small ears and a forelock; held nose down."""
+        pal, hl, m = self.palette, self.head_length, self.look.muzzle
+        parts = [_ellipsoid((0.16 * hl, 0.0, -0.04 * hl), (0.22 * hl, 0.17 * hl, 0.20 * hl), pal["head"]),
+                 _ellipsoid((0.50 * hl, 0.0, 0.0), (0.42 * hl, 0.13 * hl, 0.13 * hl), pal["head"], n1=0.8)]
+        if m > 0:
+            parts.append(_ellipsoid(((1 - 0.22 * m) * hl, 0.0, -0.03 * hl), (0.28 * m * hl, 0.12 * hl, 0.12 * hl),
+                                    pal["muzzle"]))
+            for s in (1.0, -1.0):
+                parts.append(_ellipsoid((0.96 * hl, s * 0.06 * hl, 0.0), (0.03 * hl, 0.025 * hl, 0.03 * hl),
+                                        pal["nose"], res=10))
+        for s in (1.0, -1.0):
+            parts.append(_ellipsoid((0.22 * hl, s * 0.15 * hl, 0.08 * hl), (0.04 * hl, 0.03 * hl, 0.035 * hl),
+                                    pal["eyes"], res=12))
+        if self.look.ears != "none":
+            h = 0.20 if self.look.ears == "small" else 0.34
+            for s in (1.0, -1.0):
+                parts.append(_cone(h * hl, 0.06 * hl, pal["ears"], tilt=np.radians(-10.0),
+                                   spread=s * np.radians(15.0), at=(0.04 * hl, s * 0.08 * hl, 0.15 * hl)))
+        if self.look.mane:
+            parts.append(_ellipsoid((0.12 * hl, 0.0, 0.16 * hl), (0.09 * hl, 0.06 * hl, 0.05 * hl), pal["mane"]))
+        # nose down about the head joint
+        tilt = _rot_y(0.55)
+        for p in parts:
+            p.points = p.points @ tilt.T
+        return parts
+
+    def _plain_head(self) -> list:
+        """A robot's: a smooth skull with two lamps for eyes."""
+        pal, hl = self.palette, self.head_length
+        r = 0.35 * hl
+        parts = [_ellipsoid((0.24 * hl, 0.0, 0.03 * hl), (0.36 * hl, 1.0 * r, 0.92 * r), pal["head"])]
+        for s in (1.0, -1.0):
+            parts.append(_ellipsoid((0.45 * hl, s * 0.18 * hl, 0.10 * hl), (0.045 * hl,) * 3, pal["eyes"], res=12))
+        if self.look.ears != "none":
+            for s in (1.0, -1.0):
+                parts.append(_cone(0.25 * hl, 0.08 * hl, pal["ears"], at=(0.15 * hl, s * 0.15 * hl, 0.28 * hl)))
+        return parts
+
+    def foot_mesh(self, radius: float):
+        """The foot at the leg's tip, resting on z = 0: a paw or pad (a flattened ellipsoid
+        pointing forward, +x), a hoof (a short rounded cylinder), or a tip (a small ball)."""
+        feet, color = self.look.feet, self.palette["feet"]
+        if feet == "hooves":
+            return _ellipsoid((0.15 * radius, 0.0, 0.55 * radius), (1.25 * radius, 1.15 * radius, 0.62 * radius),
+                              color, res=18, n1=0.35, n2=1.0)
+        if feet == "tips":
+            return _ellipsoid((0.0, 0.0, 0.55 * radius), (0.7 * radius,) * 3, color, res=12)
         return _ellipsoid((0.45 * radius, 0.0, 0.55 * radius), (1.6 * radius, 1.1 * radius, 0.6 * radius),
-                          self.palette["paw"], res=16)
+                          color, res=16)
 
 
 class AnimalActors:
-    """The animal's actors in a pyvista plotter; ``update(pose)`` moves them."""
+    """The creature's actors in a pyvista plotter; ``update(pose)`` moves them."""
 
     def __init__(self, plotter, geometry: AnimalGeometry, smooth: bool = True):
         self.g = g = geometry
         self.plotter = plotter
-        pal = g.palette
+        pal, look = g.palette, g.look
         kw = dict(smooth_shading=smooth, specular=0.15, specular_power=12.0, diffuse=0.85, ambient=0.18,
                   reset_camera=False, render=False)
         self.body = plotter.add_mesh(g.body_mesh(), scalars="rgb", rgb=True, **kw)
         self.head = plotter.add_mesh(g.head_mesh(), scalars="rgb", rgb=True, **kw)
         sphere = unit_sphere(18)
+        socks = "socks" in look.markings
         self.leg_segments: list[list] = []
         self.leg_joints: list[list] = []
         self.paws = []
         for i, leg in enumerate(g.creature.legs):
             segs, joints = [], []
             radii = g.seg_radius[i]
+            nseg = len(leg.segments)
             for k in range(3):
-                taper = (0.62 if len(leg.segments) == 3 else 0.78) if k == 0 else 0.85
-                if k < len(leg.segments):
-                    segs.append(plotter.add_mesh(frustum(taper), color=pal["leg"], **kw))
-                else:
-                    segs.append(None)
+                taper = (0.62 if nseg == 3 else 0.78) if k == 0 else 0.85
+                color = pal["markings"] if socks and k == nseg - 1 else pal["legs"]
+                segs.append(plotter.add_mesh(frustum(taper), color=color, **kw) if k < nseg else None)
             for k in range(4):   # hip, middle, paw joint, tip
-                joints.append(plotter.add_mesh(sphere, color=pal["joint"] if k else pal["coat"], **kw))
+                color = pal["body"] if k == 0 else pal["markings"] if socks and k >= nseg else pal["joints"]
+                joints.append(plotter.add_mesh(sphere, color=color, **kw))
             self.leg_segments.append(segs)
             self.leg_joints.append(joints)
-            self.paws.append(plotter.add_mesh(g.paw_mesh(radii[-1] * 1.05), scalars="rgb", rgb=True, **kw))
-        self.neck = plotter.add_mesh(frustum(0.72), color=pal["coat"], **kw) if g.neck_length > 0 else None
-        self.neck_ball = plotter.add_mesh(sphere, color=pal["coat"], **kw) if g.neck_length > 0 else None
+            self.paws.append(plotter.add_mesh(g.foot_mesh(radii[-1] * 1.05), scalars="rgb", rgb=True, **kw))
+        neck = g.neck_length > 0 or g.upright
+        self.neck = plotter.add_mesh(frustum(0.72), color=pal["body"], **kw) if neck and not g.upright else None
+        self.neck_ball = plotter.add_mesh(sphere, color=pal["body"], **kw) if self.neck is not None else None
+        self.mane = None
+        if self.neck is not None and look.mane:
+            self.mane = plotter.add_mesh(frustum(0.8), color=pal["mane"], **kw)
         self.tail = []
+        self.tail_joints = []
         if g.tail_length > 0:
+            colors = {"bushy": (pal["body"], pal["body"], pal["tail"]),
+                      "thin": (pal["tail"], pal["tail"], pal["markings"] if "stripes" in look.markings
+                               else pal["tail"]),
+                      "long": (pal["body"], pal["tail"], pal["tail"])}[look.tail]
+            tapers = {"bushy": (0.75,) * 3, "thin": (0.9,) * 3, "long": (1.0, 1.2, 0.8)}[look.tail]
             for k in range(3):
-                self.tail.append(plotter.add_mesh(frustum(0.75), color=pal["tail"] if k == 2 else pal["coat"], **kw))
-            self.tail_joints = [plotter.add_mesh(sphere, color=pal["coat"], **kw) for _ in range(2)]
-        self.neck_radius = 0.30 * g.H if g.n_legs == 4 else 0.25 * g.H
-        self.tail_radius = 0.075 * g.H
+                self.tail.append(plotter.add_mesh(frustum(tapers[k]), color=colors[k], **kw))
+            self.tail_joints = [plotter.add_mesh(sphere, color=colors[k + 1], **kw) for k in range(2)]
+        self.neck_radius = 0.30 * g.H if look.build == "quadruped" else 0.25 * g.H
+        self.tail_radius = {"thin": 0.04 * g.tail_length, "long": 0.06 * g.tail_length}.get(look.tail, 0.075 * g.H)
 
     @property
     def actors(self) -> list:
         out = [self.body, self.head, *self.paws, *(a for s in self.leg_segments for a in s if a is not None),
-               *(a for j in self.leg_joints for a in j), *self.tail]
+               *(a for j in self.leg_joints for a in j), *self.tail, *self.tail_joints]
         if self.neck is not None:
             out += [self.neck, self.neck_ball]
-        if self.tail:
-            out += self.tail_joints
+        if self.mane is not None:
+            out.append(self.mane)
         return out
 
     def update(self, pose: Pose) -> None:
@@ -310,7 +537,7 @@ class AnimalActors:
                     continue
                 pos = pts[0] if k == 0 else ends[k]
                 self.leg_joints[i][k].user_matrix = sphere_matrix(pos, joint_r[k])
-            # paw: at the tip, pointing along the body's heading, level with the ground
+            # the foot: at the tip, pointing along the body's heading, level with the ground
             h = np.array([fwd[0], fwd[1], 0.0])
             h = h / (np.linalg.norm(h) or 1.0)
             side = np.array([-h[1], h[0], 0.0])
@@ -319,10 +546,25 @@ class AnimalActors:
         # neck, head, tail
         hp = pose.head if pose.head is not None else (g.rest_head_points() @ R.T + c)
         neck_base, pivot, nose, tail_base, tail_tip = hp
+        if g.upright:
+            # the head on top of the trunk, looking where the recorded head looks
+            pivot = R @ g.head_top() + c + 0.55 * g.head_length * up - 0.5 * g.head_length * fwd
+            nose = pivot + (hp[2] - hp[1])
         if self.neck is not None:
             m, _ = segment_matrix(neck_base, pivot, self.neck_radius, up=up)
             self.neck.user_matrix = m
             self.neck_ball.user_matrix = sphere_matrix(pivot, 0.72 * self.neck_radius)
+            if self.mane is not None:
+                # the mane: a flat crest along the top of the neck, to between the ears
+                d = pivot - neck_base
+                d = d / (np.linalg.norm(d) or 1.0)
+                top = up - (up @ d) * d
+                top = top / (np.linalg.norm(top) or 1.0)
+                r = self.neck_radius
+                m, _ = segment_matrix(neck_base + 0.75 * r * top - 0.2 * r * d, pivot + 0.55 * r * top,
+                                      0.55 * r, up=up)
+                m[:3, 0] *= 0.35      # thin from side to side
+                self.mane.user_matrix = m
         hx = nose - pivot
         hx = hx / (np.linalg.norm(hx) or 1.0)
         hz = up - (up @ hx) * hx
@@ -330,14 +572,31 @@ class AnimalActors:
         hy = np.cross(hz, hx)
         self.head.user_matrix = frame_matrix(np.column_stack([hx, hy, hz]), pivot)
         if self.tail:
-            # a tail that curves down and up again: a quadratic Bezier through a lowered middle
-            mid = 0.5 * (tail_base + tail_tip) - 0.12 * g.tail_length * up
+            self._update_tail(tail_base, tail_tip, up)
+
+    def _update_tail(self, base, tip, up) -> None:
+        """A bushy tail curves down and up again, a thin one rises in an arc, a long one
+        hangs from its dock: quadratic Beziers through the recorded base and tip."""
+        g, kind = self.g, self.g.look.tail
+        n = g.tail_length
+        if kind == "long":
+            back = tip - base
+            back = back - (back @ up) * up
+            back = back / (np.linalg.norm(back) or 1.0)
+            mid = base + 0.30 * n * back
+            tip = base + 0.38 * n * back - 0.80 * n * up
+            s = np.array([0.0, 0.2, 0.6, 1.0])
+        elif kind == "thin":
+            mid = 0.5 * (base + tip) + 0.25 * n * up
             s = np.array([0.0, 0.36, 0.70, 1.0])
-            curve = ((1 - s) ** 2)[:, None] * tail_base + (2 * s * (1 - s))[:, None] * mid + (s ** 2)[:, None] * tail_tip
-            r = self.tail_radius
-            radii = [r, 0.75 * r, 0.56 * r]
-            for k in range(3):
-                m, _ = segment_matrix(curve[k], curve[k + 1], radii[k], up=up)
-                self.tail[k].user_matrix = m
-            for k in range(2):
-                self.tail_joints[k].user_matrix = sphere_matrix(curve[k + 1], radii[k + 1] * 0.99)
+        else:
+            mid = 0.5 * (base + tip) - 0.12 * n * up
+            s = np.array([0.0, 0.36, 0.70, 1.0])
+        curve = ((1 - s) ** 2)[:, None] * base + (2 * s * (1 - s))[:, None] * mid + (s ** 2)[:, None] * tip
+        r = self.tail_radius
+        radii = {"long": [0.8 * r, r, 1.2 * r], "thin": [r, 0.9 * r, 0.8 * r]}.get(kind, [r, 0.75 * r, 0.56 * r])
+        for k in range(3):
+            m, _ = segment_matrix(curve[k], curve[k + 1], radii[k], up=up)
+            self.tail[k].user_matrix = m
+        for k in range(2):
+            self.tail_joints[k].user_matrix = sphere_matrix(curve[k + 1], radii[k + 1] * 0.99)

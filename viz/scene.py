@@ -6,7 +6,7 @@
 
 What it draws, all from the files the run wrote (see viz.recording):
 
-* the animal (viz.dog_model) posed by body.c, body.rpy, legs.points and head.points;
+* the animal (viz.creature_model) posed by body.c, body.rpy, legs.points and head.points;
 * the terrain: a mesh of G(x, y) over the ground the run covered, coloured by the friction
   mu(x, y) (pale blue where slippery, green-brown where it grips; see ``friction_color``)
   with a faint 1 m checker so that motion shows;
@@ -19,7 +19,8 @@ What it draws, all from the files the run wrote (see viz.recording):
 * a caption: time, gait, speed.
 
 The camera follows the animal smoothly: its target and heading are the recorded path
-filtered forward and backward (no lag, no jitter); in a pursuit it keeps dog and ball in
+filtered forward and backward (no lag, no jitter), its distance frames the creature's
+bounding box (``framing``: a tall biped as a small cat); in a pursuit it keeps dog and ball in
 view. ``view`` picks where it stands relative to the heading (see ``VIEWS``).
 """
 from __future__ import annotations
@@ -32,13 +33,15 @@ import numpy as np
 
 from gaitflow.blocks.kernels.rigid_body import rpy_to_rotmat
 from gaitflow.blocks.kernels.support import point_in_support
-from gaitflow.viz.dog_model import AnimalActors, AnimalGeometry, Pose, segment_matrix, sphere_matrix
+from gaitflow.viz.creature_model import AnimalActors, AnimalGeometry, Pose, segment_matrix, sphere_matrix
 from gaitflow.viz.recording import Recording
 
 OVERLAYS = ("forces", "support", "footprints", "heading")
-#: view name: (azimuth from the heading [deg], elevation [deg], distance in body lengths)
-VIEWS = {"follow": (-62.0, 16.0, 4.6), "side": (-90.0, 8.0, 4.4), "chase": (180.0, 20.0, 5.0),
-         "front": (0.0, 12.0, 4.6), "top": (-90.0, 70.0, 6.0)}
+#: view name: (azimuth from the heading [deg], elevation [deg], distance in framing sizes, see ``framing``)
+VIEWS = {"follow": (-62.0, 16.0, 4.76), "side": (-90.0, 8.0, 4.55), "chase": (180.0, 20.0, 5.17),
+         "front": (0.0, 12.0, 4.76), "top": (-90.0, 70.0, 6.21)}
+#: The camera aims this far up the creature's bounding box from its feet.
+AIM_HEIGHT = 0.36
 SKY = ("#dfe9f3", "#9fbbd6")
 
 
@@ -119,6 +122,17 @@ def unhold(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     for j in range(flat.shape[1]):
         out[inner, j] = np.interp(tt, t[idx], flat[idx, j])
     return out.reshape(y.shape)
+
+
+def framing(geometry) -> tuple[np.ndarray, float]:
+    """Where the camera aims (body frame, from the c.o.g.) and the creature's framing size,
+    from the box that holds it standing (``AnimalGeometry.bounds``: body, legs, head, tail):
+    the size is the larger of half the box's horizontal diagonal and 3/4 of its height, so a
+    long horse, a small cat and a tall biped all fill the frame alike (the dog's 0.77 m)."""
+    lo, hi = geometry.bounds()
+    extent = hi - lo
+    aim = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2] + AIM_HEIGHT * extent[2]])
+    return aim, float(max(0.5 * math.hypot(extent[0], extent[1]), 0.75 * extent[2]))
 
 
 class Track:
@@ -246,14 +260,17 @@ class Scene:
         and steps back as they part, so that both stay in view."""
         tr, g = self.track, self.track.geometry
         t = tr.t
-        target = tr.c.copy()
-        target[:, 2] = target[:, 2] - 0.35 * g.creature.height
-        az, el, dist_l = VIEWS[self.view]
-        self.view_angle = 30.0
-        base = dist_l * max(g.L, 0.35)
-        dist = np.full(len(t), base)
+        aim, size = framing(g)
         yaw = tr.rpy[:, 2]
         head = np.column_stack([np.cos(yaw), np.sin(yaw)])
+        target = tr.c.copy()
+        target[:, 0] += head[:, 0] * aim[0] - head[:, 1] * aim[1]
+        target[:, 1] += head[:, 1] * aim[0] + head[:, 0] * aim[1]
+        target[:, 2] += aim[2]
+        az, el, dist_l = VIEWS[self.view]
+        self.view_angle = 30.0
+        base = dist_l * size
+        dist = np.full(len(t), base)
         if tr.ball is not None:
             gap = tr.ball[:, :2] - tr.c[:, :2]
             d = np.linalg.norm(gap, axis=1)

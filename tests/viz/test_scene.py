@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gaitflow.blocks.kernels.rigid_body import rpy_to_rotmat
-from gaitflow.viz.dog_model import AnimalGeometry, segment_matrix
+from gaitflow.viz.creature_model import AnimalGeometry, segment_matrix
 from gaitflow.viz.recording import load_recording
 from gaitflow.viz.scene import OVERLAYS, Scene, Track, convex_hull_2d, friction_color, smooth_zero_phase
 
