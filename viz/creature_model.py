@@ -136,7 +136,7 @@ class Pose:
 #: and the taper of the upper segment, by preset.
 LEG_BUILD = {
     "dog": ((0.19, 0.12, 0.095), (0.24, 0.13, 0.10)),
-    "cat": ((0.17, 0.10, 0.09), (0.22, 0.11, 0.09)),
+    "cat": ((0.21, 0.14, 0.11), (0.26, 0.15, 0.11)),
     "horse": ((0.17, 0.075, 0.07), (0.22, 0.10, 0.07)),
     "robot": ((0.19, 0.12, 0.095), (0.24, 0.13, 0.10)),
     "spider": ((0.10, 0.08, 0.06), (0.10, 0.08, 0.06)),
@@ -226,7 +226,11 @@ class AnimalGeometry:
             pts += [leg.hip_B, foot]
         neck_base, pivot, nose, tail_base, tip = self.rest_head_points()
         hl = self.head_length
-        if self.upright:
+        if self.look.build == "abdomen":
+            r, centre = self._abdomen()
+            pts += [centre - (1.05 * r, 0.85 * r, 0.8 * r), centre + (1.05 * r, 0.85 * r, 0.8 * r),
+                    neck_base + (hl, 0.0, 0.45 * hl)]
+        elif self.upright:
             top = self.head_top()
             pts += [top + np.array([0.0, 0.0, 2.2 * 0.55 * hl]), top + np.array([0.55 * hl, 0.0, 0.0])]
         else:
@@ -294,8 +298,7 @@ class AnimalGeometry:
         span = max(fx - rx, 0.3 * L)
         mid = 0.5 * (fx + rx)
         parts = [_ellipsoid((mid, 0.0, 0.0), (0.62 * span, 0.45 * W, 0.45 * max(H, 0.3 * W)), pal["body"])]
-        r = max(0.35 * L, 0.6 * W)
-        centre = np.array([rx - 0.75 * r, 0.0, 0.25 * r])
+        r, centre = self._abdomen()
         parts.append(_ellipsoid(centre, (1.05 * r, 0.85 * r, 0.8 * r), pal["belly"]))
         if "stripes" in self.look.markings:      # a chevron of pale spots along the top
             for k, x in enumerate(np.linspace(0.55, -0.55, 4)):
@@ -307,6 +310,11 @@ class AnimalGeometry:
         for hip in self.hips:
             parts.append(_ellipsoid(hip, (0.6 * self.seg_radius[0][0],) * 3, pal["joints"], res=12))
         return parts
+
+    def _abdomen(self) -> tuple[float, np.ndarray]:
+        """A spider's abdomen: its radius and centre (body frame), just behind the hind hips."""
+        r = max(0.25 * self.L, 0.42 * self.W)
+        return r, np.array([self.rear_x - 0.8 * r, 0.0, 0.15 * r])
 
     def _upright_body(self) -> list:
         """An upright trunk: chest, pelvis over the hips, shoulders and hanging arms."""
@@ -367,9 +375,9 @@ class AnimalGeometry:
         """A cat's (or a spider's, a biped's): a round skull, a short muzzle with a small
         nose, large eyes, triangular ears upright on top."""
         pal, hl, m = self.palette, self.head_length, self.look.muzzle
-        r = 0.36 * hl
-        cx = 0.50 * hl
-        parts = [_ellipsoid((cx, 0.0, 0.04 * hl), (1.0 * r, 1.05 * r, 0.95 * r), pal["head"])]
+        r = 0.42 * hl
+        cx = 0.48 * hl
+        parts = [_ellipsoid((cx, 0.0, 0.04 * hl), (0.95 * r, 1.05 * r, 0.92 * r), pal["head"])]
         front = cx + 0.92 * r
         if m > 0:
             # two cheek pads and a chin below the nose
@@ -392,8 +400,8 @@ class AnimalGeometry:
                                         (0.02, 0.02, 0.02), res=10))
         if self.look.ears == "pointed":
             for s in (1.0, -1.0):
-                parts.append(_cone(0.40 * hl, 0.16 * hl, pal["ears"], flat=0.45, tilt=np.radians(-8.0),
-                                   spread=s * np.radians(22.0), at=(cx - 0.05 * hl, s * 0.19 * hl, 0.26 * hl)))
+                parts.append(_cone(0.48 * hl, 0.19 * hl, pal["ears"], flat=0.45, tilt=np.radians(-8.0),
+                                   spread=s * np.radians(22.0), at=(cx - 0.05 * hl, s * 0.20 * hl, 0.28 * hl)))
         elif self.look.ears == "small":      # at the sides (a biped's)
             for s in (1.0, -1.0):
                 parts.append(_ellipsoid((cx - 0.05 * hl, s * 1.02 * r, 0.02 * hl), (0.08 * hl, 0.04 * hl, 0.12 * hl),
@@ -406,8 +414,8 @@ class AnimalGeometry:
         """A horse's: the jowl, a long face tapering to a deep muzzle, nostrils, eyes high
         on the sides, small ears and a forelock; held nose down."""
         pal, hl, m = self.palette, self.head_length, self.look.muzzle
-        parts = [_ellipsoid((0.16 * hl, 0.0, -0.04 * hl), (0.22 * hl, 0.17 * hl, 0.20 * hl), pal["head"]),
-                 _ellipsoid((0.50 * hl, 0.0, 0.0), (0.42 * hl, 0.13 * hl, 0.13 * hl), pal["head"], n1=0.8)]
+        parts = [_ellipsoid((0.16 * hl, 0.0, -0.05 * hl), (0.24 * hl, 0.19 * hl, 0.24 * hl), pal["head"]),
+                 _ellipsoid((0.50 * hl, 0.0, -0.01 * hl), (0.42 * hl, 0.14 * hl, 0.15 * hl), pal["head"], n1=0.8)]
         if m > 0:
             parts.append(_ellipsoid(((1 - 0.22 * m) * hl, 0.0, -0.03 * hl), (0.28 * m * hl, 0.12 * hl, 0.12 * hl),
                                     pal["muzzle"]))
@@ -485,8 +493,9 @@ class AnimalActors:
             self.leg_segments.append(segs)
             self.leg_joints.append(joints)
             self.paws.append(plotter.add_mesh(g.foot_mesh(radii[-1] * 1.05), scalars="rgb", rgb=True, **kw))
-        neck = g.neck_length > 0 or g.upright
-        self.neck = plotter.add_mesh(frustum(0.72), color=pal["body"], **kw) if neck and not g.upright else None
+        neck = g.neck_length > 0 and look.build in ("quadruped", "box")
+        taper = 0.55 if look.mane else 0.72
+        self.neck = plotter.add_mesh(frustum(taper), color=pal["body"], **kw) if neck else None
         self.neck_ball = plotter.add_mesh(sphere, color=pal["body"], **kw) if self.neck is not None else None
         self.mane = None
         if self.neck is not None and look.mane:
@@ -502,8 +511,8 @@ class AnimalActors:
             for k in range(3):
                 self.tail.append(plotter.add_mesh(frustum(tapers[k]), color=colors[k], **kw))
             self.tail_joints = [plotter.add_mesh(sphere, color=colors[k + 1], **kw) for k in range(2)]
-        self.neck_radius = 0.30 * g.H if look.build == "quadruped" else 0.25 * g.H
-        self.tail_radius = {"thin": 0.04 * g.tail_length, "long": 0.06 * g.tail_length}.get(look.tail, 0.075 * g.H)
+        self.neck_radius = (0.25 * g.H if look.build != "quadruped" else 0.36 * g.H if look.mane else 0.30 * g.H)
+        self.tail_radius = {"thin": 0.05 * g.tail_length, "long": 0.06 * g.tail_length}.get(look.tail, 0.075 * g.H)
 
     @property
     def actors(self) -> list:
@@ -550,6 +559,8 @@ class AnimalActors:
             # the head on top of the trunk, looking where the recorded head looks
             pivot = R @ g.head_top() + c + 0.55 * g.head_length * up - 0.5 * g.head_length * fwd
             nose = pivot + (hp[2] - hp[1])
+        elif g.look.build == "abdomen":      # no neck: the head at the front of the body
+            pivot, nose = neck_base, neck_base + (nose - pivot)
         if self.neck is not None:
             m, _ = segment_matrix(neck_base, pivot, self.neck_radius, up=up)
             self.neck.user_matrix = m

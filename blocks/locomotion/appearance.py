@@ -129,8 +129,12 @@ PRESET_LOOKS = {
 }
 
 
-def _fail(message: str, node, key=None, hint: str | None = None):
-    loc = node.loc(key) if key is not None and hasattr(node, "loc") else getattr(node, "here", None)
+def _fail(message: str, node, key=None, hint: str | None = None, at_key: bool = False):
+    """A located error: at the value of ``key`` in ``node`` (at the key itself with ``at_key``)."""
+    if key is not None and at_key and hasattr(node, "key_loc"):
+        loc = node.key_loc(key)
+    else:
+        loc = node.loc(key) if key is not None and hasattr(node, "loc") else getattr(node, "here", None)
     raise GaitflowError(f"creature: appearance: {message}", loc, hint)
 
 
@@ -179,7 +183,7 @@ def parse_appearance(node, parent=None, key="appearance") -> dict:
         _fail(f"appearance must be a mapping (preset:, colors:, ...), got {node!r}", parent, key)
     for k in node:
         if k not in KEYS:
-            _fail(f"unknown key {k!r}", node, k, did_you_mean(str(k), KEYS) or f"keys: {', '.join(KEYS)}")
+            _fail(f"unknown key {k!r}", node, k, did_you_mean(str(k), KEYS) or f"keys: {', '.join(KEYS)}", at_key=True)
     out: dict = {}
     if "preset" in node:
         out["preset"] = preset_name(node["preset"], node, "preset")
@@ -191,7 +195,7 @@ def parse_appearance(node, parent=None, key="appearance") -> dict:
         for part, value in colors.items():
             if part not in PARTS:
                 _fail(f"unknown part {part!r} in colors", colors, part,
-                      did_you_mean(str(part), PARTS) or f"parts: {', '.join(PARTS)}")
+                      did_you_mean(str(part), PARTS) or f"parts: {', '.join(PARTS)}", at_key=True)
             rgb = parse_color(value, colors, part)
             out["colors"][part] = "#" + "".join(f"{round(255 * v):02x}" for v in rgb)
     for k, options in (("build", BUILDS), ("head", HEADS), ("ears", EARS), ("feet", FEET), ("tail", TAILS)):

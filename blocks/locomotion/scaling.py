@@ -8,7 +8,8 @@ the inertia of the body box of the given mass. Dynamic similarity (Froude: the s
 v^2 / (g L)) for the gaits: speeds times sqrt(s), stride frequencies times 1 / sqrt(s), so
 the stance length duty v / f scales as L and fits the scaled reach. The reach box is then
 cut to what the legs reach (feasibility.box_scale) and a gait whose stance would still be
-too long steps faster, so the file passes the creature checker.
+too long steps faster, so the file passes the creature checker. The file's ``appearance``
+is the body plan's preset (a cat is drawn as a cat).
 """
 from __future__ import annotations
 
@@ -31,6 +32,8 @@ LIKE = {
     "biped": ("biped", (0.45, 0.60, 0.90)),
 }
 _DEFAULT_LIKE = {2: "biped", 4: "dog", 6: "hexapod", 8: "spider"}
+#: The appearance preset each body plan is drawn with (the hexapod as the shipped one: a robot).
+LOOKS = {"dog": "dog", "cat": "cat", "horse": "horse", "hexapod": "robot", "spider": "spider", "biped": "biped"}
 
 
 #: The shipped creature each kind of body plan is scaled from.
@@ -141,6 +144,7 @@ def make_creature(template, legs: int, mass: float, leg_length: float, like: str
                    for k, v in template["tail"].items()}
     out["gaits"] = gaits
     out["swing_height"] = template["swing_height"] * s
+    out["appearance"] = {"preset": LOOKS[like]}
     _fit(out)
     return _rounded(out)
 

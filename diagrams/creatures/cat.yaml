@@ -8,7 +8,7 @@ name: cat
 body:
   mass: 4.0
   inertia: [0.008363, 0.05913, 0.05913]
-  size: [0.406, 0.112, 0.112]
+  size: [0.42, 0.13, 0.14]
   height: 0.24
 legs:
   - name: LF
@@ -39,8 +39,8 @@ legs:
     joint_limits: {hip_pitch: [-1.3, 1.3], hip_roll: [-0.6, 0.6], knee: [-2.6, 0.0], paw: [-1.8, 1.8]}
     reach: {forward: 0.145, backward: 0.145, lateral: 0.04}
     stance_offset: [0.0, -0.01778]
-head: {neck_base: [0.1511, 0.0, 0.03556], neck_length: 0.09, head_length: 0.10, neck_pitch: 0.8}
-tail: {base: [-0.1867, 0.0, 0.03], length: 0.28, pitch: 0.35}
+head: {neck_base: [0.16, 0.0, 0.04], neck_length: 0.06, head_length: 0.11, neck_pitch: 0.9}
+tail: {base: [-0.20, 0.0, 0.04], length: 0.28, pitch: 0.6}
 gaits:
   walk: {duty: 0.75, phase: {LF: 0.0, RH: 0.25, RF: 0.5, LH: 0.75}, speed: [0.0, 0.8333], frequency: [0.8, 1.8]}
   trot: {duty: 0.5, phase: {LF: 0.0, RH: 0.0, RF: 0.5, LH: 0.5}, speed: [0.7, 2.4], frequency: [2.0, 1.012]}
