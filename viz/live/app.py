@@ -191,10 +191,10 @@ class LiveLab:
             self.scene = self._new_scene(rec)
         sc = self.scene
         sc.rec = rec
-        from gaitflow.viz.scene import Track
+        from gaitflow.viz.scene import Track, framing
         sc.track = track = Track(rec)
         c, yaw = track.c[-1], float(track.rpy[-1, 2])
-        target = c - np.array([0.0, 0.0, 0.35 * track.geometry.creature.height])
+        target = c + np.array([0.0, 0.0, framing(track.geometry)[0][2]])   # the scene's aim: the box's
         if len(track.t) > 1 and track.t[-1] > track.t[-2]:   # aim where the body will be in 0.3 s
             v = (track.c[-1] - track.c[-2]) / (track.t[-1] - track.t[-2])
             target = target + 0.3 * np.array([v[0], v[1], 0.0])
