@@ -415,9 +415,9 @@ class AnimalGeometry:
         on the sides, small ears and a forelock; held nose down."""
         pal, hl, m = self.palette, self.head_length, self.look.muzzle
         parts = [_ellipsoid((0.16 * hl, 0.0, -0.05 * hl), (0.24 * hl, 0.19 * hl, 0.24 * hl), pal["head"]),
-                 _ellipsoid((0.50 * hl, 0.0, -0.01 * hl), (0.42 * hl, 0.14 * hl, 0.15 * hl), pal["head"], n1=0.8)]
+                 _ellipsoid((0.50 * hl, 0.0, -0.02 * hl), (0.42 * hl, 0.15 * hl, 0.17 * hl), pal["head"], n1=0.8)]
         if m > 0:
-            parts.append(_ellipsoid(((1 - 0.22 * m) * hl, 0.0, -0.03 * hl), (0.28 * m * hl, 0.12 * hl, 0.12 * hl),
+            parts.append(_ellipsoid(((1 - 0.22 * m) * hl, 0.0, -0.04 * hl), (0.28 * m * hl, 0.15 * hl, 0.16 * hl),
                                     pal["muzzle"]))
             for s in (1.0, -1.0):
                 parts.append(_ellipsoid((0.96 * hl, s * 0.06 * hl, 0.0), (0.03 * hl, 0.025 * hl, 0.03 * hl),
@@ -564,7 +564,8 @@ class AnimalActors:
         if self.neck is not None:
             m, _ = segment_matrix(neck_base, pivot, self.neck_radius, up=up)
             self.neck.user_matrix = m
-            self.neck_ball.user_matrix = sphere_matrix(pivot, 0.72 * self.neck_radius)
+            # at the head joint: a dog's neck rounds into the skull, a horse's narrows to the throat
+            self.neck_ball.user_matrix = sphere_matrix(pivot, (0.45 if g.look.head == "long" else 0.72) * self.neck_radius)
             if self.mane is not None:
                 # the mane: a flat crest along the top of the neck, to between the ears
                 d = pivot - neck_base
