@@ -29,3 +29,4 @@ head: {neck_base: [0.0, 0.0, 0.35], neck_length: 0.08, head_length: 0.14, neck_p
 gaits:
   walk: {duty: 0.6, phase: {L: 0.0, R: 0.5}, speed: [0.0, 1.0], frequency: [1.0, 0.3]}
 swing_height: 0.08
+appearance: {preset: biped}

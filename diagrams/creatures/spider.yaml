@@ -36,3 +36,4 @@ gaits:
   tetrapod: {duty: 0.5, phase: {L1: 0.0, R2: 0.0, L3: 0.0, R4: 0.0, R1: 0.5, L2: 0.5, R3: 0.5, L4: 0.5},
              speed: [0.08, 0.6], frequency: [1.2, 2.0]}
 swing_height: 0.04
+appearance: {preset: spider}

@@ -38,3 +38,4 @@ gaits:
   # one leg up at a time, LF -> RF -> H; the hind leg hops with a short swing
   walk: {duty: 0.8, phase: {LF: 0.0, RF: 0.333, H: 0.667}, speed: [0.0, 1.0], frequency: [1.0, 0.8]}
 swing_height: 0.07
+appearance: {preset: dog}

@@ -1,6 +1,8 @@
 """Any creature (issue 14): the shipped dog's feet are reached (reach error below 1 cm in
 walk, trot and pursuit), the hexapod's tripod is reported statically stable, a swaying
-gait's forward speed is its displacement over time, and the eight-legged spider walks."""
+gait's forward speed is its displacement over time; the gallery's cat and horse walk and
+trot, the eight-legged spider, the biped and the three-legged dog walk, 20 s each at their
+commanded speed with every foot within reach."""
 from __future__ import annotations
 
 import numpy as np
@@ -97,3 +99,22 @@ def test_the_three_legged_dog_walks_20_s_on_its_lines_of_support():
     v = r["command.v_d"][-1, 0]
     assert abs(m["forward_speed"] - v) / v < 0.05, m["forward_speed"]
     assert m["reach_error_m"]["over_1cm_fraction"] < 0.01
+
+
+#: The gallery (issue 14): each walks or trots 20 s on flat ground at its Froude-scaled command.
+GALLERY = {"cat_walk": 0.75, "cat_trot": 0.5, "horse_walk": 0.75, "horse_trot": 0.5}
+
+
+@pytest.mark.parametrize("name", sorted(GALLERY))
+def test_the_gallery_walks_at_its_commanded_speed_within_reach(name):
+    """20 s without falling, forward speed within 5 % of the command, every foot reached
+    within 1 cm, the gait's duty factor on every leg."""
+    r = simulate(load_diagram(name, duration=20.0), progress=False)
+    m = r.metrics
+    assert r.status == "ok" and not m["fell"] and m["fall"] is None, r.message
+    assert r.t[-1] == pytest.approx(20.0)
+    assert m["speed_error_pct"] < 5.0, (m["forward_speed"], m["commanded_speed"])
+    assert abs(m["forward_speed"] - m["commanded_speed"]) / m["commanded_speed"] < 0.05
+    assert m["reach_error_m"]["max"] < 0.01 and np.max(r["legs.reach_error"]) < 0.01
+    assert all(d == pytest.approx(GALLERY[name], abs=0.02) for d in m["duty_factor"].values()), m["duty_factor"]
+    assert np.min(r["body.c"][:, 2]) > 0.8 * r.diagram.params["creature"]["body"]["height"]
