@@ -3,8 +3,9 @@ ball"). Two sensors with the same ports, so one swaps for the other in a diagram
 
 * ``vision.GeometricVision``: from the head's pose and the target's position, what the
   dog would see: field of view, range, the line of sight blocked by the terrain.
-* ``vision.CameraVision``: renders the dog's-eye view with pyvista off-screen, finds the
-  red ball by colour and estimates bearing and distance from the blob.
+* ``vision.CameraVision``: renders the dog's-eye view off-screen (VTK, the renderer
+  pyvista wraps), finds the red ball by colour and estimates bearing and distance from
+  the blob.
 
 Both sample at ``period`` (e.g. 30 Hz) and report ``latency`` late (a FIFO of samples in
 the discrete state).
@@ -129,7 +130,7 @@ class GeometricVision(_VisionBase):
 
 @register("vision.CameraVision")
 class CameraVision(_VisionBase):
-    """The dog's-eye view rendered off-screen with pyvista at a low resolution; the red
+    """The dog's-eye view rendered off-screen at the sensor's low resolution; the red
     ball found by colour; bearing and elevation from the blob's centroid through a pinhole
     camera, distance from its apparent size (r / sin(angular radius)). A swap-in for
     GeometricVision: same ports.
@@ -158,19 +159,23 @@ class CameraVision(_VisionBase):
 
     def measure(self, t, head, gaze, target, s):
         p = self.p
-        img = s.cache.render(head, gaze, target)
-        r, g, b = (img[:, :, k].astype(np.int16) for k in range(3))
-        red = (r > 110) & (r > 2 * g) & (r > 2 * b)   # the ball, and its anti-aliased rim
-        n = int(red.sum())
-        if n < p.min_pixels:
-            return None
-        rows, cols = np.nonzero(red)
-        u_c, v_c = cols.mean() + 0.5, rows.mean() + 0.5
-        # the centroid's ray through the pinhole, in the world: forward, left and up axes
+        # the camera's forward, left and up axes, world (its view-up is world z)
         fwd = np.asarray(gaze, float) / np.linalg.norm(gaze)
         left = np.cross((0.0, 0.0, 1.0), fwd)
         left /= np.linalg.norm(left) or 1.0
         up = np.cross(fwd, left)
+        seen = s.cache.render(np.asarray(head, float), fwd, left, up, target)
+        if seen is None:
+            return None
+        img, u0, v0 = seen
+        r, g, b = (img[:, :, k].astype(np.int16) for k in range(3))
+        red = (r > 110) & (r > 2 * g) & (r > 2 * b)   # the ball (the only red thing drawn)
+        n = int(red.sum())
+        if n < p.min_pixels:
+            return None
+        rows, cols = np.nonzero(red)
+        u_c, v_c = u0 + cols.mean() + 0.5, v0 + rows.mean() + 0.5
+        # the centroid's ray through the pinhole, in the world
         ray = self._f * fwd + (p.width / 2.0 - u_c) * left + (p.height / 2.0 - v_c) * up
         bearing, elevation, _ = self.geometry(np.zeros(3), fwd, ray)
         r_px = math.sqrt(n / math.pi)
@@ -181,37 +186,123 @@ class CameraVision(_VisionBase):
 
 
 class _Camera:
-    """The off-screen pyvista scene of one run (a render cache, not simulation state)."""
+    """The dog's-eye scene of one run, off-screen (VTK, the renderer pyvista wraps; EGL):
+    a render cache, not simulation state. Built once -- the terrain mesh (a single quad
+    where the terrain is a plane), the ball, a window of the sensor's resolution with no
+    anti-aliasing or lighting -- then each frame moves the camera and the ball and reads
+    back only the pixels the ball can cover (none, and no render, when it is out of view).
+    """
+
+    SKY = (0.62, 0.75, 0.9)
+    GROUND = (0.42, 0.62, 0.38)
+    NEAR, FAR = 0.05, 200.0
 
     def __init__(self, block: CameraVision):
-        import pyvista as pv
-        import vtk
-        vtk.vtkObject.GlobalWarningDisplayOff()   # no "bad X server" chatter off-screen
+        import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (registers the OpenGL render window)
+        from vtkmodules.vtkCommonCore import vtkObject, vtkUnsignedCharArray
+        from vtkmodules.vtkFiltersSources import vtkSphereSource
+        from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper, vtkRenderer, vtkRenderWindow
+        vtkObject.GlobalWarningDisplayOff()   # no "bad X server" chatter off-screen
         p = block.p
-        self.block = block
-        x0, x1, y0, y1 = p.extent
-        nx = int((x1 - x0) / p.terrain_resolution) + 1
-        ny = int((y1 - y0) / p.terrain_resolution) + 1
-        xs, ys = np.meshgrid(np.linspace(x0, x1, nx), np.linspace(y0, y1, ny), indexing="ij")
-        zs = block._terrain.height(xs, ys)
-        ground = pv.StructuredGrid(xs, ys, zs)
-        checker = ((np.floor(xs) + np.floor(ys)) % 2).ravel(order="F")
-        ground.point_data["shade"] = 0.35 + 0.15 * checker
-        self.plotter = pv.Plotter(off_screen=True, window_size=(p.width, p.height))
-        self.plotter.set_background((0.62, 0.75, 0.9))
-        self.plotter.add_mesh(ground, scalars="shade", cmap="Greens", clim=(0, 1), lighting=False,
-                              show_scalar_bar=False)
-        self.ball = self.plotter.add_mesh(pv.Sphere(radius=p.target_radius, theta_resolution=24,
-                                                    phi_resolution=24), color=(1.0, 0.0, 0.0), lighting=False)
-        self.plotter.camera.view_angle = math.degrees(p.fov_vertical)
-        self.plotter.camera.clipping_range = (0.05, 200.0)
+        self.width, self.height, self.f = p.width, p.height, block._f
+        self.radius = p.target_radius
+        self.window = vtkRenderWindow()
+        self.window.SetOffScreenRendering(1)
+        self.window.SetMultiSamples(0)
+        self.window.SetSize(p.width, p.height)
+        self.renderer = vtkRenderer()
+        self.renderer.SetBackground(*self.SKY)
+        self.window.AddRenderer(self.renderer)
 
-    def render(self, head, gaze, target) -> np.ndarray:
-        cam = self.plotter.camera
-        cam.position = tuple(float(v) for v in head)
-        cam.focal_point = tuple(float(v) for v in head + gaze)
-        cam.up = (0.0, 0.0, 1.0)
-        cam.clipping_range = (0.05, 200.0)
-        self.ball.position = tuple(float(v) for v in target)
-        self.plotter.render()
-        return self.plotter.screenshot(return_img=True)
+        def actor(mapper_input, color):
+            mapper = vtkPolyDataMapper()
+            mapper.SetInputData(mapper_input)
+            mapper.ScalarVisibilityOff()
+            a = vtkActor()
+            a.SetMapper(mapper)
+            a.GetProperty().SetColor(*color)
+            a.GetProperty().LightingOff()
+            self.renderer.AddActor(a)
+            return a
+
+        actor(terrain_mesh(block._terrain, p.extent, p.terrain_resolution), self.GROUND)
+        sphere = vtkSphereSource()
+        sphere.SetRadius(p.target_radius)
+        sphere.SetThetaResolution(24)
+        sphere.SetPhiResolution(24)
+        sphere.Update()
+        self.ball = actor(sphere.GetOutput(), (1.0, 0.0, 0.0))
+        self.camera = self.renderer.GetActiveCamera()
+        self.camera.SetViewAngle(math.degrees(p.fov_vertical))
+        self.pixels = vtkUnsignedCharArray()
+
+    def ball_box(self, head, fwd, left, up, target) -> tuple[int, int, int, int] | None:
+        """Columns u0..u1 and rows v0..v1 (from the top) the ball can cover, a pixel of margin
+        around the projected corners of its bounding cube; the whole image when a corner is
+        behind the near plane; None when the ball is out of the image."""
+        w, h = self.width, self.height
+        corners = np.asarray(target, float) + self.radius * _CUBE - head
+        z = corners @ fwd
+        if np.any(z <= self.NEAR):
+            return (0, w - 1, 0, h - 1) if np.any(z > 0) else None
+        u = w / 2.0 - self.f * (corners @ left) / z
+        v = h / 2.0 - self.f * (corners @ up) / z
+        u0, u1 = max(int(math.floor(u.min())) - 1, 0), min(int(math.ceil(u.max())) + 1, w - 1)
+        v0, v1 = max(int(math.floor(v.min())) - 1, 0), min(int(math.ceil(v.max())) + 1, h - 1)
+        if u0 > u1 or v0 > v1 or z.min() > self.FAR:
+            return None
+        return u0, u1, v0, v1
+
+    def render(self, head, fwd, left, up, target) -> tuple[np.ndarray, int, int] | None:
+        """The RGB pixels around the ball (rows from the top) and the column and row of the
+        first of them; None when the ball is out of view (nothing rendered)."""
+        box = self.ball_box(head, fwd, left, up, target)
+        if box is None:
+            return None
+        u0, u1, v0, v1 = box
+        cam = self.camera
+        cam.SetPosition(*(float(c) for c in head))
+        cam.SetFocalPoint(*(float(c) for c in head + fwd))
+        cam.SetViewUp(0.0, 0.0, 1.0)
+        cam.SetClippingRange(self.NEAR, self.FAR)
+        self.ball.SetPosition(*(float(c) for c in target))
+        self.window.Render()
+        h = self.height
+        # VTK's rows run from the bottom; the back buffer is the frame just drawn
+        self.window.GetPixelData(u0, h - 1 - v1, u1, h - 1 - v0, 0, self.pixels, 0)
+        img = np.frombuffer(self.pixels, np.uint8).reshape(v1 - v0 + 1, u1 - u0 + 1, 3)[::-1]
+        return img, u0, v0
+
+
+_CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+
+
+def terrain_mesh(terrain, extent, resolution: float):
+    """The terrain over ``extent`` as a VTK triangle mesh, ``resolution`` apart -- or two
+    triangles when the heights are a plane (the mesh would draw the same surface)."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
+    x0, x1, y0, y1 = (float(v) for v in extent)
+    nx = int((x1 - x0) / resolution) + 1
+    ny = int((y1 - y0) / resolution) + 1
+    xs, ys = np.meshgrid(np.linspace(x0, x1, nx), np.linspace(y0, y1, ny), indexing="ij")
+    zs = np.asarray(terrain.height(xs, ys), float).reshape(xs.shape)
+    a = np.column_stack([xs.ravel(), ys.ravel(), np.ones(xs.size)])
+    coef = np.linalg.lstsq(a, zs.ravel(), rcond=None)[0]
+    if np.max(np.abs(a @ coef - zs.ravel())) < 1e-9:
+        xs, ys = np.array([[x0, x0], [x1, x1]]), np.array([[y0, y1], [y0, y1]])
+        zs = np.asarray(terrain.height(xs, ys), float).reshape(xs.shape)
+        nx = ny = 2
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    q00, q10, q11, q01 = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    tris = np.concatenate([np.column_stack([q00, q10, q11]), np.column_stack([q00, q11, q01])])
+    points = vtkPoints()
+    points.SetData(numpy_to_vtk(np.column_stack([xs.ravel(), ys.ravel(), zs.ravel()]), deep=True))
+    cells = vtkCellArray()
+    cells.SetData(numpy_to_vtkIdTypeArray(np.arange(0, 3 * len(tris) + 1, 3, dtype=np.int64), deep=True),
+                  numpy_to_vtkIdTypeArray(tris.ravel().astype(np.int64), deep=True))
+    mesh = vtkPolyData()
+    mesh.SetPoints(points)
+    mesh.SetPolys(cells)
+    return mesh
