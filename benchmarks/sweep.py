@@ -32,6 +32,8 @@ import textwrap
 import time
 from pathlib import Path
 
+from machine import background, busy_seconds, wait_quiet
+
 from gaitflow.sweeps import load_experiment, run_sweep
 from gaitflow.sweeps.backends import have_dask
 
@@ -56,34 +58,6 @@ def experiment(folder: Path, duration: float) -> Path:
         timeout_s: 120
     """).lstrip())
     return path
-
-
-HZ = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
-
-
-def busy_seconds() -> float:
-    """CPU seconds the whole machine has been busy (all cores; /proc/stat)."""
-    try:
-        with open("/proc/stat") as fh:
-            v = [int(x) for x in fh.readline().split()[1:]]
-    except OSError:
-        return float("nan")
-    return (sum(v[:8]) - v[3] - v[4]) / HZ
-
-
-def background(seconds: float = 1.0) -> float:
-    """Cores busy over a short window (nothing of ours is running then)."""
-    b0 = busy_seconds()
-    time.sleep(seconds)
-    return (busy_seconds() - b0) / seconds
-
-
-def wait_quiet(limit: float, threshold: float = 0.3) -> float:
-    deadline = time.monotonic() + limit
-    load = background()
-    while load > threshold and time.monotonic() < deadline:
-        load = background(2.0)
-    return load
 
 
 def measure(path: Path, backend: str, workers: int, out: Path) -> tuple[float, float, list, float]:
