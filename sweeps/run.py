@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 import time
+import uuid
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -116,13 +117,14 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
     todo: deque = deque()
     by_key = {r.key: r for r in runs}
     skipped = 0
+    sweep = uuid.uuid4().hex   # the workers read each base diagram once per sweep
     for run in runs:
         old = store.recorded.get(run.key)
         if old is not None and _is_final(old, max_attempts) and not (rerun_failed and old.get("status") == "failed"):
             store.keep(_refill(old, run, exp))
             skipped += 1
             continue
-        task = dict(run.task)
+        task = {**run.task, "sweep": sweep}
         if old is not None and old.get("failure") in FAULTS and not rerun_failed:
             task["attempt"] = int(old.get("attempts") or 1) + 1   # an interrupted retry goes on
             task["previous"] = old.get("message", "")

@@ -2,8 +2,8 @@
 
 In the output folder:
 
-- ``runs.jsonl``: one JSON line per finished attempt, appended and flushed to disk at
-  once (the record an interrupted sweep resumes from; it also keeps each run's whole
+- ``runs.jsonl``: one JSON line per finished attempt, appended and flushed at once (synced
+  to disk every second; the record an interrupted sweep resumes from; it also keeps each run's whole
   ``summary.json`` metrics, so a metric added to the experiment later is filled in on
   ``--resume`` without running again);
 - ``results.parquet`` (where pyarrow is installed) or ``results.csv``: one row per run,
@@ -31,6 +31,7 @@ MANIFEST = "sweep.json"
 TABLES = {"parquet": "results.parquet", "csv": "results.csv"}
 TEXT_COLUMNS = ("variant", "status", "failure", "message", "worker", "run_key")
 WRITE_EVERY_S = 2.0
+SYNC_EVERY_S = 1.0
 
 
 def have_pyarrow() -> bool:
@@ -187,6 +188,7 @@ class ResultStore:
         self.rows: dict[str, dict] = {}
         self._journal = None
         self._last_write = 0.0
+        self._last_sync = 0.0
 
     @property
     def is_open(self) -> bool:
@@ -234,8 +236,10 @@ class ResultStore:
 
     def add(self, row: dict) -> None:
         self._journal.write(json.dumps(row, default=str) + "\n")
-        self._journal.flush()
-        os.fsync(self._journal.fileno())
+        self._journal.flush()   # a killed sweep keeps the row; the disk gets it every SYNC_EVERY_S
+        if time.monotonic() - self._last_sync >= SYNC_EVERY_S:
+            os.fsync(self._journal.fileno())
+            self._last_sync = time.monotonic()
         self.rows[row["run_key"]] = row
         if time.monotonic() - self._last_write >= WRITE_EVERY_S:
             self.write()
@@ -262,6 +266,8 @@ class ResultStore:
         try:
             self.write(**manifest_changes)
         finally:
+            self._journal.flush()
+            os.fsync(self._journal.fileno())
             self._journal.close()
             self._journal = None
 

@@ -26,6 +26,7 @@ import tempfile
 import threading
 import time
 import traceback
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -38,15 +39,41 @@ CHILD_MODULE = "gaitflow.sweeps.child"
 # ---- one run, here ------------------------------------------------------------------------
 def build_diagram(task: dict):
     """The point's diagram: the base, modified by the task's spec and changes."""
-    from gaitflow.diagrams.model.loader import build_from_spec, load_diagram, merge_specs, read_spec
+    from gaitflow.blocks.framework.errors import DiagramError, GaitflowError
+    from gaitflow.diagrams.model.loader import build_from_spec, find_diagram, merge_specs
     from gaitflow.diagrams.model.yamlio import MDict
     spec = task.get("spec")
-    if not spec:
-        return load_diagram(task["diagram"], task["overrides"], task["duration"])
-    base = read_spec(task["diagram"])
+    if not spec:   # as load_diagram does it
+        path = str(find_diagram(task["diagram"]))
+        try:
+            base = _base_spec(path, task.get("sweep"))
+        except GaitflowError as exc:
+            raise DiagramError([exc]) from None
+        return build_from_spec(base, path, task["overrides"], task["duration"])
+    base = _base_spec(task["diagram"], task.get("sweep"))
     child = spec if isinstance(spec, MDict) else _to_m(spec)
     child.base_dir = base.base_dir   # subsystem paths of the base stay relative to it
     return build_from_spec(merge_specs(base, child), task["diagram"], task["overrides"], task["duration"])
+
+
+_SPECS: dict[tuple[str, str], object] = {}   # (diagram file, sweep) -> its spec, parsed once per sweep
+
+
+def _base_spec(path: str, sweep: str | None):
+    """The base diagram's spec (``extends`` merged), read once per sweep and process: the
+    runs of a sweep get copies (a file edited while another sweep runs is read afresh)."""
+    import copy
+
+    from gaitflow.diagrams.model.loader import read_spec
+    key = (path, sweep or "")
+    spec = _SPECS.get(key) if sweep else None
+    if spec is None:
+        spec = read_spec(path)
+        if sweep:
+            if len(_SPECS) >= 32:
+                _SPECS.pop(next(iter(_SPECS)))
+            _SPECS[key] = spec
+    return copy.deepcopy(spec) if sweep else spec
 
 
 def _to_m(value):
@@ -90,10 +117,11 @@ def execute_task(task: dict, inline: bool = False) -> dict:
     try:
         _fault(task, inline)
         from gaitflow.solvers.metrics import check_metrics
-        from gaitflow.solvers.simulate import simulate
         diagram = build_diagram(task)
         check_metrics(diagram)
-        result = simulate(diagram, seed=task["seed"], progress=False)
+        c0 = time.process_time()
+        result = simulate_for_metrics(diagram, task)
+        sim_cpu = time.process_time() - c0
         summary = result.summary()
         metrics, missing = {}, []
         for alias, path in task["metrics"].items():
@@ -105,6 +133,7 @@ def execute_task(task: dict, inline: bool = False) -> dict:
                 "failure": "simulation" if result.status == "failed" else "",
                 "metrics": metrics, "missing": missing, "seed": summary["settings"]["seed"],
                 "wall_time_s": time.perf_counter() - t0, "sim_wall_time_s": result.wall_time_s,
+                "sim_cpu_s": sim_cpu, "logged": len(result.signals),
                 "available": sorted(summary.get("metrics", {})), "summary_metrics": summary.get("metrics", {})}
     except Exception as exc:   # a point's diagram that does not build, a block that raises, ...
         from gaitflow.blocks.framework.errors import GaitflowError
@@ -115,6 +144,78 @@ def execute_task(task: dict, inline: bool = False) -> dict:
             where = f" ({Path(frame[0].filename).name}:{frame[0].lineno})" if frame else ""
             message = f"{type(exc).__name__}: {exc}{where}"
         return failure_reply("error", message, time.perf_counter() - t0)
+
+
+# ---- logging only what the metrics read ----------------------------------------------------
+_READS: dict[str, frozenset | None] = {}   # diagram structure -> the logged signals its metrics read
+
+
+class _Reads(Mapping):
+    """A run's signals that note which names the metrics ask for (``in``, ``[]``, ``get``);
+    asking for all of them (iterating, ``len``) notes every one."""
+
+    def __init__(self, signals: dict, names: list[str]):
+        self.signals, self.names, self.read = signals, names, set()
+
+    def __getitem__(self, key):
+        self.read.add(key)
+        return self.signals[key]
+
+    def __contains__(self, key):
+        self.read.add(key)
+        return key in self.signals
+
+    def __iter__(self):
+        self.read.update(self.names)
+        return iter(self.signals)
+
+    def __len__(self):
+        self.read.update(self.names)
+        return len(self.signals)
+
+
+def simulate_for_metrics(diagram, task: dict):
+    """Run a point logging only the signals the diagram's metrics read, and compute them.
+
+    The first run of a diagram's structure in this process logs everything and notes what
+    its metrics read; later runs log only that. A later run whose metrics ask for a signal
+    left out (a branch the first run did not take) is run again with everything logged,
+    and what is noted grows: the metrics are always those of the full run (the log does
+    not change the simulation), bit for bit."""
+    from gaitflow.solvers.metrics import compute_metrics
+    from gaitflow.solvers.simulate import simulate
+    seed = task["seed"]
+    reduce = task.get("log_metrics_only", True) and not any(
+        str(p).startswith("summary.signals") for p in task["metrics"].values())
+    full = list(diagram.log)
+    names = [str(ep) for ep in full]
+    key = json.dumps([task["diagram"], task.get("spec"), names, plain_metrics(diagram)], sort_keys=True, default=str)
+    reads = _READS.get(key) if reduce else None
+    if reads is not None:
+        diagram.log = [ep for ep in full if str(ep) in reads]
+    wanted, diagram.metrics = diagram.metrics, []
+    try:
+        result = simulate(diagram, seed=seed, progress=False)
+    finally:
+        diagram.metrics, diagram.log = wanted, full
+    probe = _Reads(result.signals, names)
+    result.signals = probe
+    try:
+        result.metrics = compute_metrics(result)
+    finally:
+        result.signals = probe.signals
+    noted = frozenset(n for n in names if n in probe.read)
+    if reads is not None and not noted <= reads:   # asked for a signal left out: again, whole
+        _READS[key] = reads | noted
+        return simulate_for_metrics(diagram, {**task, "log_metrics_only": False})
+    if reduce:
+        _READS[key] = noted | (reads or frozenset())
+    return result
+
+
+def plain_metrics(diagram) -> list:
+    from gaitflow.blocks.framework.values import plain
+    return plain(list(diagram.metrics))
 
 
 def failure_reply(failure: str, message: str, wall: float | None = None) -> dict:

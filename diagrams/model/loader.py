@@ -39,7 +39,7 @@ from gaitflow.blocks.framework.values import plain, to_float
 from gaitflow.diagrams import shipped
 from gaitflow.diagrams.model.diagram import Diagram, DiagramBuilder, Endpoint, Settings, parse_endpoint
 from gaitflow.diagrams.model.substitute import NAME, references, substitute
-from gaitflow.diagrams.model.yamlio import MDict, MList, load_file, load_mapping_file, load_text, regular_file
+from gaitflow.diagrams.model.yamlio import MDict, MList, decode, load_mapping_file, load_text, read_bytes, regular_file
 
 TOP_KEYS = ("name", "description", "extends", "creature", "params", "blocks", "remove", "connections", "log",
             "simulation", "ports", "metrics", "meta", "live")
@@ -423,16 +423,30 @@ def _creature(spec: MDict, changes: dict[str, Any] | None = None) -> dict | None
         if changes:
             raise no_creature(Loc("<command line>"))
         return None
+    import copy
+    import json
+
     from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
     from gaitflow.blocks.locomotion.feasibility import creature_errors
-    data = load_file(spec["creature"], spec.loc("creature"))
-    if changes:
-        data = _set_creature_values(data, changes)
-    creature = parse_creature(data, Loc(spec["creature"], 1, 1))
-    errors = creature_errors(creature, data, spec["creature"])
-    if errors:
-        raise DiagramError(errors)
-    return creature_to_dict(creature)
+    raw = read_bytes(spec["creature"], spec.loc("creature"))
+    # the check is a pure function of the file's bytes and the changes, and the costliest
+    # part of a load (70 ms for the dog): a sweep's runs and a load's two calls share it
+    key = (str(spec["creature"]), raw, json.dumps(plain(changes or {}), sort_keys=True, default=repr))
+    if key not in _CHECKED_CREATURES:
+        data = load_text(decode(raw, str(spec["creature"])), str(spec["creature"]))
+        if changes:
+            data = _set_creature_values(data, changes)
+        creature = parse_creature(data, Loc(spec["creature"], 1, 1))
+        errors = creature_errors(creature, data, spec["creature"])
+        if errors:
+            raise DiagramError(errors)
+        if len(_CHECKED_CREATURES) >= 64:
+            _CHECKED_CREATURES.pop(next(iter(_CHECKED_CREATURES)))
+        _CHECKED_CREATURES[key] = creature_to_dict(creature)
+    return copy.deepcopy(_CHECKED_CREATURES[key])
+
+
+_CHECKED_CREATURES: dict[tuple, dict] = {}   # (file, its bytes, changes) -> the checked creature
 
 
 def _diagram_params(spec: MDict, overrides: dict[str, Any]) -> dict[str, Any]:

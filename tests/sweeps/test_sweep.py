@@ -476,3 +476,59 @@ def test_plots_pool_seeds_and_count_booleans_as_fractions(tmp_path):
                  plot_line(table, "slip", "speed", tmp_path / "l.png", by="mu"),
                  plot_variants(table, ["fell", "slip"], tmp_path / "v.png", by="mu")):
         assert path.stat().st_size > 5000
+
+
+# ---- the table is the one-at-a-time runs', bit for bit ---------------------------------------------
+def one_at_a_time(task: dict) -> dict:
+    """A point as ``gaitflow run`` would run it: load, simulate with the whole log, summary."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.simulate import simulate
+    from gaitflow.sweeps.worker import lookup_metric
+    summary = simulate(load_diagram(task["diagram"], task["overrides"], task["duration"]), seed=task["seed"],
+                       progress=False).summary()
+    return {alias: lookup_metric(summary, path)[1] for alias, path in task["metrics"].items()}
+
+
+@pytest.mark.slow
+def test_a_dog_sweep_table_equals_the_runs_one_at_a_time(tmp_path):
+    path = write(tmp_path, f"""
+        base: {ROOT / 'diagrams' / 'dog_walk.yaml'}
+        duration: 2.5
+        set:
+          friction: {{kind: uniform, mu: "${{mu}}"}}
+          command.speed: [[0.0, "${{speed}}"]]
+        axes:
+          mu: [0.3, 0.8]
+          speed: [0.5, 1.1]
+        metrics: [fell, jams, slip_fraction, mean_speed, min_body_clearance_m, heading_error_rms_deg,
+                  {{residual: lp_residual.mean}}, {{duty: duty_factor.fl}}, {{lift: lift_order}}]
+    """)
+    exp = load_experiment(path)
+    report = run_sweep(exp, tmp_path / "out", backend="processes", workers=2, progress=False)
+    assert report.counts == {"ok": 4}
+    for run, row in zip(exp.runs(), report.rows):
+        expected = one_at_a_time(run.task)
+        assert {k: row[k] for k in expected} == expected   # floats compared exactly
+    assert len({r["mean_speed"] for r in report.rows}) == 4   # the points differ
+
+
+def test_a_run_logs_only_what_its_metrics_read_and_its_metrics_are_the_whole_runs(monkeypatch):
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.simulate import simulate
+    from gaitflow.sweeps import worker
+    monkeypatch.setattr(worker, "_READS", {})
+    task = {"diagram": str(SECOND_ORDER), "spec": None, "overrides": {"u": 0.4}, "duration": 3.0, "seed": 0,
+            "metrics": {"overshoot": "step_response.overshoot_pct"}, "sweep": "t"}
+    whole = simulate(load_diagram(SECOND_ORDER, {"u": 0.4}, 3.0), seed=0, progress=False)
+    first = worker.simulate_for_metrics(worker.build_diagram(task), task)
+    assert set(first.signals) == set(whole.signals) and first.metrics == whole.metrics
+    (reads,) = worker._READS.values()
+    assert reads and reads < set(whole.signals)   # a signal the step-response metric does not read
+    second = worker.simulate_for_metrics(worker.build_diagram(task), task)
+    assert set(second.signals) == reads and second.metrics == whole.metrics
+    # a run whose metrics ask for a signal the first did not read is run again, whole
+    key = next(iter(worker._READS))
+    worker._READS[key] = frozenset(list(reads)[:-1])
+    third = worker.simulate_for_metrics(worker.build_diagram(task), task)
+    assert set(third.signals) == set(whole.signals) and third.metrics == whole.metrics
+    assert worker._READS[key] >= reads
