@@ -1,30 +1,38 @@
-"""Sweep throughput: runs per second of a 40-point sweep with 1 and 2 workers.
+"""Sweep throughput and overhead: the 8 s walking dog over speed x friction x seed.
 
-    python benchmarks/sweep.py                    # Dask's local cluster and the process pool, 3 repeats
-    python benchmarks/sweep.py --backend dask --repeats 5
-    python benchmarks/sweep.py --quick            # 1 repeat, shorter runs
+    python benchmarks/sweep.py                        # 200 runs, dask and the process pool, 3 repeats
+    python benchmarks/sweep.py --runs 1000 --repeats 1 --backend dask   # the issue's 1,000 runs for real
+    python benchmarks/sweep.py --quick                # 40 runs of 2 s, 1 repeat
+    python benchmarks/sweep.py --runs 40 --duration 2 --workers 1,2 --quiet-wait 30   # the 1 -> 2 worker speed-up
 
-The sweep: the dog of diagrams/dog_walk.yaml, friction (8 values) x speed (5 values),
-each run --duration simulated seconds (default 2 s, about half a second of wall time
-a run here). Workers are started and warm (gaitflow imported in each) before the clock
-starts, so ``runs/s`` is the sweep's throughput, not the cluster's start-up, which is
-printed beside it. The 1- and 2-worker measurements alternate (1, 2, 1, 2, ...) so that
-other load on the machine falls on both alike; the figures are medians. The tables of
-all repeats are checked to be the same (same seeds, same metrics).
+The sweep: diagrams/dog_walk.yaml for --duration simulated seconds (8 by default), the
+command's speed (10 values) x the ground's friction (10 values) x seeds, as many seeds as
+make --runs points; 2 workers on the 2-core machine (--workers 1,2: both, alternating,
+and the speed-up). The figures, medians of the repeats:
 
-Goal from the issue: the speed-up from 1 to 2 workers at least 1.7x on this 2-core
-machine. Exit status 1 when it is not met (or the tables differ).
+- runs/s from the workers being ready to the last row, and the total of the sweep
+  (start-up included); its projection to 1,000 runs (labelled as such unless --runs is
+  1,000): start-up + 1,000 / (runs/s);
+- CPU per run, of the whole process tree (the driver, the Dask scheduler and workers, the
+  children that run the points), counted from the first row to the last (start-up out);
+- the simulation's own CPU per run: the same points run one at a time in this process
+  (simulate only, time.process_time) -- and the plain loop's (load the diagram, simulate,
+  summary: what a script that runs the points one after the other spends);
+- the sweep's overhead per run: its CPU per run less the simulation's.
 
-The machine is shared: before each measurement the script samples how busy the cores
-are with nothing of its own running ("background", in cores, from /proc/stat) and
-waits (up to --quiet-wait seconds) for it to fall under 0.3 cores. With one core taken
-by others, two workers cannot be twice as fast as one; the background is printed
-beside every figure so that a low speed-up can be told from a busy machine.
+The table of every repeat is checked against the points run one at a time (the first
+few points, every metric to the bit) and against the other repeats. The machine's load
+(cores busy with others, before and during) is printed beside every figure.
+
+Goal (issue 16): 1,000 runs in under 2 minutes on this machine, the table identical to the
+one-at-a-time runs. Exit status 1 when a table differs (the time goal is printed, not
+enforced: the simulation's own speed is most of it).
 """
 from __future__ import annotations
 
 import argparse
-import os
+import json
+import math
 import statistics
 import sys
 import tempfile
@@ -32,17 +40,18 @@ import textwrap
 import time
 from pathlib import Path
 
-from machine import background, busy_seconds, wait_quiet
+from machine import background, busy_seconds, load_line, wait_quiet
 
 from gaitflow.sweeps import load_experiment, run_sweep
 from gaitflow.sweeps.backends import have_dask
 
 ROOT = Path(__file__).resolve().parents[1]
-GOAL = 1.7
-POINTS = 40
+GOAL_S = 120.0
+METRICS = ["fell", "jams", "slip_fraction", "mean_speed", "speed_error_pct", "min_body_clearance_m"]
 
 
-def experiment(folder: Path, duration: float) -> Path:
+def experiment(folder: Path, runs: int, duration: float) -> Path:
+    seeds = max(1, math.ceil(runs / 100))
     path = folder / "bench_sweep.yaml"
     path.write_text(textwrap.dedent(f"""
         name: bench_sweep
@@ -50,99 +59,157 @@ def experiment(folder: Path, duration: float) -> Path:
         duration: {duration}
         set:
           friction: {{kind: uniform, mu: "${{mu}}"}}
-          command.speed: [[0.0, "${{speed}}"]]
+          command.speed: [[0.0, 0.3], [1.0, "${{speed}}"]]
         axes:
-          mu: {{range: [0.2, 1.0], num: 8}}
-          speed: [0.4, 0.6, 0.8, 1.0, 1.2]
-        metrics: [fell, jams, min_body_clearance_m]
-        timeout_s: 120
+          speed: {{range: [0.3, 1.5], num: {min(10, runs)}}}
+          mu: {{range: [0.2, 1.0], num: {max(1, min(10, runs // 10))}}}
+        seeds: {{count: {seeds}}}
+        metrics: {METRICS}
+        timeout_s: 300
     """).lstrip())
     return path
 
 
-def measure(path: Path, backend: str, workers: int, out: Path) -> tuple[float, float, list, float]:
-    """Throughput (runs/s), start-up (s), the table, and the cores others used meanwhile
-    (the machine's busy time less this process tree's, over the wall time)."""
-    import psutil
-    exp = load_experiment(path, check=False)
-    assert len(exp.runs()) == POINTS
-    me = psutil.Process()
-    ours: dict[int, float] = {}
+def one_at_a_time(runs, n: int) -> tuple[float, float, list]:
+    """Simulation CPU per run, the plain loop's CPU per run (means), and the metrics, of n
+    runs spread over the sweep."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.simulate import simulate
+    from gaitflow.sweeps.worker import lookup_metric
+    sim, loop, rows = [], [], []
+    for run in runs:
+        t = run.task
+        c0 = time.process_time()
+        diagram = load_diagram(t["diagram"], t["overrides"], t["duration"])
+        c1 = time.process_time()
+        summary = simulate(diagram, seed=t["seed"], progress=False).summary()
+        c2 = time.process_time()
+        sim.append(c2 - c1)
+        loop.append(c2 - c0)
+        rows.append([lookup_metric(summary, t["metrics"][m])[1] for m in METRICS])
+    return statistics.mean(sim), statistics.mean(loop), rows
 
-    def tally(row, engine):
+
+def measure(exp, backend: str, workers: int, out: Path) -> dict:
+    """One sweep: runs/s, total, start-up, CPU per run (steady state), others' load, rows."""
+    import psutil
+    me = psutil.Process()
+    first: dict[int, float] = {}
+    last: dict[int, float] = {}
+    marks: list[int] = []
+
+    def tree_cpu() -> dict[int, float]:
+        out = {me.pid: sum(me.cpu_times()[:2])}
         for p in me.children(recursive=True):
             try:
                 t = p.cpu_times()
-                ours[p.pid] = t.user + t.system
+                out[p.pid] = t.user + t.system
             except psutil.Error:
                 pass
+        return out
 
-    t_self0, busy0, wall0 = sum(me.cpu_times()[:2]), busy_seconds(), time.perf_counter()
+    def tally(row, engine):
+        now = tree_cpu()
+        for pid, cpu in now.items():
+            first.setdefault(pid, cpu if marks else 0.0)
+            last[pid] = cpu
+        if not marks:
+            first.update(now)
+        marks.append(1)
+
+    busy0, wall0 = busy_seconds(), time.perf_counter()
+    cpu_start = tree_cpu()
     report = run_sweep(exp, out, backend=backend, workers=workers, progress=False, on_row=tally)
-    others = (busy_seconds() - busy0) - (sum(me.cpu_times()[:2]) - t_self0) - sum(ours.values())
-    others_cores = max(0.0, others) / (time.perf_counter() - wall0)
+    wall = time.perf_counter() - wall0
+    cpu_end = tree_cpu()
+    ours = sum(cpu_end.get(p, last.get(p, 0.0)) - cpu_start.get(p, 0.0) for p in set(cpu_end) | set(last))
+    others = max(0.0, (busy_seconds() - busy0) - ours) / wall
     if report.counts.get("failed"):
-        raise SystemExit(f"{backend}, {workers} workers: runs failed: "
-                         + "; ".join(r["message"] for r in report.rows if r["status"] == "failed"))
-    rows = [(r["point_id"], r["seed"], r["fell"], r["jams"], r["min_body_clearance_m"], r["status"])
-            for r in report.rows]
-    return POINTS / report.compute_s, report.wall_time_s - report.compute_s, rows, others_cores
+        raise SystemExit(f"{backend}: runs failed: " + "; ".join(r["message"] for r in report.rows
+                                                                 if r["status"] == "failed")[:2000])
+    n = len(report.rows)
+    steady = sum(last[p] - first.get(p, 0.0) for p in last) / max(n - 1, 1)
+    journal = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines() if line.strip()]
+    sim = statistics.mean(r["_sim_cpu_s"] for r in journal)
+    return {"rps": n / report.compute_s, "total": report.wall_time_s, "startup": report.wall_time_s - report.compute_s,
+            "cpu_per_run": steady, "sim_per_run": sim, "others": others, "n": n,
+            "rows": [(r["point_id"], r["seed"], *[r[m] for m in METRICS], r["status"]) for r in report.rows]}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--backend", choices=("dask", "processes", "both"), default="both")
+    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--workers", default="2", help="worker counts, e.g. 1,2 (then the speed-up is printed)")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run")
-    ap.add_argument("--quick", action="store_true", help="1 repeat, 0.5 s runs")
-    ap.add_argument("--quiet-wait", type=float, default=30.0, metavar="S",
-                    help="wait up to S seconds for the other load on the machine to settle (0: do not)")
+    ap.add_argument("--duration", type=float, default=8.0, help="simulated seconds per run")
+    ap.add_argument("--check", type=int, default=6, help="points run one at a time to compare with")
+    ap.add_argument("--quick", action="store_true", help="40 runs of 2 s, 1 repeat")
+    ap.add_argument("--quiet-wait", type=float, default=0.0, metavar="S",
+                    help="wait up to S seconds for the other load on the machine to settle")
     args = ap.parse_args(argv)
     if args.quick:
-        args.repeats, args.duration = 1, 0.5
+        args.runs, args.duration, args.repeats = 40, 2.0, 1
     backends = ["dask", "processes"] if args.backend == "both" else [args.backend]
     if "dask" in backends and not have_dask():
         print("dask is not installed: measuring the process pool only", file=sys.stderr)
         backends = [b for b in backends if b != "dask"]
-    print(f"{POINTS}-point sweep of dog_walk, {args.duration:g} s simulated per run, {args.repeats} repeat(s), "
-          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
-    ok = same = True
-    reference = None
-    backgrounds: list[float] = []
-    durings: list[float] = []
+    counts = [int(w) for w in str(args.workers).split(",")]
+    same = True
     with tempfile.TemporaryDirectory() as tmp:
-        path = experiment(Path(tmp), args.duration)
+        exp = load_experiment(experiment(Path(tmp), args.runs, args.duration), check=False)
+        runs = exp.runs()[:args.runs]
+        if len(exp.runs()) != args.runs:
+            print(f"({len(exp.runs())} points in the grid; the figures are for all of them)")
+        n_runs = len(exp.runs())
+        print(f"{n_runs}-run sweep of dog_walk, {args.duration:g} s simulated per run, {args.workers} worker(s), "
+              f"{args.repeats} repeat(s); {load_line()}")
+        sample = runs[::max(1, len(runs) // args.check)][:args.check]
+        sim_cpu, loop_cpu, reference = one_at_a_time(sample, args.check)
+        print(f"one at a time (this process, {len(sample)} points spread over the sweep): simulation {sim_cpu:.3f} s "
+              f"CPU a run, the plain loop (load + simulate + summary) {loop_cpu:.3f} s (means); {load_line()}")
+        results: dict[tuple[str, int], list[dict]] = {(b, w): [] for b in backends for w in counts}
+        first_rows = None
+        for i in range(args.repeats):
+            for backend, workers in results:   # alternating, so that other load falls on all alike
+                bg = wait_quiet(args.quiet_wait) if args.quiet_wait > 0 else background(0.5)
+                m = measure(exp, backend, workers, Path(tmp) / f"{backend}-{workers}-{i}")
+                results[backend, workers].append(m)
+                check = [list(m["rows"][r.point_id][2:-1]) for r in sample]
+                if check != reference:
+                    print(f"  {backend}, repeat {i + 1}: the table differs from the runs one at a time", file=sys.stderr)
+                    same = False
+                if first_rows is None:
+                    first_rows = m["rows"]
+                elif m["rows"] != first_rows:
+                    print(f"  {backend}, repeat {i + 1}: the table differs from the first repeat's", file=sys.stderr)
+                    same = False
+                print(f"  {backend:9s} {workers} worker(s), repeat {i + 1}: {m['rps']:6.2f} runs/s, {m['n']} runs in {m['total']:6.1f} s "
+                      f"(start-up {m['startup']:4.1f} s), {m['cpu_per_run']:.3f} s CPU a run of which the "
+                      f"simulation {m['sim_per_run']:.3f}; others' load "
+                      f"{bg:.2f} cores before, {m['others']:.2f} during", flush=True)
+        print("medians:")
+        for (backend, workers), ms in results.items():
+            rps = statistics.median(m["rps"] for m in ms)
+            total = statistics.median(m["total"] for m in ms)
+            startup = statistics.median(m["startup"] for m in ms)
+            cpu = statistics.median(m["cpu_per_run"] for m in ms)
+            sim = statistics.median(m["sim_per_run"] for m in ms)
+            others = statistics.median(m["others"] for m in ms)
+            projected = startup + 1000 / rps
+            label = "measured" if n_runs == 1000 else f"projected from {n_runs} runs"
+            print(f"  {backend:9s} {workers} worker(s): {rps:6.2f} runs/s; {n_runs} runs in {total:.1f} s; 1,000 runs: "
+                  f"{total if n_runs == 1000 else projected:.0f} s ({label}; goal < {GOAL_S:.0f} s); "
+                  f"CPU a run {cpu:.3f} s = simulation {sim:.3f} (the workers' own count) + overhead "
+                  f"{cpu - sim:+.3f} s (against the plain loop's {loop_cpu:.3f}); "
+                  f"others' load during {others:.2f} cores")
         for backend in backends:
-            rps = {1: [], 2: []}
-            startup = {1: [], 2: []}
-            for i in range(args.repeats):
-                for workers in (1, 2):
-                    bg = wait_quiet(args.quiet_wait) if args.quiet_wait > 0 else background()
-                    backgrounds.append(bg)
-                    r, s, rows, during = measure(path, backend, workers, Path(tmp) / f"{backend}-{workers}-{i}")
-                    durings.append(during)
-                    rps[workers].append(r)
-                    startup[workers].append(s)
-                    if reference is None:
-                        reference = rows
-                    elif rows != reference:
-                        print(f"  the table of {backend}, {workers} worker(s), repeat {i + 1} differs", file=sys.stderr)
-                        same = False
-                    print(f"  {backend:9s} {workers} worker(s), repeat {i + 1}: {r:6.2f} runs/s "
-                          f"(start-up {s:4.1f} s; others' load {bg:.2f} cores before, {during:.2f} during)",
-                          flush=True)
-            m1, m2 = statistics.median(rps[1]), statistics.median(rps[2])
-            speedup = m2 / m1
-            met = speedup >= GOAL
-            ok &= met
-            print(f"{backend}: 1 worker {m1:.2f} runs/s, 2 workers {m2:.2f} runs/s (medians; min {min(rps[1]):.2f} / "
-                  f"{min(rps[2]):.2f}); speed-up {speedup:.2f}x (goal >= {GOAL}x: {'met' if met else 'NOT met'}); "
-                  f"start-up {statistics.median(startup[1]):.1f} s / {statistics.median(startup[2]):.1f} s")
-    print("identical tables across backends, worker counts and repeats: " + ("yes" if same else "NO"))
-    bg = statistics.median(durings) if durings else float("nan")
-    print(f"others' load during the measurements: median {bg:.2f} cores, max {max(durings or [0]):.2f}"
-          + ("  (a busy machine: read the speed-ups with care)" if bg > 0.3 else ""))
-    return 0 if ok and same else 1
+            if len(counts) > 1:
+                rps = [statistics.median(m["rps"] for m in results[backend, w]) for w in counts]
+                print(f"  {backend}: speed-up from {counts[0]} to {counts[-1]} workers {rps[-1] / rps[0]:.2f}x")
+    print("tables identical to the runs one at a time and across repeats and backends: " + ("yes" if same else "NO"))
+    print(f"after: {load_line()}")
+    return 0 if same else 1
 
 
 if __name__ == "__main__":

@@ -13,7 +13,8 @@ writing, the same for all.
 - ``dask``: a Dask distributed cluster -- a ``LocalCluster`` of worker processes
   (one thread each) on 127.0.0.1, or an existing scheduler's. Each Dask worker runs
   its tasks in a child of its own (:func:`~.worker.run_task`), so that the time limit
-  holds there too; a worker that dies shows as ``KilledWorker``, reported and retried.
+  holds there too; a worker that dies shows as ``KilledWorker``, reported and retried
+  (every point of its batch: a large sweep sends points in batches, :meth:`DaskBackend.plan`).
 """
 from __future__ import annotations
 
@@ -42,6 +43,9 @@ LOCAL_CLUSTER_CONFIG = {
 }
 
 
+MAX_CHUNK = 16
+
+
 def have_dask() -> bool:
     try:
         import dask  # noqa: F401
@@ -53,6 +57,7 @@ def have_dask() -> bool:
 
 class InlineBackend:
     name = "inline"
+    chunk = 1
 
     def __init__(self, timeout: float):
         self.timeout = timeout
@@ -77,6 +82,7 @@ class InlineBackend:
 
 class ProcessBackend:
     name = "processes"
+    chunk = 1   # a task a pipe write away: nothing to gain from batches
 
     def __init__(self, workers: int, timeout: float):
         self.workers = max(1, int(workers))
@@ -155,9 +161,18 @@ class DaskBackend:
         self.cluster = None
         self.client = None
         self.workers = 1
+        self.chunk = 1
         self._done: queue.Queue = queue.Queue()
-        self._tasks: dict[str, dict] = {}
+        self._tasks: dict[str, list[dict]] = {}
         self._futures: dict[str, object] = {}
+        self._pending: list[dict] = []
+        self._replies: list[tuple[dict, dict]] = []
+
+    def plan(self, runs: int) -> None:
+        """Batch the runs: a Dask task costs the scheduler and the worker some 15 ms of CPU,
+        so each task runs up to MAX_CHUNK points, keeping at least 8 tasks per worker so
+        the last of them do not leave a worker idle (a small sweep: a point per task)."""
+        self.chunk = max(1, min(MAX_CHUNK, runs // (8 * self.workers)))
 
     def start(self) -> None:
         import dask
@@ -191,22 +206,35 @@ class DaskBackend:
         self.client.run(warm_up)   # every worker has its child ready before the clock starts
 
     def submit(self, task: dict) -> None:
-        from gaitflow.sweeps.worker import run_task
-        key = f"gaitflow-run-{task['point_id']}-{task['run_key']}-a{task['attempt']}-{uuid.uuid4().hex[:8]}"
-        self._tasks[key] = task
-        fut = self.client.submit(run_task, task, self.timeout, key=key, pure=False, retries=0)
+        self._pending.append(task)
+        if len(self._pending) >= self.chunk:
+            self._flush()
+
+    def _flush(self) -> None:
+        from gaitflow.sweeps.worker import run_tasks
+        tasks, self._pending = self._pending, []
+        if not tasks:
+            return
+        first = tasks[0]
+        more = f"+{len(tasks) - 1}" if len(tasks) > 1 else ""
+        key = f"gaitflow-run-{first['point_id']}{more}-{first['run_key']}-a{first['attempt']}-{uuid.uuid4().hex[:8]}"
+        self._tasks[key] = tasks
+        fut = self.client.submit(run_tasks, tasks, self.timeout, key=key, pure=False, retries=0)
         self._futures[key] = fut
         fut.add_done_callback(self._done.put)
 
     def next_result(self, timeout: float):
+        self._flush()   # a last, short batch
+        if self._replies:
+            return self._replies.pop(0)
         try:
             fut = self._done.get(timeout=timeout)
         except queue.Empty:
             return None
-        task = self._tasks.pop(fut.key)
+        tasks = self._tasks.pop(fut.key)
         self._futures.pop(fut.key, None)
         if fut.status == "finished":
-            reply = fut.result()
+            replies = fut.result()
         else:
             try:
                 exc = fut.exception(timeout=10)
@@ -216,14 +244,17 @@ class DaskBackend:
             failure = "worker_died" if name in ("KilledWorker", "CancelledError", "FutureCancelledError") else "error"
             reply = failure_reply(failure, f"{name}: {exc}" if name != "KilledWorker" else
                                   f"the worker died while running it ({exc})")
+            replies = [dict(reply) for _ in tasks]
         fut.release()
-        return task, reply
+        self._replies.extend(zip(tasks, replies))
+        return self._replies.pop(0)
 
     def processing(self) -> dict[str, list[str]]:
         """Dask worker address -> keys of the tasks it is running (for tests and progress)."""
         return {w: list(keys) for w, keys in self.client.processing().items()}
 
     def close(self, abort: bool = False) -> None:
+        self._pending.clear()
         if self.client is not None:
             try:
                 if abort and self._futures:

@@ -75,6 +75,8 @@ def make_row(run: Run, reply: dict, attempt: int, previous: str = "") -> dict:
                run_key=run.key)
     if reply.get("summary_metrics") is not None:
         row["_metrics"] = reply["summary_metrics"]
+    if reply.get("sim_cpu_s") is not None:   # the journal's, for the overhead of a sweep beyond its runs
+        row["_sim_cpu_s"] = reply["sim_cpu_s"]
     return row
 
 
@@ -153,11 +155,13 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
         store.write(status="running")
         bar = _bar(len(runs), skipped, progress)
         t_ready = time.perf_counter()
-        window = max(2, 2 * engine.workers)
+        if hasattr(engine, "plan"):
+            engine.plan(len(todo))
+        window = max(2, 2 * engine.workers) * engine.chunk
         in_flight = 0
         missing_warned = False
         while todo or in_flight:
-            while todo and in_flight < window:
+            while todo and in_flight + min(engine.chunk, len(todo)) <= window:   # whole batches
                 engine.submit(todo.popleft())
                 in_flight += 1
             got = engine.next_result(timeout=0.25)

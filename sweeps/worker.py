@@ -449,6 +449,11 @@ def run_task(task: dict, timeout: float) -> dict:
     return reply
 
 
+def run_tasks(tasks: list[dict], timeout: float) -> list[dict]:
+    """A batch of tasks, one after another, each with its own time limit (a Dask task)."""
+    return [run_task(task, timeout) for task in tasks]
+
+
 def warm_up() -> int:
     """Start one child in this process (so the first task does not pay for the import)."""
     runner = _acquire()
