@@ -162,8 +162,9 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
         missing_warned = False
         while todo or in_flight:
             while todo and in_flight + min(engine.chunk, len(todo)) <= window:   # whole batches
-                engine.submit(todo.popleft())
-                in_flight += 1
+                for _ in range(min(engine.chunk, len(todo))):
+                    engine.submit(todo.popleft())
+                    in_flight += 1
             got = engine.next_result(timeout=0.25)
             if got is None:
                 continue

@@ -377,6 +377,30 @@ def test_a_sweep_on_a_dask_cluster_gives_the_in_process_table(reference, tmp_pat
 
 
 @needs_dask
+@pytest.mark.slow
+def test_a_large_sweep_goes_to_dask_in_batches_and_a_batch_that_fails_is_run_again(tmp_path, cluster):
+    """80 points on 2 workers: 5 points a Dask task. Point 7 raises on its first attempt and
+    point 12 kills its worker: each retried alone, the table the in-process one."""
+    c, client = cluster
+    exp = load_experiment(gains(tmp_path, u=(0.3, 0.5, 0.707, 1.0), w_num=20, duration=1.0))
+    keys: list[str] = []
+    reference = run_sweep(exp, tmp_path / "inline", backend="inline", progress=False)
+
+    def watch(row, engine):
+        keys.extend(k for k in engine._tasks if k not in keys)
+
+    report = run_sweep(exp, tmp_path / "out", scheduler=c.scheduler_address, progress=False, on_row=watch,
+                       inject_faults={7: "raise", 12: "die"})
+    assert report.counts == {"ok": 80}
+    rows = {r["point_id"]: r for r in report.rows}
+    assert rows[7]["attempts"] == 2 and "injected fault" in rows[7]["message"]
+    assert rows[12]["attempts"] == 2 and "died" in rows[12]["message"]
+    assert project(report.rows, DETERMINISTIC[:-2]) == project(reference.rows, DETERMINISTIC[:-2])
+    batched = [k for k in keys if re.match(r"gaitflow-run-\d+\+4-", k)]
+    assert len(batched) >= 10, keys   # most tasks hold 5 points
+
+
+@needs_dask
 @pytest.mark.parametrize("cluster", [0], indirect=True)
 @pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_no_point(reference, tmp_path, cluster):
