@@ -15,13 +15,16 @@ and the speed-up). The figures, medians of the repeats:
   1,000): start-up + 1,000 / (runs/s);
 - CPU per run, of the whole process tree (the driver, the Dask scheduler and workers, the
   children that run the points), counted from the first row to the last (start-up out);
-- the simulation's own CPU per run: the same points run one at a time in this process
-  (simulate only, time.process_time) -- and the plain loop's (load the diagram, simulate,
-  summary: what a script that runs the points one after the other spends);
-- the sweep's overhead per run: its CPU per run less the simulation's.
+- of it, the simulation's (each worker's own count, time.process_time around simulate and
+  the metrics, in the journal), and the overhead: the rest of each task (building the
+  point's diagram, collecting the metrics, the reply) and the driver's, the scheduler's
+  and the Dask workers' CPU beside the children's;
+- for comparison, the plain loop's CPU per run (load the diagram, simulate with the
+  whole log, summary: a script that runs the points one after the other), and its
+  simulation alone, on points spread over the sweep, in this process.
 
-The table of every repeat is checked against the points run one at a time (the first
-few points, every metric to the bit) and against the other repeats. The machine's load
+The table of every repeat is checked against those points run one at a time (every
+metric to the bit) and against the other repeats. The machine's load
 (cores busy with others, before and during) is printed beside every figure.
 
 Goal (issue 16): 1,000 runs in under 2 minutes on this machine, the table identical to the
@@ -97,6 +100,7 @@ def measure(exp, backend: str, workers: int, out: Path) -> dict:
     first: dict[int, float] = {}
     last: dict[int, float] = {}
     marks: list[int] = []
+    runners: set[int] = set()   # the children that run the points (the rest: driver, Dask)
 
     def tree_cpu() -> dict[int, float]:
         out = {me.pid: sum(me.cpu_times()[:2])}
@@ -104,6 +108,8 @@ def measure(exp, backend: str, workers: int, out: Path) -> dict:
             try:
                 t = p.cpu_times()
                 out[p.pid] = t.user + t.system
+                if p.pid not in runners and "gaitflow.sweeps.child" in " ".join(p.cmdline()):
+                    runners.add(p.pid)
             except psutil.Error:
                 pass
         return out
@@ -129,10 +135,13 @@ def measure(exp, backend: str, workers: int, out: Path) -> dict:
                                                                  if r["status"] == "failed")[:2000])
     n = len(report.rows)
     steady = sum(last[p] - first.get(p, 0.0) for p in last) / max(n - 1, 1)
+    around = sum(last[p] - first.get(p, 0.0) for p in last if p not in runners) / max(n - 1, 1)
     journal = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines() if line.strip()]
     sim = statistics.mean(r["_sim_cpu_s"] for r in journal)
+    task = statistics.mean(r["_task_cpu_s"] for r in journal)
     return {"rps": n / report.compute_s, "total": report.wall_time_s, "startup": report.wall_time_s - report.compute_s,
-            "cpu_per_run": steady, "sim_per_run": sim, "others": others, "n": n,
+            "cpu_per_run": steady, "sim_per_run": sim, "task_per_run": task, "around_per_run": around,
+            "others": others, "n": n,
             "rows": [(r["point_id"], r["seed"], *[r[m] for m in METRICS], r["status"]) for r in report.rows]}
 
 
@@ -185,8 +194,9 @@ def main(argv=None) -> int:
                     print(f"  {backend}, repeat {i + 1}: the table differs from the first repeat's", file=sys.stderr)
                     same = False
                 print(f"  {backend:9s} {workers} worker(s), repeat {i + 1}: {m['rps']:6.2f} runs/s, {m['n']} runs in {m['total']:6.1f} s "
-                      f"(start-up {m['startup']:4.1f} s), {m['cpu_per_run']:.3f} s CPU a run of which the "
-                      f"simulation {m['sim_per_run']:.3f}; others' load "
+                      f"(start-up {m['startup']:4.1f} s), {m['cpu_per_run']:.3f} s CPU a run: simulation "
+                      f"{m['sim_per_run']:.3f} + the rest of the task {m['task_per_run'] - m['sim_per_run']:.4f} "
+                      f"+ driver and scheduler {m['around_per_run']:.4f}; others' load "
                       f"{bg:.2f} cores before, {m['others']:.2f} during", flush=True)
         print("medians:")
         for (backend, workers), ms in results.items():
@@ -195,13 +205,15 @@ def main(argv=None) -> int:
             startup = statistics.median(m["startup"] for m in ms)
             cpu = statistics.median(m["cpu_per_run"] for m in ms)
             sim = statistics.median(m["sim_per_run"] for m in ms)
+            overhead = statistics.median(m["task_per_run"] - m["sim_per_run"] + m["around_per_run"] for m in ms)
             others = statistics.median(m["others"] for m in ms)
             projected = startup + 1000 / rps
             label = "measured" if n_runs == 1000 else f"projected from {n_runs} runs"
             print(f"  {backend:9s} {workers} worker(s): {rps:6.2f} runs/s; {n_runs} runs in {total:.1f} s; 1,000 runs: "
                   f"{total if n_runs == 1000 else projected:.0f} s ({label}; goal < {GOAL_S:.0f} s); "
-                  f"CPU a run {cpu:.3f} s = simulation {sim:.3f} (the workers' own count) + overhead "
-                  f"{cpu - sim:+.3f} s (against the plain loop's {loop_cpu:.3f}); "
+                  f"CPU a run {cpu:.3f} s: simulation {sim:.3f} (the workers' own count) + overhead "
+                  f"{overhead:.4f} s (the task's build and collection, the driver, the scheduler); the plain "
+                  f"loop {loop_cpu:.3f} s; "
                   f"others' load during {others:.2f} cores")
         for backend in backends:
             if len(counts) > 1:

@@ -75,8 +75,9 @@ def make_row(run: Run, reply: dict, attempt: int, previous: str = "") -> dict:
                run_key=run.key)
     if reply.get("summary_metrics") is not None:
         row["_metrics"] = reply["summary_metrics"]
-    if reply.get("sim_cpu_s") is not None:   # the journal's, for the overhead of a sweep beyond its runs
-        row["_sim_cpu_s"] = reply["sim_cpu_s"]
+    for key in ("sim_cpu_s", "task_cpu_s"):   # the journal's, for the overhead of a sweep beyond its runs
+        if reply.get(key) is not None:
+            row[f"_{key}"] = reply[key]
     return row
 
 

@@ -2,7 +2,9 @@
 watchdog stops when it overruns its time (:class:`Runner`, :func:`run_task`).
 
 A task is a plain JSON mapping (diagram path, changes, duration, seed, metrics); its
-reply is one too (status, message, failure, metrics, wall time, worker). The child is a
+reply is one too (status, message, failure, metrics, wall time, worker). A worker reads
+each base diagram once per sweep and logs only the signals the metrics read
+(:func:`simulate_for_metrics`): the metrics are the full run's, bit for bit. The child is a
 long-lived ``python -m gaitflow.sweeps.child`` that imports gaitflow once and
 then reads tasks from its standard input, one JSON line each, and answers on a
 private copy of its standard output. A run that overruns is stopped by killing the
@@ -113,7 +115,7 @@ def lookup_metric(summary: dict, path: str) -> tuple[bool, Any]:
 
 def execute_task(task: dict, inline: bool = False) -> dict:
     """Build, simulate, collect the metrics; never raises (a failure is a reply)."""
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     try:
         _fault(task, inline)
         from gaitflow.solvers.metrics import check_metrics
@@ -133,7 +135,7 @@ def execute_task(task: dict, inline: bool = False) -> dict:
                 "failure": "simulation" if result.status == "failed" else "",
                 "metrics": metrics, "missing": missing, "seed": summary["settings"]["seed"],
                 "wall_time_s": time.perf_counter() - t0, "sim_wall_time_s": result.wall_time_s,
-                "sim_cpu_s": sim_cpu, "logged": len(result.signals),
+                "sim_cpu_s": sim_cpu, "task_cpu_s": time.process_time() - cpu0, "logged": len(result.signals),
                 "available": sorted(summary.get("metrics", {})), "summary_metrics": summary.get("metrics", {})}
     except Exception as exc:   # a point's diagram that does not build, a block that raises, ...
         from gaitflow.blocks.framework.errors import GaitflowError
