@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 import time
+import uuid
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -74,6 +75,9 @@ def make_row(run: Run, reply: dict, attempt: int, previous: str = "") -> dict:
                run_key=run.key)
     if reply.get("summary_metrics") is not None:
         row["_metrics"] = reply["summary_metrics"]
+    for key in ("sim_cpu_s", "task_cpu_s"):   # the journal's, for the overhead of a sweep beyond its runs
+        if reply.get(key) is not None:
+            row[f"_{key}"] = reply[key]
     return row
 
 
@@ -116,13 +120,14 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
     todo: deque = deque()
     by_key = {r.key: r for r in runs}
     skipped = 0
+    sweep = uuid.uuid4().hex   # the workers read each base diagram once per sweep
     for run in runs:
         old = store.recorded.get(run.key)
         if old is not None and _is_final(old, max_attempts) and not (rerun_failed and old.get("status") == "failed"):
             store.keep(_refill(old, run, exp))
             skipped += 1
             continue
-        task = dict(run.task)
+        task = {**run.task, "sweep": sweep}
         if old is not None and old.get("failure") in FAULTS and not rerun_failed:
             task["attempt"] = int(old.get("attempts") or 1) + 1   # an interrupted retry goes on
             task["previous"] = old.get("message", "")
@@ -151,13 +156,16 @@ def run_sweep(experiment: Experiment | str | Path, out_dir: str | Path, *, worke
         store.write(status="running")
         bar = _bar(len(runs), skipped, progress)
         t_ready = time.perf_counter()
-        window = max(2, 2 * engine.workers)
+        if hasattr(engine, "plan"):
+            engine.plan(len(todo))
+        window = max(2, 2 * engine.workers) * engine.chunk
         in_flight = 0
         missing_warned = False
         while todo or in_flight:
-            while todo and in_flight < window:
-                engine.submit(todo.popleft())
-                in_flight += 1
+            while todo and in_flight + min(engine.chunk, len(todo)) <= window:   # whole batches
+                for _ in range(min(engine.chunk, len(todo))):
+                    engine.submit(todo.popleft())
+                    in_flight += 1
             got = engine.next_result(timeout=0.25)
             if got is None:
                 continue
