@@ -124,7 +124,7 @@ def _merged(parts):
 @dataclass
 class Pose:
     """What a frame needs: c.o.g. (3), rotation body -> world (3, 3), leg joint points
-    (n, 4, 3) world, head/tail points (5, 3) world (or None: the rest pose)."""
+    (n, S + 1, 3) world, head/tail points (5, 3) world (or None: the rest pose)."""
 
     c: np.ndarray
     R: np.ndarray

@@ -159,7 +159,9 @@ class Track:
             if feet is None:
                 feet = hips - np.array([0.0, 0.0, creature.height])
             mid = 0.5 * (hips + feet)
-            legs = np.stack([hips, mid, feet, feet], axis=2)
+            # as legs.points: hip, joints, tip, padded with the tip to the most segments (at least 3)
+            tips = max(3, max(len(leg.segments) for leg in creature.legs)) - 1
+            legs = np.stack([hips, mid, *[feet] * tips], axis=2)
         self.legs = unhold(self.t, legs.reshape(len(self.t), n, -1, 3))
         self.head = rec.get("head.points")
         if self.head is not None:

@@ -95,4 +95,4 @@ def test_dm_control_dog_needs_fewer_segments(capsys):
     pytest.importorskip("mujoco")
     assert main(["import-creature", str(_suite("dog.xml"))]) == 2
     err = capsys.readouterr().err
-    assert "has 6 segments" in err and "hint: --segments 3" in err and ".xml:" in err
+    assert "has 6 segments" in err and "hint: --segments 4" in err and ".xml:" in err

@@ -125,15 +125,18 @@ def test_too_many_segments_asks_for_segments(tmp_path):
                         '<joint name="back_left_ankle" type="revolute"><parent link="back_left_shin"/>'
                         '<child link="back_left_mid"/><origin xyz="-0.05 0 -0.15"/></joint>\n'
                         '  <link name="back_left_mid"/>\n'
-                        '  <joint name="back_left_toe" type="revolute"><parent link="back_left_mid"/>'
+                        '  <joint name="back_left_mid2" type="revolute"><parent link="back_left_mid"/>'
+                        '<child link="back_left_mid2"/><origin xyz="0 0 -0.08"/></joint>\n'
+                        '  <link name="back_left_mid2"/>\n'
+                        '  <joint name="back_left_toe" type="revolute"><parent link="back_left_mid2"/>'
                         '<child link="back_left_foot"/><origin xyz="0 0 -0.1"/></joint>\n'
                         '  <joint name="back_left_tip" type="revolute"><parent link="back_left_foot"/>'
                         '<child link="back_left_tip"/><origin xyz="0 0 -0.05"/>')
     text = text.replace("</robot>", '  <link name="back_left_tip"/>\n</robot>')
     path = _urdf(tmp_path, text)
-    with pytest.raises(GaitflowError, match="leg LH .* has 4 segments") as e:
+    with pytest.raises(GaitflowError, match="leg LH .* has 5 segments") as e:
         import_creature(read_model(path), template)
-    assert "--segments 3" in e.value.hint
+    assert "--segments 4" in e.value.hint
     data, _ = import_creature(read_model(path), template, segments=3)
     assert len(data["legs"][2]["segments"]) == 3 and len(data["legs"][0]["segments"]) == 2
 
