@@ -1,54 +1,128 @@
-"""Real-time factor of the dog diagrams, and where the time goes, block by block.
+"""Real-time factor of a dog diagram against MuJoCo's dogs (dm_control), and where the time goes.
 
-    python benchmarks/dog.py [--diagram dog_trot] [--duration 10] [--repeats 3]
+    python benchmarks/dog.py [--diagram dog_trot] [--duration 10] [--repeats 5]
+                             [--action zero|random] [--no-peers] [--profile]
+                             [--versus OTHER_PYTHON]
 
-The real-time factor (simulated seconds per wall second) is the median of several
-runs at the diagram's own rates, on one core. The share per block comes from a
-separate run in which every called block method is wrapped in a timer (inlined
-blocks cost too little to time); the rest is the executor: the generated step code,
-the integrator and logging. Goal (issue 4): dog_trot at least 20x real time.
+The real-time factor is simulated seconds per second of process CPU time (a busy machine
+inflates wall time much more than CPU time), the median of ``--repeats`` runs. Each repeat
+runs, one after the other (interleaved, so a change of load hits them alike):
+
+* gaitflow: ``simulate(diagram)`` of the diagram at its own rates (the compile excluded);
+* when dm_control is installed (a benchmark peer only, never a dependency: ``pip install
+  dm_control``): ``suite.load("dog", "walk")`` (MuJoCo, a 38-actuator musculoskeletal dog)
+  and ``suite.load("quadruped", "walk")``, ``env.step`` with a zero (or seeded random)
+  action for the same simulated time (the environment's own control and physics steps; the
+  load and reset excluded);
+* with ``--versus PYTHON``: the same gaitflow run by another interpreter (another checkout's
+  venv, e.g. the main branch), in a child process: the before/after of a change, side by side.
+
+Printed: every run, the medians, the ratios to gaitflow, and the load average beside them.
+Goals (issue 16): dog_trot at 60x real time or more on one core and at least 3x dm_control's
+dog/walk.
+
+``--profile``: one more run with every called block method (``output``, ``derivative``,
+``update``) wrapped in a timer: microseconds per simulated millisecond per block, as in issue
+16. The timer's own cost, measured on a wrapped empty function, is taken off every call;
+what is left of the run's time is the executor's (the generated step code, the integrator,
+the log), ``(executor)``.
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
+import sys
 import time
 from collections import defaultdict
 
-from gaitflow.diagrams.model.loader import load_diagram
-from gaitflow.solvers.compile import CompiledSystem
-from gaitflow.solvers.simulate import simulate
+GOAL_RTF, GOAL_PEER = 60.0, 3.0
 
 
-def real_time_factor(diagram, duration: float, repeats: int) -> tuple[float, list[float]]:
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        r = simulate(diagram, duration=duration, progress=False)
-        walls.append(time.perf_counter() - t0)
-        assert r.status == "ok", r.message
-    return duration / statistics.median(walls), walls
+def gaitflow_cpu(diagram_name: str, duration: float) -> float:
+    """CPU seconds of one ``simulate`` of the diagram (loaded and compiled before)."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.compile import CompiledSystem
+    from gaitflow.solvers.simulate import simulate
+    diagram = load_diagram(diagram_name)
+    system = CompiledSystem(diagram)
+    t0 = time.process_time()
+    res = simulate(diagram, duration=duration, progress=False, system=system)
+    cpu = time.process_time() - t0
+    if res.status != "ok":
+        raise RuntimeError(f"{diagram_name}: {res.status}: {res.message}")
+    return cpu
 
 
-def block_shares(diagram, duration: float) -> tuple[dict[str, float], float]:
+def dm_control_cpu(domain: str, duration: float, action: str, seed: int = 0) -> tuple[float, float]:
+    """(CPU seconds, simulated seconds) of ``env.step`` over ``duration`` for a dm_control
+    suite task ``domain``/walk with a zero or seeded uniform random action."""
+    import numpy as np
+    from dm_control import suite
+    env = suite.load(domain, "walk", task_kwargs={"random": seed})
+    env.reset()
+    spec = env.action_spec()
+    n = int(round(duration / env.control_timestep()))
+    rng = np.random.default_rng(seed)
+    actions = ([np.zeros(spec.shape)] * n if action == "zero"
+               else list(rng.uniform(spec.minimum, spec.maximum, size=(n,) + spec.shape)))
+    t0 = time.process_time()
+    for a in actions:
+        env.step(a)
+    return time.process_time() - t0, n * env.control_timestep()
+
+
+def have_dm_control() -> bool:
+    try:
+        import dm_control.suite  # noqa: F401
+    except Exception:
+        return False
+    return True
+
+
+def other_cpu(python: str, diagram_name: str, duration: float) -> float:
+    """:func:`gaitflow_cpu` run by another interpreter (another checkout's venv)."""
+    out = subprocess.run([python, __file__, "--child", "--diagram", diagram_name, "--duration", str(duration)],
+                         check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])["cpu"]
+
+
+def load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+# ---- the per-block profile ---------------------------------------------------------------------
+
+def block_profile(diagram_name: str, duration: float) -> tuple[dict[str, float], float]:
+    """(CPU seconds per block, the run's CPU seconds less the timers' own cost)."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.compile import CompiledSystem
+    from gaitflow.solvers.simulate import simulate
+    diagram = load_diagram(diagram_name)
     system = CompiledSystem(diagram)
     spent: dict[str, float] = defaultdict(float)
+    calls: dict[str, int] = defaultdict(int)
     ns = system.namespace
     for i, blk in enumerate(system.blocks):
         for prefix in ("_O", "_D", "_U"):
             key = f"{prefix}{i}"
             if key in ns:
-                ns[key] = _timed(ns[key], blk.name, spent)
-    t0 = time.perf_counter()
+                ns[key] = _timed(ns[key], blk.name, spent, calls)
+    t0 = time.process_time()
     simulate(diagram, duration=duration, progress=False, system=system)
-    total = time.perf_counter() - t0
-    return dict(spent), total
+    total = time.process_time() - t0
+    inner, outer = _timer_cost()
+    n = sum(calls.values())
+    return {k: v - calls[k] * inner for k, v in spent.items()}, total - n * (outer - inner)
 
 
-def _timed(fn, name, spent):
-    clock = time.perf_counter
+def _timed(fn, name, spent, calls):
+    clock = time.thread_time     # CPU time: wall time counts the other processes' turns too
 
     def wrapper(*args):
+        calls[name] += 1
         t0 = clock()
         try:
             return fn(*args)
@@ -57,23 +131,91 @@ def _timed(fn, name, spent):
     return wrapper
 
 
-def main() -> None:
+def _timer_cost(n: int = 100_000) -> tuple[float, float]:
+    """The timer's own cost per call, seconds, measured on a wrapped empty function: what it
+    adds to the time it records (``inner``), and to the run (``outer``)."""
+    def empty(*args):
+        return None
+    best = (float("inf"), float("inf"))
+    for _ in range(3):
+        spent: dict[str, float] = defaultdict(float)
+        wrapped = _timed(empty, "x", spent, defaultdict(int))
+        t0 = time.process_time()
+        for _ in range(n):
+            wrapped(0.0, None, None, None)
+        t1 = time.process_time()
+        for _ in range(n):
+            empty(0.0, None, None, None)
+        outer = (t1 - t0) - (time.process_time() - t1)
+        best = min(best, (spent["x"] / n, outer / n), key=lambda p: p[1])
+    return best
+
+
+def print_profile(diagram_name: str, duration: float) -> None:
+    spent, total = block_profile(diagram_name, duration)
+    per_ms = 1e6 / (duration * 1000)
+    rest = total - sum(spent.values())
+    print("\nwhere the time goes (one instrumented run, its timers' own cost taken off; CPU us per simulated ms):")
+    for name, sec in sorted(spent.items(), key=lambda kv: -kv[1]):
+        print(f"  {name:14s} {sec * per_ms:7.2f}   {100 * sec / total:5.1f} %")
+    print(f"  {'(executor)':14s} {rest * per_ms:7.2f}   {100 * rest / total:5.1f} %")
+    print(f"  {'total':14s} {total * per_ms:7.2f}   ({duration / total:.1f}x real time)")
+
+
+# ---- the benchmark ----------------------------------------------------------------------------
+
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--diagram", default="dog_trot")
-    ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--repeats", type=int, default=3)
-    args = ap.parse_args()
-    diagram = load_diagram(args.diagram)
-    rtf, walls = real_time_factor(diagram, args.duration, args.repeats)
-    print(f"{args.diagram}: {args.duration:g} s simulated, wall {', '.join(f'{w:.2f}' for w in walls)} s")
-    print(f"real-time factor (median of {args.repeats}): {rtf:.1f}x   (goal: 20x)")
-    spent, total = block_shares(diagram, args.duration)
-    print(f"\nshare of time per block (instrumented run, {total:.2f} s):")
-    for name, sec in sorted(spent.items(), key=lambda kv: -kv[1]):
-        print(f"  {name:14s} {100 * sec / total:5.1f} %   {1e6 * sec / (args.duration * 1000):7.1f} us per simulated ms")
-    rest = total - sum(spent.values())
-    print(f"  {'(executor)':14s} {100 * rest / total:5.1f} %   {1e6 * rest / (args.duration * 1000):7.1f} us per simulated ms")
+    ap.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--action", choices=("zero", "random"), default="zero", help="dm_control's action")
+    ap.add_argument("--no-peers", action="store_true", help="leave dm_control out")
+    ap.add_argument("--profile", action="store_true", help="then the time per block of one instrumented run")
+    ap.add_argument("--versus", metavar="PYTHON", help="also run gaitflow with this interpreter (another checkout)")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        print(json.dumps({"cpu": gaitflow_cpu(args.diagram, args.duration)}))
+        return 0
+
+    gaitflow_cpu(args.diagram, min(args.duration, 0.5))            # imports and first-call costs
+    peers = [] if args.no_peers or not have_dm_control() else ["dog", "quadruped"]
+    if not args.no_peers and not peers:
+        print("dm_control is not installed: no peers (pip install dm_control)")
+    names = [args.diagram] + ([f"{args.diagram} ({args.versus})"] if args.versus else []) \
+        + [f"dm_control {p}/walk" for p in peers]
+    rtf: dict[str, list[float]] = {n: [] for n in names}
+    print(f"{args.duration:g} s simulated per run, {args.repeats} repeats, interleaved; real-time factor = "
+          f"simulated s / CPU s (dm_control: {args.action} action)")
+    for k in range(args.repeats):
+        rtf[args.diagram].append(args.duration / gaitflow_cpu(args.diagram, args.duration))
+        if args.versus:
+            rtf[names[1]].append(args.duration / other_cpu(args.versus, args.diagram, args.duration))
+        for p in peers:
+            cpu, sim = dm_control_cpu(p, args.duration, args.action)
+            rtf[f"dm_control {p}/walk"].append(sim / cpu)
+        print(f"  run {k + 1}: " + "   ".join(f"{n} {v[-1]:.1f}x" for n, v in rtf.items()) + f"   (load {load()})",
+              flush=True)
+    med = {n: statistics.median(v) for n, v in rtf.items()}
+    ours = med[args.diagram]
+    print(f"\nmedians (load average now {load()}, {os.cpu_count()} CPUs):")
+    for n in names:
+        ratio = "" if n == args.diagram else f"   gaitflow / it: {ours / med[n]:.2f}x"
+        print(f"  {n:34s} {med[n]:7.1f}x real time{ratio}")
+    ok = True
+    if args.diagram == "dog_trot":
+        ok = ours >= GOAL_RTF
+        print(f"goal: {args.diagram} at {GOAL_RTF:g}x real time or more: {'met' if ok else 'NOT met'} ({ours:.1f}x)")
+        if "dm_control dog/walk" in med:
+            ratio = ours / med["dm_control dog/walk"]
+            ok &= ratio >= GOAL_PEER
+            print(f"goal: at least {GOAL_PEER:g}x dm_control's dog/walk: {'met' if ratio >= GOAL_PEER else 'NOT met'} "
+                  f"({ratio:.2f}x)")
+    if args.profile:
+        print_profile(args.diagram, args.duration)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -2,7 +2,7 @@
 
 Run:  python benchmarks/executor.py [--quick] [--repeats N] [--peer-repeats N]
                                      [--peer-duration S] [--sizes 10,100,1000]
-                                     [--skip pathsim,bdsim]
+                                     [--skip pathsim,bdsim] [--user-only]
 (full: 15-25 minutes on 2 busy cores; --quick: about a minute.)
 
 What is simulated (10 s at a 1 ms step unless stated otherwise):
@@ -469,6 +469,124 @@ def bdsim_count_check(case: Case, solver: str, teaching: Teaching) -> str:
     return f"{'ok' if ok else 'MISMATCH'}: {evaluate.n} evaluate x {per_eval} blocks; output_safe calls {counted}"
 
 
+# ---- a chain of user-defined blocks (plain Python, no template) ------------------------------
+
+_USER_GAIN = None
+
+
+def user_gain_type():
+    """A block as a user writes one: a Block subclass with an ``output`` method and no
+    source template (so the compiler calls it), registered under ``bench.UserGain``."""
+    global _USER_GAIN
+    if _USER_GAIN is None:
+        from gaitflow.blocks.framework.block import Block, Port
+        from gaitflow.blocks.framework.params import Param
+        from gaitflow.blocks.framework.registry import register
+
+        @register("bench.UserGain")
+        class UserGain(Block):
+            """y = k u, written in plain Python."""
+
+            params = (Param("k", "float", 1.0, "gain"),)
+            inputs = (Port("u", (), doc="input"),)
+            outputs = (Port("y", (), doc="output"),)
+
+            def __init__(self, name, p):
+                super().__init__(name, p)
+                self.k = float(p.k)
+
+            def output(self, t, u, x, s):
+                return (self.k * u.u,)
+
+        _USER_GAIN = UserGain
+    return _USER_GAIN
+
+
+def user_chain_diagram(n: int, duration: float):
+    """Sine -> n bench.UserGain blocks (gains 2, 0.5, ...) -> Integrator."""
+    from gaitflow.diagrams.model.diagram import DiagramBuilder
+    user_gain_type()
+    b = DiagramBuilder(f"user_chain_{n}")
+    b.add("src", "sources.Sine", amplitude=1.0, f=SINE_F)
+    prev = "src.y"
+    for i in range(n):
+        b.add(f"b{i}", "bench.UserGain", k=2.0 if i % 2 == 0 else 0.5)
+        b.connect(prev, f"b{i}.u")
+        prev = f"b{i}.y"
+    b.add("integ", "continuous.Integrator", y_start=0.0)
+    b.connect(prev, "integ.u")
+    b.log("integ.y")
+    b.settings = b.settings.replace(duration=duration, step=STEP, solver="rk4")
+    return b.build()
+
+
+def user_body_cost(n: int, repeats: int = 7, rounds: int = 2000) -> float:
+    """CPU seconds of one call of a chain block's ``output`` made directly (the body),
+    its inputs prebuilt, less the cost of the bare loop around the calls."""
+    from gaitflow.solvers.compile import CompiledSystem
+    system = CompiledSystem(user_chain_diagram(n, 1.0), STEP)
+    ctx = system.new_context(0)
+    calls = [(blk.output, blk.Inputs(0.5), st) for blk, st in zip(system.blocks, ctx.states)
+             if blk.type_name == "bench.UserGain"]
+
+    def timed(body: bool) -> float:
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.process_time()
+            if body:
+                for _ in range(rounds):
+                    for out, u, st in calls:
+                        out(0.0, u, None, st)
+            else:
+                for _ in range(rounds):
+                    for _out, _u, _st in calls:
+                        pass
+            best = min(best, time.process_time() - t0)
+        return best
+
+    return (timed(True) - timed(False)) / (rounds * len(calls))
+
+
+def print_user_chain(args) -> bool:
+    """The user-block chain: gaitflow's cost per evaluation of a plain-Python block beyond
+    the block's own body, against PathSim's chain of built-in Amplifiers (same run)."""
+    from gaitflow.solvers.simulate import simulate
+    n = 100
+    print(f"\nUser-defined blocks: Sine -> {n} bench.UserGain (a Block subclass with a plain Python output, no "
+          f"template: called, not inlined) -> Integrator, rk4, {args.duration:g} s; PathSim: the same chain of its "
+          f"built-in Amplifier, RK4, {args.peer_duration_small:g} s. CPU time, median of the repeats, interleaved:")
+    case = Case("gain", n)
+    gf_cpu, gf_evals, ps_cpu, ps_evals, body = [], 0, [], 0, []
+    exact = case.input_integral(args.duration) * math.prod(2.0 if i % 2 == 0 else 0.5 for i in range(n))
+    final = None
+    for _ in range(args.repeats):
+        d = user_chain_diagram(n, args.duration)
+        with Clock() as clock:
+            res = simulate(d, solver="rk4", duration=args.duration, step=STEP, progress=False)
+        gf_cpu.append(clock.cpu)
+        gf_evals, final = int(res.block_evaluations), float(res["integ.y"][-1])
+        body.append(user_body_cost(n))
+        if "pathsim" not in args.skip and len(ps_cpu) < args.peer_repeats:
+            run = pathsim_run(case, "RK4", args.peer_duration_small, None)
+            ps_cpu.append(run.cpu_s)
+            ps_evals = run.evals
+    system_evals = gf_evals
+    per_eval = statistics.median(gf_cpu) / system_evals * 1e6
+    body_us = statistics.median(body) * 1e6
+    # the chain's user blocks are n of the n + 2 blocks; the Sine and the Integrator are inlined
+    # (tens of ns): their share is charged to the user blocks, which only overstates the overhead
+    overhead = per_eval * (n + 2) / n - body_us
+    print(f"  gaitflow rk4: {per_eval:.4f} us per block evaluation ({system_evals} evaluations), of which the "
+          f"block's body (its output called directly) {body_us:.4f} us")
+    print(f"  => executor overhead per user-block evaluation: {overhead:.4f} us  (goal: at most 1 us)   "
+          f"|final err| {abs(final - exact):.1e}")
+    if ps_cpu:
+        ps = statistics.median(ps_cpu) / ps_evals * 1e6
+        print(f"  PathSim RK4 (built-in Amplifier): {ps:.4f} us per block evaluation: {ps / per_eval:.1f}x gaitflow's "
+              f"user-block evaluation (body included)")
+    return overhead <= 1.0
+
+
 # ---- the benchmark ----------------------------------------------------------------------------
 
 FRAMEWORKS = {
@@ -497,6 +615,8 @@ def parse_args(argv=None):
     p.add_argument("--large-n", type=int, default=1000, help="chain length from which --peer-duration applies")
     p.add_argument("--sizes", default="10,100,1000", help="chain lengths N (default 10,100,1000)")
     p.add_argument("--skip", default="", help="comma-separated frameworks to leave out: pathsim, bdsim")
+    p.add_argument("--user-only", action="store_true",
+                   help="only the chain of user-defined blocks against PathSim (about a minute)")
     a = p.parse_args(argv)
     a.repeats = a.repeats or (3 if a.quick else 7)
     a.peer_repeats = a.peer_repeats or (1 if a.quick else 3)
@@ -544,6 +664,10 @@ def main(argv=None) -> int:
           f"{args.peer_duration:g} s (N >= {args.large_n})")
     print(f"teaching loop: u = {teaching.u:.4g}, w = {teaching.w:.4g} (kp = {teaching.kp:.6g}, kd = {teaching.kd:.6g})")
     sys.stdout.flush()
+    if args.user_only:
+        met = print_user_chain(args)
+        print(f"\nload average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} CPUs)")
+        return 0 if met else 1
 
     rows: list[Row] = []
     checks: list[str] = []
@@ -571,10 +695,11 @@ def main(argv=None) -> int:
     print_growth(rows, args)
     goal = print_goal(rows, args)
     print_folding(args)
+    user_met = print_user_chain(args)
     print(f"\nload average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} CPUs)")
     if checks:
         print("\nCOUNT CHECK FAILURES:\n  " + "\n  ".join(checks))
-    return 0 if goal is not False and not checks else 1
+    return 0 if goal is not False and user_met and not checks else 1
 
 
 def _check_exact(teaching: Teaching) -> None:
