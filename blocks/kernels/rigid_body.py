@@ -69,6 +69,7 @@ __all__ = [
     "quat_conjugate",
     "quat_normalize",
     "quat_to_rotmat",
+    "rotmat_floats",
     "rotmat_to_quat",
     "rotmat_to_rpy",
     "quat_to_rpy",
@@ -359,16 +360,18 @@ def quat_to_rotmat(q) -> np.ndarray:
 
     Uses the 2/|q|^2 form, so a slightly non-unit q still gives an orthogonal matrix.
     """
-    qw, qx, qy, qz = float_list(q)
+    return np.array(rotmat_floats(*float_list(q))).reshape(3, 3)
+
+
+def rotmat_floats(qw: float, qx: float, qy: float, qz: float) -> tuple:
+    """The nine entries of :func:`quat_to_rotmat`, row by row, as Python floats."""
     s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     xx, yy, zz = qx * qx * s, qy * qy * s, qz * qz * s
     xy, xz, yz = qx * qy * s, qx * qz * s, qy * qz * s
     wx, wy, wz = qw * qx * s, qw * qy * s, qw * qz * s
-    return np.array((
-        (1.0 - yy - zz, xy - wz, xz + wy),
-        (xy + wz, 1.0 - xx - zz, yz - wx),
-        (xz - wy, yz + wx, 1.0 - xx - yy),
-    ))
+    return (1.0 - yy - zz, xy - wz, xz + wy,
+            xy + wz, 1.0 - xx - zz, yz - wx,
+            xz - wy, yz + wx, 1.0 - xx - yy)
 
 
 def rotmat_to_quat(R) -> np.ndarray:

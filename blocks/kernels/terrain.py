@@ -45,6 +45,7 @@ __all__ = [
 
 
 _TINY = np.finfo(float).tiny
+_TINY_FLOAT = float(_TINY)   # a Python float: numpy scalars in float arithmetic cost ~5x
 
 
 def _broadcast_zeros(x, y) -> np.ndarray:
@@ -569,7 +570,7 @@ def ground_reaction_legs(f_legs, normals, mus) -> tuple[list, list]:
         pushing = max(f_normal, 0.0)
         cone = mu * pushing
         slipping.append(tangential_norm > cone)
-        scale = cone / max(tangential_norm, cone, _TINY)
+        scale = cone / max(tangential_norm, cone, _TINY_FLOAT)
         delivered.append([pushing * nx + scale * tx, pushing * ny + scale * ty, pushing * nz + scale * tz])
     return delivered, slipping
 

@@ -16,7 +16,7 @@ from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.kernels.rigid_body import (
     RigidBodyDynamics,
-    quat_to_rotmat,
+    rotmat_floats,
     rotmat_to_rpy,
     rpy_to_quat,
     wrench_from_feet,
@@ -80,8 +80,10 @@ class RigidBody(Block):
         return np.arange(13) < 7        # c and q are positions; v and omega velocities
 
     def output(self, t, u, x, s):
-        R = quat_to_rotmat(x[3:7])
-        (r00, _, _), (r10, _, _), (r20, r21, r22) = R.tolist()
+        _, _, _, qw, qx, qy, qz = x[0:7].tolist()
+        rot = rotmat_floats(qw, qx, qy, qz)
+        r00, _, _, r10, _, _, r20, r21, r22 = rot
+        R = np.array(rot).reshape(3, 3)
         if abs(r20) < 1.0 - 1e-12:
             rpy = np.array((math.atan2(r21, r22), math.asin(-r20), math.atan2(r10, r00)))
         else:

@@ -249,12 +249,16 @@ class BodyClearance(Block):
         hx, hy, hz = (float(v) for v in p.body_half_size)
         self._corners_list = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
         self._half_length = hx
+        self._half_size = (hx, hy, hz)
+        self._flat = isinstance(self._terrain, _t.Flat)
         super().__init__(name, p)
 
     def sample_time(self):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
+        if self._flat:
+            return self._output_flat(t, u)
         cx, cy, cz = u.c.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = u.R.tolist()
         corners = [(cx + r00 * bx + r01 * by + r02 * bz, cy + r10 * bx + r11 * by + r12 * bz,
@@ -270,6 +274,21 @@ class BodyClearance(Block):
             raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
                                   f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)
         return ground[10], clearance, -math.atan2(ground[8] - ground[9], 2 * hx)
+
+    def _output_flat(self, t, u):
+        """:meth:`output` on flat ground, G = z0 everywhere: the lowest corner is the one
+        each of whose offsets r_2j b_j is -|r_2j| h_j, summed in the same order (the same
+        floats as the eight corners' minimum)."""
+        cz = float(u.c[2])
+        r20, r21, r22 = u.R[2].tolist()
+        hx, hy, hz = self._half_size
+        z0 = float(self._terrain.z0)
+        clearance = cz - abs(r20) * hx - abs(r21) * hy - abs(r22) * hz - z0
+        if clearance < 0.0 and self.p.stop_on_fall:
+            cx, cy = u.c[:2].tolist()
+            raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
+                                  f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)
+        return z0, clearance, -math.atan2(z0 - z0, 2 * hx)
 
 
 @register("ground.Contact")
@@ -291,13 +310,19 @@ class Contact(Block):
         return [(n, 3), (n,)]
 
     def output(self, t, u, x, s):
-        mu, contact = u.mu, u.contact
-        n = len(contact)
+        mu, down = u.mu, u.contact.tolist()
+        n = len(down)
         mus = mu.tolist() if isinstance(mu, np.ndarray) and mu.shape == (n,) else np.broadcast_to(mu, (n,)).tolist()
-        f, slip = _t.ground_reaction_legs(u.f_cmd.tolist(), u.normal.tolist(), mus)
-        down = contact.tolist()
-        return (np.array([f_l if c else [0.0, 0.0, 0.0] for f_l, c in zip(f, down)]),
-                np.array([s and c for s, c in zip(slip, down)]))
+        legs = [k for k in range(n) if down[k]]      # only the legs in contact get a reaction
+        f_cmd, normal = u.f_cmd.tolist(), u.normal.tolist()
+        f, slip = _t.ground_reaction_legs([f_cmd[k] for k in legs], [normal[k] for k in legs], [mus[k] for k in legs])
+        f_feet, slips = [_NO_FORCE] * n, [False] * n
+        for k, f_k, slip_k in zip(legs, f, slip):
+            f_feet[k], slips[k] = f_k, slip_k
+        return np.array(f_feet), np.array(slips)
+
+
+_NO_FORCE = (0.0, 0.0, 0.0)
 
 
 @register("ground.PlantedFeet")
