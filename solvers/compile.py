@@ -274,6 +274,14 @@ class CompiledSystem:
             return f"xs[{a}]"
         return f"X[{a}:{b}]"
 
+    def _state_arg(self, i: int) -> str:
+        """The continuous state a called block is handed: its slice of X, or X itself when
+        the block owns all of it (no slice to make)."""
+        sl = self.state_slices[i]
+        if sl is None:
+            return "None"
+        return "X" if sl == (0, self.n_x) else f"X[{sl[0]}:{sl[1]}]"
+
     def _outs(self, i: int) -> list[str]:
         blk = self.blocks[i]
         return [self.var[Endpoint(blk.name, port.name)] for port in blk.output_ports]
@@ -289,8 +297,7 @@ class CompiledSystem:
             lines = blk.emit_output(e, "t", us, xe, ys)
             if lines is not None:
                 return list(lines)
-        sl = self.state_slices[i]
-        xe = "None" if sl is None else f"X[{sl[0]}:{sl[1]}]"
+        xe = self._state_arg(i)
         if all(v == "None" for v in us):   # nothing read yet: one shared instance, made once
             e.ns[f"_Nothing{i}"] = blk.Inputs(*[None] * len(us))
             call = f"_O{i}(t, _Nothing{i}, {xe}, S[{i}])"
@@ -309,7 +316,7 @@ class CompiledSystem:
             lines = blk.emit_derivative(e, "t", us, self._state_expr(i), target)
             if lines is not None:
                 return list(lines)
-        return [f"DX[{a}:{b}] = _D{i}(t, {_inputs(i, us)}, X[{a}:{b}], S[{i}])"]
+        return [f"DX[{a}:{b}] = _D{i}(t, {_inputs(i, us)}, {self._state_arg(i)}, S[{i}])"]
 
     def _generate(self) -> None:
         ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite, "_new": tuple.__new__,
@@ -429,8 +436,7 @@ class CompiledSystem:
                 self._track(variant, lines, self._emit_outputs(i, e, inline=True), self.blocks[i].name)
         items = []
         for k, i in enumerate(self.event_blocks):
-            sl = self.state_slices[i]
-            xe = "None" if sl is None else f"X[{sl[0]}:{sl[1]}]"
+            xe = self._state_arg(i)
             lines.append(f"    _u{k} = {_inputs(i, self.inputs_of[i])}")
             items.append(f"(_E{i}(t, _u{k}, {xe}, S[{i}]), _u{k})")
         lines.append(f"    return [{', '.join(items)}]")

@@ -187,6 +187,25 @@ def sample_hits(system: CompiledSystem, n: int) -> list[bool]:
             for g in system.groups]
 
 
+class HitTable:
+    """:func:`sample_hits` looked up instead of computed: past the last group's offset the
+    pattern repeats with the least common multiple of the periods (kept when it is at most
+    ``limit`` steps; computed step by step otherwise). The lists are shared: read them only."""
+
+    def __init__(self, system: CompiledSystem, limit: int = 4096):
+        self.system = system
+        periods = [g.period_steps for g in system.groups if g.period_steps > 0]
+        self.start = max((g.offset_steps for g in system.groups), default=0)
+        self.period = math.lcm(*periods) if periods else 1
+        self.table = ([sample_hits(system, self.start + k) for k in range(self.period)]
+                      if self.period <= limit else None)
+
+    def __call__(self, n: int) -> list[bool]:
+        if self.table is None or n < self.start:
+            return sample_hits(self.system, n)
+        return self.table[(n - self.start) % self.period]
+
+
 def _progress_bar(total_steps: int, enabled: bool | None):
     if enabled is False:
         return None
@@ -236,6 +255,7 @@ class Stepper:
         self.system, self.solver, self.log_every, self.check_every = system, solver, int(log_every), check_every
         self.seed = system.diagram.settings.seed if seed is None else int(seed)
         self.integ = FIXED_STEP[solver](system.position_mask)
+        self.hits = HitTable(system)
         self.ctx = system.new_context(self.seed)
         self.events = EventTracker(system, self.ctx) if system.event_blocks else None
         self.rec = [np.zeros((max(rows, 1),) + shape, dtype=dt)
@@ -260,7 +280,7 @@ class Stepper:
         cap = len(rec[0]) if rec else 1 << 62
         f = lambda t, x: system.deriv(t, x, ctx.states, ctx.held)  # noqa: E731
         major, major_checked = system.major, system.major_checked
-        n, rows, k1, x = self.n, self.rows, self.k1, ctx.x
+        n, rows, k1, x, hits = self.n, self.rows, self.k1, ctx.x, self.hits
         limit = system.diagram.settings.diverge_limit
         try:
             if k1 is None:   # the first step, t = 0: every group's outputs
@@ -279,7 +299,7 @@ class Stepper:
                 x = x_next
                 n += 1
                 ctx.x, ctx.t = x, n * h
-                uh = sample_hits(system, n)
+                uh = hits(n)
                 r = rows if n % log_every == 0 else -1
                 if r >= cap:
                     rec[:] = [np.concatenate([a, np.zeros_like(a)]) for a in rec]
@@ -326,6 +346,7 @@ class Stepper:
             tracker.log, tracker.last = self.events.log, self.events.last
             self.events = tracker
         self.system = system
+        self.hits = HitTable(system)
         self.refresh()
 
     def refresh(self) -> None:

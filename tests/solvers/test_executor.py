@@ -15,7 +15,7 @@ from gaitflow.diagrams.model.diagram import DiagramBuilder
 from gaitflow.diagrams.model.loader import load_diagram
 from gaitflow.solvers.compile import CompiledSystem
 from gaitflow.solvers.integrators import RK4
-from gaitflow.solvers.simulate import simulate
+from gaitflow.solvers.simulate import HitTable, sample_hits, simulate
 
 
 class Noise(Block):
@@ -95,6 +95,25 @@ def test_the_continuous_plant_sees_the_held_value():
     y, area = r["zoh.y"], r["area.y"]
     exact = np.concatenate([[0.0], np.cumsum(y[:-1]) * 0.001])
     np.testing.assert_allclose(area, exact, rtol=0, atol=1e-12)
+
+
+def test_the_hit_table_gives_the_hits_of_the_rule():
+    """The stepper looks the sample hits up in a table that repeats with the least common
+    multiple of the periods; step by step it must give what the rule gives, offsets and
+    all, also where the table is too long to keep."""
+    b = DiagramBuilder("rates")
+    b.add("sig", "sources.Sine", amplitude=1.0, f=3.0)
+    for name, period, offset in (("a", 0.004, 0.003), ("c", 0.006, 0.0), ("d", 0.01, 0.007)):
+        b.add(name, "discrete.ZeroOrderHold", period=period, offset=offset)
+        b.connect("sig.y", f"{name}.u")
+    b.settings = b.settings.replace(duration=0.1, step=0.001)
+    system = CompiledSystem(b.build())
+    for limit in (4096, 10):
+        table = HitTable(system, limit)
+        assert table.start == 7 and table.period == 60 and (table.table is None) == (limit == 10)
+        for n in range(300):
+            assert table(n) == sample_hits(system, n), n
+    assert sum(HitTable(system)(n)[0] for n in range(3, 3 + 60)) == 15    # a every 4 steps
 
 
 def test_unit_delay_delays_by_one_sample():
