@@ -198,11 +198,14 @@ def main(argv=None) -> int:
         print(f"  run {k + 1}: " + "   ".join(f"{n} {v[-1]:.1f}x" for n, v in rtf.items()) + f"   (load {load()})",
               flush=True)
     med = {n: statistics.median(v) for n, v in rtf.items()}
+    best = {n: max(v) for n, v in rtf.items()}
     ours = med[args.diagram]
-    print(f"\nmedians (load average now {load()}, {os.cpu_count()} CPUs):")
+    print(f"\nmedians, and the best run (the least disturbed by the load; load average now {load()}, "
+          f"{os.cpu_count()} CPUs):")
     for n in names:
-        ratio = "" if n == args.diagram else f"   gaitflow / it: {ours / med[n]:.2f}x"
-        print(f"  {n:34s} {med[n]:7.1f}x real time{ratio}")
+        ratio = "" if n == args.diagram else (f"   gaitflow / it: {ours / med[n]:.2f}x "
+                                              f"(best runs: {best[args.diagram] / best[n]:.2f}x)")
+        print(f"  {n:34s} {med[n]:7.1f}x real time (best {best[n]:.1f}x){ratio}")
     ok = True
     if args.diagram == "dog_trot":
         ok = ours >= GOAL_RTF
