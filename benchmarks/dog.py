@@ -2,7 +2,7 @@
 
     python benchmarks/dog.py [--diagram dog_trot] [--duration 10] [--repeats 5]
                              [--action zero|random] [--no-peers] [--profile]
-                             [--versus OTHER_PYTHON]
+                             [--versus OTHER_PYTHON] [--calls]
 
 The real-time factor is simulated seconds per second of process CPU time (a busy machine
 inflates wall time much more than CPU time), the median of ``--repeats`` runs. Each repeat
@@ -26,6 +26,10 @@ dog/walk.
 16. The timer's own cost, measured on a wrapped empty function, is taken off every call;
 what is left of the run's time is the executor's (the generated step code, the integrator,
 the log), ``(executor)``.
+
+``--calls``: only the CPU cost of one call of each block method, replayed on the arguments it
+had at one step (the best of several timings: a busy machine disturbs it little); with
+``--versus``, beside the other checkout's.
 """
 from __future__ import annotations
 
@@ -162,6 +166,59 @@ def print_profile(diagram_name: str, duration: float) -> None:
     print(f"  {'total':14s} {total * per_ms:7.2f}   ({duration / total:.1f}x real time)")
 
 
+def call_costs(diagram_name: str, at_step: int = 400, repeats: int = 7, number: int = 2000) -> dict[str, float]:
+    """CPU microseconds of one call of each called block method (``body._D``: derivative,
+    ``_O`` output, ``_U`` update), replayed on the arguments it was given at step ``at_step``
+    of a run (an update on a copy of its state), the best of ``repeats``: a figure per block
+    that a busy machine disturbs far less than a whole run."""
+    import copy
+    import timeit
+
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.compile import CompiledSystem
+    from gaitflow.solvers.simulate import Stepper
+    system = CompiledSystem(load_diagram(diagram_name))
+    stepper = Stepper(system, system.diagram.settings.solver, None, 1, at_step + 2)
+    stepper.advance(at_step - 1)
+    ns, seen = system.namespace, {}
+    methods = {f"{prefix}{i}": (blk.name, prefix) for i, blk in enumerate(system.blocks) for prefix in ("_O", "_D", "_U")
+               if f"{prefix}{i}" in ns}
+    originals = {key: ns[key] for key in methods}
+
+    def capture(key, fn):
+        def wrapper(*args):
+            seen.setdefault(key, args)
+            return fn(*args)
+        return wrapper
+    for key in methods:
+        ns[key] = capture(key, originals[key])
+    stepper.advance(at_step + 1)
+    costs = {}
+    for key, (name, prefix) in methods.items():
+        if key not in seen:
+            continue
+        args = seen[key]
+        if prefix == "_U":
+            args = args[:3] + (copy.deepcopy(args[3]),)
+        best = min(timeit.repeat(lambda: originals[key](*args), number=number, repeat=repeats, timer=time.process_time))
+        costs[f"{name}.{ {'_O': 'output', '_D': 'derivative', '_U': 'update'}[prefix] }"] = 1e6 * best / number
+    return costs
+
+
+def print_call_costs(diagram_name: str, versus: str | None) -> None:
+    ours = call_costs(diagram_name)
+    theirs = {}
+    if versus:
+        out = subprocess.run([versus, __file__, "--child", "--calls", "--diagram", diagram_name],
+                             check=True, capture_output=True, text=True)
+        theirs = json.loads(out.stdout.strip().splitlines()[-1])["calls"]
+    print(f"\nCPU us per call, replayed on one step's arguments (best of 7; load {load()})"
+          + (": this checkout, --versus, the speed-up" if versus else ":"))
+    for name, us in sorted(ours.items(), key=lambda kv: -kv[1]):
+        other = f"   {theirs[name]:8.2f}   {theirs[name] / us:5.2f}x" if name in theirs else ""
+        print(f"  {name:24s} {us:8.2f}{other}")
+
+
 # ---- the benchmark ----------------------------------------------------------------------------
 
 def main(argv=None) -> int:
@@ -173,10 +230,16 @@ def main(argv=None) -> int:
     ap.add_argument("--no-peers", action="store_true", help="leave dm_control out")
     ap.add_argument("--profile", action="store_true", help="then the time per block of one instrumented run")
     ap.add_argument("--versus", metavar="PYTHON", help="also run gaitflow with this interpreter (another checkout)")
+    ap.add_argument("--calls", action="store_true",
+                    help="only the CPU cost of one call of each block method, replayed (with --versus: both)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        print(json.dumps({"cpu": gaitflow_cpu(args.diagram, args.duration)}))
+        print(json.dumps({"calls": call_costs(args.diagram)} if args.calls
+                         else {"cpu": gaitflow_cpu(args.diagram, args.duration)}))
+        return 0
+    if args.calls:
+        print_call_costs(args.diagram, args.versus)
         return 0
 
     gaitflow_cpu(args.diagram, min(args.duration, 0.5))            # imports and first-call costs
