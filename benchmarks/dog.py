@@ -235,6 +235,8 @@ def main(argv=None) -> int:
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
+        if not args.calls:
+            gaitflow_cpu(args.diagram, min(args.duration, 0.5))    # warm, as the parent is
         print(json.dumps({"calls": call_costs(args.diagram)} if args.calls
                          else {"cpu": gaitflow_cpu(args.diagram, args.duration)}))
         return 0
