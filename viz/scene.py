@@ -367,7 +367,9 @@ class Scene:
         kw = dict(reset_camera=False, render=False)
         n = g.n_legs
         self._force_actors = []
-        self.force_scale = 1.6 * g.creature.height / (g.creature.mass * 9.81)   # m per N: weight -> 0.9 height
+        # m per N: a foot carrying its even share of the weight draws 0.4 of the standing height
+        # (the dog's four feet: the whole weight 1.6 heights), whatever the number of legs
+        self.force_scale = 0.4 * g.creature.n_legs * g.creature.height / (g.creature.mass * 9.81)
         if "forces" in self.overlays and tr.forces is not None:
             arrow = pv.Arrow(start=(0, 0, 0), direction=(0, 0, 1), tip_length=0.22, tip_radius=0.09,
                              shaft_radius=0.035, scale=1.0)
