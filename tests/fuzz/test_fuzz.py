@@ -24,7 +24,7 @@ mutate = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(mutate)
 
 pytestmark = pytest.mark.fuzz
-SECONDS = 5.0
+SECONDS = 5.0   # of CPU time: the bound is on the work, not on how busy the machine is
 
 
 @pytest.fixture(scope="module")
@@ -34,13 +34,13 @@ def ws(tmp_path_factory):
 
 def check(args: list[str]) -> tuple[int, str, float]:
     err = io.StringIO()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         try:
             code = main(args)
         except SystemExit as exc:   # argparse
             code = exc.code
-    return code, err.getvalue(), time.perf_counter() - t0
+    return code, err.getvalue(), time.process_time() - t0
 
 
 @settings(max_examples=200, deadline=None, derandomize=True, database=None,

@@ -122,10 +122,10 @@ def test_free_names():
 ])
 def test_work_is_bounded(text, words):
     import time
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(ExpressionError, match=words):
         compile_expression(text, ("x",))({"x": 1})
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
 
 
 def test_the_bounds_leave_ordinary_expressions_alone():

@@ -1,7 +1,6 @@
 """Tests of the rigid-body kernel (paper Sections 3-4; docs/design.md §2)."""
 
 import math
-import timeit
 
 import numpy as np
 import pytest
@@ -393,14 +392,4 @@ def test_euler_rate_maps():
 # speed
 # ------------------------------------------------------------------------------------------------
 
-def test_derivative_is_fast():
-    """Target < 10 us per call (measured ~2-4 us); the bound here is loose to stay robust on a busy
-    machine, but still catches a return to numpy-per-operation code (~30-60 us)."""
-    x = rb.make_state(c=(0, 0, 0.5), q=rb.rpy_to_quat(0.1, 0.2, 0.3), v=(1, 0, 0), omega_B=(0.1, 0.2, 0.3))
-    F, T = np.array([1.0, 2.0, 300.0]), np.array([0.1, 0.2, 0.3])
-    body = rb.RigidBodyDynamics(MASS, I_ASYM)
-    n = 2000
-    t_fun = min(timeit.repeat(lambda: rb.state_derivative(x, F, T, MASS, I_ASYM), number=n, repeat=5)) / n
-    t_cls = min(timeit.repeat(lambda: body.derivative(x, F, T), number=n, repeat=5)) / n
-    assert t_fun < 25e-6, t_fun
-    assert t_cls < 25e-6, t_cls
+

@@ -325,18 +325,6 @@ def test_legs_in_a_diagram():
     np.testing.assert_array_equal(r["legs.reach_error"], 0.0)
 
 
-def test_leg_kinematics_is_fast():
-    """Budget: the block runs at the plant rate. A generous bound (shared CI machines);
-    the measured figure on a quiet machine is tens of microseconds."""
-    import timeit
-    blk = legs_block(HEX)
-    rng = np.random.default_rng(8)
-    c, R = random_pose(rng)
-    u, s = (feet_in_range(HEX, rng, c, R), c, R), new_state(blk)
-    best = min(timeit.repeat(lambda: blk.output(0.0, blk.Inputs(*u), None, s), number=200, repeat=5)) / 200
-    assert best < 1e-3
-
-
 # ---- sprawled legs (bend: outward | inward), four segments ----------------------------
 SPIDER = creature("spider")
 

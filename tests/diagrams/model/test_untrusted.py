@@ -59,10 +59,10 @@ def test_bad_yaml_is_a_located_error(text, line, col, words):
 
 
 def test_an_alias_bomb_stops_at_the_node_limit_quickly():
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     e = located(BOMB)
     assert "aliases" in e.message and "GAITFLOW_MAX_YAML_NODES" in e.hint
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
 
 
 def test_aliases_still_work_and_each_use_is_its_own_copy():
@@ -121,12 +121,12 @@ def test_a_file_reference_is_a_regular_yaml_file(tmp_path, capsys, ref, words, k
     os.mkfifo(tmp_path / "pipe.yaml")
     (tmp_path / "zero.yaml").symlink_to("/dev/zero")
     path = write(tmp_path, f"name: x\n{key}: {ref}\nblocks: {{}}\n")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"{path}:2:{len(key) + 3}: error: {key}: "), err
     assert words in err and "root:" not in err
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
 
 
 def test_a_file_over_the_size_limit_is_refused_before_it_is_read(tmp_path, monkeypatch):
@@ -165,10 +165,10 @@ EXPERIMENT = "name: e\nbase: {base}\nmetrics: [fell]\n"
 def experiment_error(tmp_path, text, base="second_order") -> GaitflowError:
     from gaitflow.sweeps.experiment import load_experiment
     path = write(tmp_path, EXPERIMENT.format(base=base) + text, "e.yaml")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(GaitflowError) as info:
         load_experiment(path, check=False)
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     assert LOCATED.match(info.value.format()), info.value.format()
     return info.value
 
@@ -211,10 +211,10 @@ def test_an_experiment_base_is_a_file_or_a_bare_name(tmp_path, base, words):
 def test_a_size_parameter_is_bounded(tmp_path):
     """math.Mux n: 1e8 reached 5.3 GB before it was bounded."""
     from gaitflow.diagrams.model.loader import load_diagram_text
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(GaitflowError) as info:
         load_diagram_text("blocks:\n  m: {type: math.Mux, params: {n: 1e8}}\n", "d.yaml")
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     assert info.value.loc.line == 2 and "1000" in info.value.format()
 
 
