@@ -99,13 +99,13 @@ def recorded_sequence(diagram_name, steps):
                           np.array(contact, bool), np.array(normals, float)))
             return super().solve(F_req, T_req, d_W, contact, mu, normals)
 
-    kernel, forces._Kernel = forces._Kernel, Recording
+    kernel, forces.ForceLP = forces.ForceLP, Recording
     try:
         diagram = load_diagram(diagram_name)
         period = 0.005
         simulate(diagram, duration=0.5 + (steps + 1) * period, progress=False)
     finally:
-        forces._Kernel = kernel
+        forces.ForceLP = kernel
     calls = calls[int(0.5 / period):][:steps]
     assert all(c[3].sum() == calls[0][3].sum() for c in calls), diagram_name
     return calls
@@ -157,7 +157,7 @@ def table(title, sequences, rounds):
             distributor = ForceLP(4, mode, f_max=F_MAX_N, weights=WEIGHTS, mu=MU,
                                            tangential_weight=TANGENTIAL_WEIGHT,
                                            balance_weight=BALANCE_WEIGHT)
-            ours, built, solved, gaps, reused = [], [], [], [], 0
+            ours, built, solved, gaps, reused, highs_runs = [], [], [], [], 0, 0
             for round_ in range(rounds):
                 o, b, s, gap = time_round(distributor, mode, sequences(n_stance, round_))
                 ours += o
@@ -165,11 +165,12 @@ def table(title, sequences, rounds):
                 solved += s
                 gaps.append(gap)
                 reused += distributor.basis_reuses
+                highs_runs += distributor.highs_runs
             (om, op), (bm, bp), (sm, sp) = us(ours), us(built), us(solved)
             print(f"{mode:9s}{n_stance:7d}{om:9.1f} /{op:6.1f}{bm:11.1f} /{bp:6.1f}"
                   f"{sm:11.1f} /{sp:6.1f}{bm / om:8.1f}{np.mean(built) / np.mean(ours):12.1f}"
                   f"{100 * reused / len(ours):7.0f}%"
-                  f"{max(gaps):13.1e}")
+                  f"{max(gaps):13.1e}  highs {highs_runs}")
 
 
 def main():

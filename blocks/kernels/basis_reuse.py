@@ -1,120 +1,274 @@
-"""Reuse of the force program's last optimal basis (paper Section 5): a check, cheaper than a
-HiGHS run, that the basis is still optimal for new lever arms and requirements."""
+"""Reuse of the force program's last optimal basis (paper Section 5): a compiled dense
+dual simplex on the tiny program, warm-started from the previous solve's basis.
+
+Between contact events consecutive programs differ only in the lever arms d and the
+six right-hand sides, and their optimal basis seldom changes: the check of the old basis
+is then the whole solve. At a contact change or when the basis no longer holds, a few
+dual simplex pivots from it reach the new optimum.
+
+Standard form (that of :func:`..force_program.fill_paper` / ``fill_friction``): K v = 0
+with K = [A, -I], v = (columns, row activities), lo <= v <= hi, every bound finite (the
+``artificial`` ones stand for infinite bounds). With every variable boxed, any basis is
+made dual feasible by putting each nonbasic variable on the bound its reduced cost
+asks for; the dual simplex then restores primal feasibility. The answer is returned
+only with an optimality certificate for the program with the artificial bounds removed
+(:func:`certify`); otherwise the caller asks HiGHS.
+
+The basis inverse is kept explicitly (at most 18 x 18 here), formed by Gauss-Jordan at
+each solve and updated by one eta row operation per pivot. Leaving rows are priced by
+dual steepest edge (exact weights from the inverse), entering columns by Harris's
+two-pass ratio test.
+"""
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg.lapack import dgesv as _dgesv
-from scipy.linalg.lapack import dgetrs as _dgetrs
 
-from gaitflow.blocks.kernels.force_program import INF, N_WRENCH
+from gaitflow.blocks.kernels.jit import njit
+
+BASIC, AT_LOWER, AT_UPPER = 0, 1, 2
+OPTIMAL, SINGULAR, ITERATION_LIMIT, PRIMAL_INFEASIBLE, NOT_CERTIFIED = 0, 1, 2, 3, 4
+PIVOT_TOL = 1e-9
 
 
-class BasisReuse:
-    """The last optimal basis, checked against new data before HiGHS is asked.
+class Basis:
+    """The solver's arrays for an (n_rows x n_cols + n_rows) kernel-form program."""
 
-    Between contact events consecutive programs differ only in the lever arms d (the
-    torque rows' coefficients) and the six right-hand sides, and their optimal basis
-    seldom changes (in a trot, nine solves in ten). If the last basis is still primal
-    and dual feasible for the new data, within HiGHS's own tolerances, its vertex is an
-    optimum: the one HiGHS's hot-started dual simplex would return after zero
-    iterations. The check is one dense LU of the rows x rows basis matrix, a fraction
-    of the cost of a HiGHS run with its per-call set-up.
+    def __init__(self, n_cols, n_rows):
+        n = n_cols + n_rows
+        self.basic = np.empty(n_rows, dtype=np.int64)
+        self.status = np.empty(n, dtype=np.int8)
+        self.x = np.zeros(n)
+        self.d = np.zeros(n)
+        self.inverse = np.zeros((n_rows, n_rows))
+        self.work = np.zeros((n_rows, n_rows))
+        self.reset()
 
-    Standard form: K v = 0 with K = [A, -I], v = (columns x, row activities r), and
-    bounds lo <= v <= hi. K is kept transposed (``KT``, C order): a basis matrix taken
-    from it is in the Fortran order LAPACK wants, with no copy. The distributor keeps
-    ``KT``, ``lo`` and ``hi`` current.
-    """
+    def reset(self):
+        """The slack basis: every row activity basic, every column at its lower bound."""
+        n_rows = len(self.basic)
+        slack_basis(self.basic, self.status, len(self.status) - n_rows)
 
-    def __init__(self, cost, A, row_lo, row_hi, col_lo, col_hi, primal_tol, dual_tol):
-        n_rows, n_cols = A.shape
-        self.n_cols = n_cols
-        self.KT = np.ascontiguousarray(np.hstack([A, -np.eye(n_rows)]).T)
-        self.lo = np.concatenate([col_lo, row_lo])
-        self.hi = np.concatenate([col_hi, row_hi])
-        self.cost = np.concatenate([cost, np.zeros(n_rows)])
-        self.column_cost = np.array(cost)
-        self.wrench = slice(n_cols, n_cols + N_WRENCH)  # the fixed rows whose value changes
-        self._all_true = np.ones(n_cols + n_rows, dtype=bool)
-        self._classify_bounds()
-        self.primal_tol, self.dual_tol = primal_tol, dual_tol
-        self.basic = None
 
-    def set_column_bounds(self, cols, lo, hi):
-        self.lo[cols] = lo
-        self.hi[cols] = hi
-        self._classify_bounds()
+@njit
+def slack_basis(basic, status, n_cols):
+    for i in range(basic.shape[0]):
+        basic[i] = n_cols + i
+    status[:] = AT_LOWER
+    status[basic] = BASIC
 
-    def _classify_bounds(self):
-        """Which bound a nonbasic variable can sit on, from the bounds alone (they change
-        with the contact set, not between solves). The wrench rows are fixed whatever
-        value the requirement takes."""
-        lo, hi = self.lo, self.hi
-        fixed = lo == hi
-        fixed[self.wrench] = True
-        self.free = (lo == -INF) & (hi == INF)
-        self.upper_only = (lo == -INF) & (hi < INF) & ~fixed
-        self.lower_only = (lo > -INF) & (hi == INF) & ~fixed
-        boxed = (lo > -INF) & (hi < INF) & ~fixed
-        self.boxed_mid = np.full(len(lo), INF)  # above it: at the upper bound
-        self.boxed_mid[boxed] = 0.5 * (lo[boxed] + hi[boxed])
-        self.boxed = boxed
 
-    def set_required(self, required):
-        self.lo[self.wrench] = required
-        self.hi[self.wrench] = required
+@njit
+def invert(K, basic, B, inverse):
+    """inverse = K[:, basic]^-1 by Gauss-Jordan with partial pivoting; False if singular."""
+    m = basic.shape[0]
+    for i in range(m):
+        for r in range(m):
+            B[r, i] = K[r, basic[i]]
+    inverse[:] = 0.0
+    for i in range(m):
+        inverse[i, i] = 1.0
+    for col in range(m):
+        pivot, largest = col, abs(B[col, col])
+        for r in range(col + 1, m):
+            if abs(B[r, col]) > largest:
+                pivot, largest = r, abs(B[r, col])
+        if largest < 1e-11:
+            return False
+        if pivot != col:
+            for j in range(m):
+                B[col, j], B[pivot, j] = B[pivot, j], B[col, j]
+                inverse[col, j], inverse[pivot, j] = inverse[pivot, j], inverse[col, j]
+        scale = 1.0 / B[col, col]
+        for j in range(m):
+            B[col, j] *= scale
+            inverse[col, j] *= scale
+        for r in range(m):
+            factor = B[r, col]
+            if r != col and factor != 0.0:
+                for j in range(m):
+                    B[r, j] -= factor * B[col, j]
+                    inverse[r, j] -= factor * inverse[col, j]
+    return True
 
-    def adopt(self, basic_variables, col_value, row_value):
-        """Take HiGHS's optimal basis (getBasicVariables: col j, or -1-i for row i)."""
-        basic_variables = np.asarray(basic_variables)
-        basic = np.where(basic_variables >= 0, basic_variables,
-                         self.n_cols - 1 - basic_variables)
-        value = np.array(col_value + row_value)
-        lo, hi = self.lo, self.hi
-        nonbasic = self._all_true.copy()
-        nonbasic[basic] = False
-        above_mid = value > self.boxed_mid
-        at_upper = nonbasic & (self.upper_only | above_mid)
-        at_lower = nonbasic & (self.lower_only | (self.boxed & ~above_mid))
-        free = nonbasic & self.free
-        # Nonbasic variables sit on their bound (a free one where HiGHS left it; the
-        # wrench rows' values are written at each check).
-        self.value = np.where(at_upper, hi, np.where(at_lower, lo, value))
-        self.value[basic] = 0.0
-        # The check solves B w = K v for w = -v_basic: bounds on w are the negated ones.
-        self.w_lo = -(hi[basic] + self.primal_tol)
-        self.w_hi = -(lo[basic] - self.primal_tol)
-        # A wrench row can be basic (degenerate: e.g. no yaw torque asked, none given);
-        # its bounds are the requirement, which moves: rewritten at each check.
-        self.basic_wrench = ((basic >= self.wrench.start) & (basic < self.wrench.stop)).nonzero()[0]
-        self.basic_wrench_var = basic[self.basic_wrench]
-        self.cost_basic = self.cost[basic]
-        # Dual feasibility: reduced cost c_j - y.K_j >= 0 at a lower bound, <= 0 at an
-        # upper one, 0 when free; as one signed comparison s_j y.K_j <= s_j c_j + tol.
-        lower, upper, free = at_lower.nonzero()[0], at_upper.nonzero()[0], free.nonzero()[0]
-        self.dual_index = np.concatenate((lower, free, upper, free))
-        self.dual_sign = np.empty(len(self.dual_index))
-        self.dual_sign[:len(lower) + len(free)] = 1.0
-        self.dual_sign[len(lower) + len(free):] = -1.0
-        self.dual_bound = self.cost[self.dual_index] * self.dual_sign + self.dual_tol
-        self.basic = basic
 
-    def check(self):
-        """v of the last basis for the current data if it is still optimal, else None."""
-        basic = self.basic
-        KT = self.KT
-        v = self.value
-        v[self.wrench] = self.lo[self.wrench]   # the nonbasic wrench rows sit at the requirement
-        if len(self.basic_wrench):
-            v[self.basic_wrench_var] = 0.0      # a basic one is solved for, not given
-            self.w_lo[self.basic_wrench] = -self.hi[self.basic_wrench_var] - self.primal_tol
-            self.w_hi[self.basic_wrench] = -self.lo[self.basic_wrench_var] + self.primal_tol
-        lu, piv, w, info = _dgesv(KT.take(basic, axis=0).T, v @ KT, overwrite_a=1)  # w = -v_basic
-        if info != 0 or not ((w >= self.w_lo).all() and (w <= self.w_hi).all()):
-            return None
-        y, info = _dgetrs(lu, piv, self.cost_basic, trans=1)
-        if not ((KT @ y).take(self.dual_index) * self.dual_sign <= self.dual_bound).all():
-            return None
-        v = v.copy()
-        v[basic] = -w
-        return v
+@njit
+def _primal_values(K, basic, status, x, inverse, work):
+    """x of the basic variables from the nonbasic ones: x_B = -B^-1 K_N x_N."""
+    m = basic.shape[0]
+    rhs = work[0]
+    rhs[:] = 0.0
+    for j in range(x.shape[0]):
+        if status[j] != BASIC and x[j] != 0.0:
+            for r in range(m):
+                rhs[r] += K[r, j] * x[j]
+    for i in range(m):
+        total = 0.0
+        for r in range(m):
+            total += inverse[i, r] * rhs[r]
+        x[basic[i]] = -total
+
+
+@njit
+def _reduced_costs(K, cost, basic, inverse, d, y):
+    """y = B^-T c_B and d = c - K^T y."""
+    m = basic.shape[0]
+    for r in range(m):
+        total = 0.0
+        for i in range(m):
+            total += inverse[i, r] * cost[basic[i]]
+        y[r] = total
+    d[:] = cost
+    for r in range(m):
+        if y[r] != 0.0:
+            for j in range(d.shape[0]):
+                d[j] -= K[r, j] * y[r]
+
+
+@njit
+def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, max_iter,
+                 primal_tol, dual_tol):
+    """Solve from the given basis; returns (code, pivots). On OPTIMAL, x is a certified
+    optimal vertex (see :func:`certify`); basic and status describe its basis."""
+    m = basic.shape[0]
+    n = x.shape[0]
+    if not invert(K, basic, work, inverse):
+        return SINGULAR, 0
+    y = work[0].copy()
+    _reduced_costs(K, cost, basic, inverse, d, y)
+    for j in range(n):  # nonbasic variables onto the bound their reduced cost asks for
+        s = status[j]
+        if s == BASIC:
+            continue
+        if lo[j] == hi[j] or d[j] > dual_tol:
+            s = AT_LOWER
+        elif d[j] < -dual_tol:
+            s = AT_UPPER
+        status[j] = s
+        x[j] = lo[j] if s == AT_LOWER else hi[j]
+    _primal_values(K, basic, status, x, inverse, work)
+    alpha = np.empty(n)
+    column = np.empty(m)
+    pivots = 0
+    while True:
+        # leaving row: the largest infeasibility^2 / |row of B^-1|^2 (dual steepest edge)
+        leave, best, to_lower = -1, 0.0, False
+        for i in range(m):
+            j = basic[i]
+            if x[j] < lo[j] - primal_tol:
+                gap, below = lo[j] - x[j], True
+            elif x[j] > hi[j] + primal_tol:
+                gap, below = x[j] - hi[j], False
+            else:
+                continue
+            weight = 0.0
+            for r in range(m):
+                weight += inverse[i, r] * inverse[i, r]
+            score = gap * gap / weight
+            if score > best:
+                leave, best, to_lower = i, score, below
+        if leave < 0:
+            break
+        if pivots >= max_iter:
+            return ITERATION_LIMIT, pivots
+        p = basic[leave]
+        target = lo[p] if to_lower else hi[p]
+        # pivot row alpha_j = (B^-1 K)_{leave, j}; signed so that eligible entries are
+        # > 0 at a lower bound and < 0 at an upper one
+        sign = -1.0 if to_lower else 1.0
+        alpha[:] = 0.0
+        for r in range(m):
+            rho = inverse[leave, r]
+            if rho != 0.0:
+                for j in range(n):
+                    alpha[j] += rho * K[r, j]
+        # Harris: the largest step within the dual tolerance, then the largest |alpha|
+        bound_step = np.inf
+        for j in range(n):
+            s = status[j]
+            if s == BASIC or lo[j] == hi[j]:
+                continue
+            a = sign * alpha[j]
+            if s == AT_LOWER and a > PIVOT_TOL:
+                bound_step = min(bound_step, (d[j] + dual_tol) / a)
+            elif s == AT_UPPER and a < -PIVOT_TOL:
+                bound_step = min(bound_step, (d[j] - dual_tol) / a)
+        if bound_step == np.inf:
+            return PRIMAL_INFEASIBLE, pivots
+        enter, largest = -1, 0.0
+        for j in range(n):
+            s = status[j]
+            if s == BASIC or lo[j] == hi[j]:
+                continue
+            a = sign * alpha[j]
+            if (s == AT_LOWER and a > PIVOT_TOL) or (s == AT_UPPER and a < -PIVOT_TOL):
+                if d[j] / a <= bound_step and abs(a) > largest:
+                    enter, largest = j, abs(a)
+        q = enter
+        step = max(d[q] / (sign * alpha[q]), 0.0)
+        for j in range(n):
+            if status[j] != BASIC:
+                d[j] -= step * sign * alpha[j]
+        d[q] = 0.0
+        d[p] = step if to_lower else -step
+        # the entering column and the primal step that puts p on its bound
+        for i in range(m):
+            total = 0.0
+            for r in range(m):
+                total += inverse[i, r] * K[r, q]
+            column[i] = total
+        delta = (x[p] - target) / column[leave]
+        for i in range(m):
+            x[basic[i]] -= delta * column[i]
+        x[q] += delta
+        x[p] = target
+        # eta update of the inverse
+        scale = 1.0 / column[leave]
+        for r in range(m):
+            inverse[leave, r] *= scale
+        for i in range(m):
+            factor = column[i]
+            if i != leave and factor != 0.0:
+                for r in range(m):
+                    inverse[i, r] -= factor * inverse[leave, r]
+        basic[leave] = q
+        status[q] = BASIC
+        status[p] = AT_LOWER if to_lower else AT_UPPER
+        pivots += 1
+    if pivots and not invert(K, basic, work, inverse):
+        return SINGULAR, pivots
+    if not certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work,
+                   primal_tol, dual_tol):
+        return NOT_CERTIFIED, pivots
+    return OPTIMAL, pivots
+
+
+@njit
+def certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, primal_tol, dual_tol):
+    """Whether x (its basic part recomputed) is optimal for the program without its
+    artificial bounds: K x = 0 to rounding, every bound kept within primal_tol, and
+    reduced costs of the right sign within dual_tol (zero at an artificial bound)."""
+    m = basic.shape[0]
+    _primal_values(K, basic, status, x, inverse, work)
+    y = work[1]
+    _reduced_costs(K, cost, basic, inverse, d, y)
+    largest = 0.0
+    for j in range(x.shape[0]):
+        largest = max(largest, abs(x[j]))
+        if x[j] < lo[j] - primal_tol or x[j] > hi[j] + primal_tol:
+            return False
+        s = status[j]
+        if s == BASIC:
+            if abs(d[j]) > dual_tol:
+                return False
+        elif lo[j] != hi[j]:
+            if s == AT_LOWER and (d[j] < -dual_tol or (artificial[j] == 1 and d[j] > dual_tol)):
+                return False
+            if s == AT_UPPER and (d[j] > dual_tol or (artificial[j] == 2 and d[j] < -dual_tol)):
+                return False
+    for r in range(m):
+        residual = 0.0
+        for j in range(x.shape[0]):
+            residual += K[r, j] * x[j]
+        if abs(residual) > 1e-12 * (1.0 + largest):
+            return False
+    return True

@@ -1,32 +1,35 @@
-"""The force distributor (paper Section 5): a persistent HiGHS model of the program of
-:mod:`.force_program`, changed in place between solves, with the basis reuse of
-:mod:`.basis_reuse`."""
+"""The force distributor (paper Section 5): the program of :mod:`.force_program` solved by
+the compiled warm-started dual simplex of :mod:`.basis_reuse`, with a persistent HiGHS
+model as the fallback where that cannot certify its answer."""
 from __future__ import annotations
 
 import math
-import operator
 import time
 from typing import NamedTuple
 
 import highspy
 import numpy as np
 
-from gaitflow.blocks.kernels.basis_reuse import BasisReuse
+from gaitflow.blocks.kernels import basis_reuse
+from gaitflow.blocks.kernels.basis_reuse import Basis, dual_simplex
 from gaitflow.blocks.kernels.force_program import (
     LOCAL_COLS_PER_LEG,
     MODES,
     N_WRENCH,
-    TORQUE_D,
     TORQUE_ENTRIES,
-    TORQUE_SIGN,
     dense_program,
-    ground_coefficients,
+    fill_friction,
+    fill_paper,
+    force_limit_axes,
+    friction_forces,
     ground_entries,
+    kernel_shape,
     leg_columns,
     leg_ground_coefficients,
     net_wrench,
     stance_bounds,
 )
+from gaitflow.blocks.kernels.jit import njit
 
 _OPTIMAL = highspy.HighsModelStatus.kOptimal
 _STATUS = {
@@ -35,6 +38,11 @@ _STATUS = {
     highspy.HighsModelStatus.kIterationLimit: "iteration_limit",
     highspy.HighsModelStatus.kTimeLimit: "time_limit",
 }
+INVALID = -1
+# The compiled solver's tolerances (N, and cost per N): tighter than HiGHS's 1e-7, so
+# that its optimum is the exact vertex optimum to ~1e-12 relative.
+PRIMAL_TOL, DUAL_TOL = 1e-9, 1e-10
+MAX_PIVOTS = 200   # far more than a solve takes (a few, ~20 from the slack basis)
 
 
 class LPResult(NamedTuple):
@@ -62,26 +70,27 @@ class LPResult(NamedTuple):
 
 
 class ForceLP:
-    """Persistent HiGHS model distributing a required wrench to the legs (Section 5).
+    """The force distributor for ``n_legs`` legs (Section 5), persistent between solves.
 
-    One model for all ``n_legs`` legs is built once. A leg not in contact keeps its
-    columns with zero bounds, so a contact change is a bound change, never a rebuild.
-    Each :meth:`solve` changes only what differs from the model: the torque-arm
-    coefficients of stance legs (d_W changes every step), the six right-hand sides, the
-    bounds of legs whose contact changed, and in friction mode the ground coefficients
-    of stance legs whose normal or mu changed; then dual simplex restarts from the
-    previous basis. Before that, while the contact set and the ground stay the same, the
-    previous optimal basis is checked against the new data (:class:`BasisReuse`); if it
-    is still optimal its vertex is the answer and HiGHS is not run (``basis_reuses``
-    counts these; their ``iterations`` is 0). The coefficient and bound changes are
-    then written to HiGHS at its next run.
+    Each :meth:`solve` writes the program for its request into the kernel form
+    (:func:`.force_program.fill_paper` / ``fill_friction``) and runs the compiled dual
+    simplex of :mod:`.basis_reuse` from the previous solve's basis. Between contact
+    events that basis is usually still optimal: the check is then the whole solve
+    (``basis_reuses`` counts those, ``iterations`` 0); otherwise a few pivots find the
+    new optimum. An answer is returned only with its optimality certificate. Where the
+    compiled solver cannot give one (a singular or cycling basis, a rounding-limited
+    certificate) the request goes to a persistent HiGHS model of the program as written
+    (:func:`.force_program.dense_program`), warm-started by HiGHS's own dual simplex
+    (``highs_runs`` counts those).
 
-    Parameters: ``mode`` "friction" or "paper" (module docstring); ``f_max``, N:
-    per-component limit of eq. (7) in paper mode (scalar or per world axis), normal-force
-    limit in friction mode; ``weights`` c^1..c^6 of eq. (6), > 0; ``tangential_weight``
-    and ``balance_weight``: friction-mode secondary costs per N; ``mu``: friction
-    coefficient until :meth:`solve` is given one; ``highs_options``: extra HiGHS options
-    (e.g. {"time_limit": 1e-3}).
+    Parameters: ``mode`` "friction" or "paper" (module docstring of
+    :mod:`.force_program`); ``f_max``, N: per-component limit of eq. (7) in paper mode
+    (scalar or per world axis), normal-force limit in friction mode; ``weights``
+    c^1..c^6 of eq. (6), > 0; ``tangential_weight`` and ``balance_weight``:
+    friction-mode secondary costs per N; ``mu``: friction coefficient until
+    :meth:`solve` is given one; ``highs_options``: extra HiGHS options (e.g.
+    {"time_limit": 1e-3}); a ``simplex_iteration_limit`` there caps the compiled
+    solver's pivots too.
 
     HiGHS keeps one thread scheduler per process. The distributor asks for a
     one-thread scheduler (a multi-thread one costs ~10 us more per solve of so small a
@@ -89,11 +98,10 @@ class ForceLP:
     that one, and a later user asking for several threads must call
     ``highspy.Highs.resetThreadScheduler()`` first.
 
-    The model, its basis and the last optimal forces are a solver cache, not simulation
-    state: every optimal answer is optimal for its own inputs. When the optimum is not
-    unique (common in paper mode) the vertex returned may depend on the warm-start basis,
-    i.e. on earlier calls; call :meth:`reset` at the start of a run for bit-identical
-    reruns.
+    The basis and the last optimal forces are a solver cache, not simulation state:
+    every optimal answer is optimal for its own inputs. When the optimum is not unique
+    (common in paper mode) the vertex returned may depend on the warm-start basis, i.e.
+    on earlier calls; call :meth:`reset` at the start of a run for bit-identical reruns.
     """
 
     def __init__(self, n_legs, mode="friction", *, f_max, weights=(1.0,) * N_WRENCH,
@@ -116,52 +124,51 @@ class ForceLP:
         n = self.n_legs = int(n_legs)
         self.mode = mode
         self.weights = weights
-        self._weight_list = weights.tolist()
         self._friction = mode == "friction"
-        self._e_plus = 3 * n + (LOCAL_COLS_PER_LEG * n + 1 if self._friction else 0)
-        self._program_args = (f_max, float(mu), tangential_weight, balance_weight)
+        self._program_args = (f_max, float(mu), float(tangential_weight), float(balance_weight))
+        self._f_max_axes = force_limit_axes(f_max)
         self._highs_options = dict(highs_options or {})
+        self._max_pivots = int(self._highs_options.get("simplex_iteration_limit", MAX_PIVOTS))
         self._leg_cols = leg_columns(n, self._friction).astype(np.int32)
         self._stance_lo, self._stance_hi = stance_bounds(mode, f_max)
         self._wrench_rows = np.arange(N_WRENCH, dtype=np.int32)
         self._torque_entries = [[(row, 3 * leg + f_comp) for row, f_comp, _, _ in
                                  TORQUE_ENTRIES] for leg in range(n)]
+        self._e_plus = 3 * n + (LOCAL_COLS_PER_LEG * n + 1 if self._friction else 0)
         if self._friction:
             self.ground_entries = ground_entries(n)
+        # the request, staged: the compiled kernel gets arrays of one type whatever it is given
+        self._required = np.zeros(N_WRENCH)
+        self._d_W = np.zeros((n, 3))
+        self._contact_in = np.zeros(n, dtype=bool)
+        self._mu_in = np.zeros(n)
+        self._normals_in = np.zeros((n, 3))
+        n_cols, n_rows = kernel_shape(mode, n)
+        self._K = np.zeros((n_rows, n_cols + n_rows))
+        self._cost, self._lo, self._hi = (np.zeros(n_cols + n_rows) for _ in range(3))
+        self._artificial = np.zeros(n_cols + n_rows, dtype=np.int8)
+        self._basis = Basis(n_cols, n_rows)
+        self._forces = np.zeros((n, 3))
+        self._info = np.zeros(3)   # objective, residual, pivots
         self.reset()
 
     def reset(self):
-        """Rebuild the model as constructed: no basis, no cached forces.
+        """Back to the state as constructed: slack basis, no cached forces, flat ground.
 
         Two distributors fed the same calls from construction or from reset() give
         bit-identical results.
         """
         n = self.n_legs
         f_max, mu, tangential_weight, balance_weight = self._program_args
-        # Every leg in swing, d = 0 and flat ground, so that all later changes go
-        # through the incremental path. The per-leg state is kept in Python lists:
-        # for four legs, comparing lists costs a fraction of a numpy call.
-        self._contact = [False] * n
-        self._set_contact_cache([False] * n)
-        self._mu = [mu] * n
-        self._normals_given = None  # the normals array of the last call, as a list
-        self._mu_given_object = self._normals_given_object = None  # ... and the objects
-        self._normals = [[0.0, 0.0, 1.0]] * n
-        program = dense_program(self.mode, np.zeros(3), np.zeros(3), np.zeros((n, 3)),
-                           np.zeros(n, bool), self.weights, f_max, self._mu, self._normals,
-                           tangential_weight, balance_weight)
-        self._highs = _build_highs(*program, self._highs_options)
-        self._reuse = BasisReuse(
-            *program,
-            self._highs.getOptionValue("primal_feasibility_tolerance")[1],
-            self._highs.getOptionValue("dual_feasibility_tolerance")[1])
-        # In-model coefficient values, per leg.
-        self._torque_model = [[0.0] * len(TORQUE_ENTRIES) for _ in range(n)]
-        if self._friction:
-            self._ground_model = ground_coefficients(self._mu, self._normals).tolist()
-            self._ground_stale = [False] * n
+        self._mu = np.full(n, mu)
+        self._normals = np.tile([0.0, 0.0, 1.0], (n, 1))
+        self._basis.reset()
         self._last_good_forces = np.zeros((n, 3))
-        self.basis_reuses = 0  # solves answered by the last basis, without a HiGHS run
+        self._highs = _build_highs(*dense_program(
+            self.mode, np.zeros(3), np.zeros(3), np.zeros((n, 3)), np.zeros(n, bool), self.weights,
+            f_max, self._mu, self._normals, tangential_weight, balance_weight), self._highs_options)
+        self.basis_reuses = 0  # solves answered by the last basis, no pivot, no HiGHS
+        self.highs_runs = 0    # solves handed to HiGHS
 
     def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None) -> LPResult:
         """Distribute F_req (N) and T_req (N m, about the c.o.g.) to the legs in contact.
@@ -174,158 +181,75 @@ class ForceLP:
         returns status "invalid_input" and leaves the model untouched.
         """
         start = time.perf_counter()
-        n = self.n_legs
-        required = np.concatenate((F_req, T_req), dtype=float)
-        if required.shape != (N_WRENCH,):
-            raise ValueError(f"F_req and T_req must have 3 components each, got {required.shape}")
-        d_W = np.asarray(d_W, dtype=float).reshape(n, 3)
-        contact = np.asarray(contact, dtype=bool).reshape(n)
-        valid = math.isfinite(sum(required.tolist()) + sum(map(sum, d_W.tolist())))
-        if self._friction and valid and (mu is not None or normals is not None):
-            valid = self._request_ground(mu, normals)
-        if not valid:
-            return self._fallback("invalid_input", required, d_W, contact, 0, start)
-
-        reuse = self._reuse
-        same_basis_may_hold = reuse.basic is not None
-        contact_list = contact.tolist()
-        if contact_list != self._contact:
-            self._set_contact(contact_list)
-            same_basis_may_hold = False
-        if self._friction and True in self._ground_stale and self._sync_ground():
-            same_basis_may_hold = False
-        # The stance legs' torque coefficients (n_stance, 6), as TORQUE_ENTRIES. KT
-        # mirrors the HiGHS model exactly: a swing leg's columns may be basic (at zero),
-        # and their coefficients then enter the duals.
-        torque = d_W[self._stance_d_index] * TORQUE_SIGN
-        reuse.KT[self._stance_KT_index] = torque.ravel()
-        reuse.set_required(required)
-        if same_basis_may_hold:
-            v = reuse.check()
-            if v is not None:
+        required = self._required
+        try:
+            required[:3] = F_req
+            required[3:] = T_req
+        except ValueError:
+            raise ValueError("F_req and T_req must have 3 components each") from None
+        _stage(self._d_W, d_W)
+        _stage(self._contact_in, contact)
+        friction = self._friction
+        mu_given = friction and mu is not None
+        normals_given = friction and normals is not None
+        if mu_given:
+            _stage(self._mu_in, mu)
+        if normals_given:
+            _stage(self._normals_in, normals)
+        basis, info = self._basis, self._info
+        code = _distribute(
+            friction, required, self._d_W, self._contact_in, self._mu_in, self._normals_in,
+            mu_given, normals_given, self._mu, self._normals, self._f_max_axes, self.weights,
+            self._program_args[2], self._program_args[3], self._K, self._cost, self._lo,
+            self._hi, self._artificial, basis.basic, basis.status, basis.x, basis.d,
+            basis.inverse, basis.work, self._forces, info, self._max_pivots, PRIMAL_TOL, DUAL_TOL)
+        if code == basis_reuse.OPTIMAL:
+            pivots = int(info[2])
+            if not pivots:
                 self.basis_reuses += 1
-                x = v[:reuse.n_cols]
-                return self._optimal(x, float(reuse.column_cost @ x), 0, start)
+            forces = self._forces.copy()
+            self._last_good_forces = forces
+            return LPResult(forces, float(info[1]), "optimal", float(info[0]),
+                            time.perf_counter() - start, pivots)
+        contact = self._contact_in.copy()
+        if code == INVALID:
+            return self._fallback("invalid_input", required, self._d_W, contact, 0, start)
+        basis.reset()   # the next solve starts from the slack basis, not this one
+        return self._solve_highs(required, self._d_W, contact, start)
 
+    def _solve_highs(self, required, d_W, contact, start) -> LPResult:
+        """The request on the HiGHS model of the program as written (dense_program)."""
+        self.highs_runs += 1
         highs = self._highs
         change_coeff = highs.changeCoeff
-        for leg, values in zip(self._stance_legs, torque.tolist()):
-            if values != self._torque_model[leg]:
-                for (row, col), value in zip(self._torque_entries[leg], values):
+        for leg in range(self.n_legs):
+            for (row, col), (_, _, sign, d_comp) in zip(self._torque_entries[leg], TORQUE_ENTRIES):
+                change_coeff(row, col, sign * float(d_W[leg, d_comp]))
+            if self._friction:
+                values = leg_ground_coefficients(self._mu[leg], self._normals[leg])
+                for (row, col), value in zip(self.ground_entries[leg], values):
                     change_coeff(row, col, value)
-                self._torque_model[leg] = values
+        cols = self._leg_cols.ravel()
+        in_stance = contact[:, None]
+        lo = np.where(in_stance, self._stance_lo, 0.0).ravel()
+        hi = np.where(in_stance, self._stance_hi, 0.0).ravel()
+        highs.changeColsBounds(cols.size, cols, lo, hi)
         highs.changeRowsBounds(N_WRENCH, self._wrench_rows, required, required)
-
         highs.run()
         model_status = highs.getModelStatus()
         iterations = highs.getInfoValue("simplex_iteration_count")[1]
         if model_status != _OPTIMAL:
             highs.clearSolver()  # the next solve starts clean rather than from this basis
-            reuse.basic = None
             return self._fallback(_STATUS.get(model_status, "failed"), required, d_W,
                                   contact, iterations, start)
-
-        solution = highs.getSolution()
-        x = solution.col_value
-        reuse.adopt(highs.getBasicVariables()[1], x, solution.row_value)
-        return self._optimal(x, highs.getObjectiveValue(), iterations, start)
-
-    def _optimal(self, x, objective, iterations, start) -> LPResult:
-        """The result for an optimal column vector x (a list or an array)."""
+        x = np.array(highs.getSolution().col_value)
         n = self.n_legs
-        if isinstance(x, np.ndarray):
-            forces = x[:3 * n].reshape(n, 3) * self._stance_mask
-            e = x[self._e_plus:self._e_plus + 2 * N_WRENCH].tolist()
-        else:
-            forces = np.array(x[:3 * n]).reshape(n, 3) * self._stance_mask
-            e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
-        # C = sum_k c^k |e+_k - e-_k| (eq. 6), on floats
-        residual = sum(map(operator.mul, self._weight_list,
-                           map(abs, map(operator.sub, e[:N_WRENCH], e[N_WRENCH:]))))
+        forces = x[:3 * n].reshape(n, 3) * contact[:, None]
+        e = x[self._e_plus:self._e_plus + 2 * N_WRENCH]
+        residual = float(self.weights @ np.abs(e[:N_WRENCH] - e[N_WRENCH:]))  # C of eq. (6)
         self._last_good_forces = forces
-        return LPResult(forces.copy(), float(residual), "optimal", objective,
+        return LPResult(forces.copy(), residual, "optimal", highs.getObjectiveValue(),
                         time.perf_counter() - start, iterations)
-
-    def _request_ground(self, mu, normals) -> bool:
-        """Take new mu / normals if valid, marking the stance legs whose values changed.
-
-        Inputs equal to the previous call's are recognised cheaply, as a simulation
-        passes the same ground data step after step.
-        """
-        if (mu is self._mu_given_object and normals is self._normals_given_object
-                and _read_only(mu) and _read_only(normals)):
-            return True  # the same read-only arrays as last time (e.g. flat ground)
-        self._mu_given_object, self._normals_given_object = mu, normals
-        n = self.n_legs
-        new_mu = self._mu
-        if mu is not None:
-            if isinstance(mu, np.ndarray) and mu.shape == (n,):
-                mu = mu.tolist()
-            else:
-                mu = np.broadcast_to(np.asarray(mu, dtype=float).reshape(-1), (n,)).tolist()
-            if mu != self._mu:
-                if not (math.isfinite(sum(mu)) and min(mu) >= 0):
-                    return False
-                new_mu = mu
-        new_normals = self._normals
-        if normals is not None:
-            given = np.asarray(normals, dtype=float).reshape(n, 3).tolist()
-            if given != self._normals_given:
-                if not all(math.isfinite(x * x + y * y + z * z) and x * x + y * y + z * z > 0
-                           for x, y, z in given):
-                    return False
-                self._normals_given = given
-                new_normals = given
-        if new_mu is not self._mu or new_normals is not self._normals:
-            stale = self._ground_stale
-            for leg in range(n):
-                if new_mu[leg] != self._mu[leg] or new_normals[leg] != self._normals[leg]:
-                    stale[leg] = True
-            self._mu, self._normals = new_mu, new_normals
-        return True
-
-    def _set_contact(self, contact):
-        changed = [leg for leg in range(self.n_legs) if contact[leg] != self._contact[leg]]
-        cols = self._leg_cols[changed].ravel()
-        in_stance = np.array([contact[leg] for leg in changed])[:, None]
-        lo = np.where(in_stance, self._stance_lo, 0.0).ravel()
-        hi = np.where(in_stance, self._stance_hi, 0.0).ravel()
-        self._highs.changeColsBounds(cols.size, cols, lo, hi)
-        self._reuse.set_column_bounds(cols, lo, hi)
-        self._set_contact_cache(contact)
-
-    def _set_contact_cache(self, contact):
-        self._contact = contact
-        self._stance_legs = [leg for leg in range(self.n_legs) if contact[leg]]
-        self._stance_mask = np.array(contact, dtype=float)[:, None]
-        self._stance_d_index = (np.array(self._stance_legs, dtype=int)[:, None],
-                                np.array(TORQUE_D)[None, :])
-        entries = [entry for leg in self._stance_legs for entry in self._torque_entries[leg]]
-        self._stance_KT_index = (np.array([col for _, col in entries], dtype=int),
-                                 np.array([row for row, _ in entries], dtype=int))
-
-    def _sync_ground(self) -> bool:
-        """Write the ground coefficients of stance legs whose mu or normal changed.
-
-        A swing leg's coefficients do not matter (its columns are fixed at zero), so
-        they are written when it touches down. Returns whether any were written.
-        """
-        change_coeff = self._highs.changeCoeff
-        KT = self._reuse.KT
-        written = False
-        for leg in self._stance_legs:
-            if not self._ground_stale[leg]:
-                continue
-            values = leg_ground_coefficients(self._mu[leg], self._normals[leg])
-            for (row, col), value, old in zip(self.ground_entries[leg], values,
-                                              self._ground_model[leg]):
-                if value != old:
-                    change_coeff(row, col, value)
-                    KT[col, row] = value
-                    written = True
-            self._ground_model[leg] = values
-            self._ground_stale[leg] = False
-        return written
 
     def _fallback(self, status, required, d_W, contact, iterations, start) -> LPResult:
         forces = self._last_good_forces * contact[:, None]
@@ -334,9 +258,77 @@ class ForceLP:
                         time.perf_counter() - start, iterations)
 
 
-def _read_only(a) -> bool:
-    return a is None or (isinstance(a, np.ndarray) and not a.flags.writeable)
+def _stage(staged, given):
+    """Copy an input into its staging array (same shape, or the same number of values)."""
+    try:
+        staged[...] = given
+    except ValueError:
+        staged[...] = np.asarray(given, dtype=staged.dtype).reshape(staged.shape)
 
+
+@njit
+def _all_finite(a):
+    for value in a.ravel():
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@njit
+def _distribute(friction, required, d_W, contact, mu_in, normals_in, mu_given, normals_given,
+                mu, normals, f_max_axes, weights, tangential_weight, balance_weight, K, cost,
+                lo, hi, artificial, basic, status, x, d, inverse, work, forces, info,
+                max_pivots, primal_tol, dual_tol):
+    """One solve, compiled: check the input, write the program, run the dual simplex from
+    the last basis, extract the forces. Returns INVALID (nothing changed) or the
+    :func:`.basis_reuse.dual_simplex` code; info = (objective, C of eq. 6, pivots)."""
+    if not (_all_finite(required) and _all_finite(d_W)):
+        return INVALID
+    if mu_given:
+        for value in mu_in:
+            if not (math.isfinite(value) and value >= 0.0):
+                return INVALID
+    if normals_given:
+        for leg in range(normals_in.shape[0]):
+            length2 = 0.0
+            for axis in range(3):
+                length2 += normals_in[leg, axis] * normals_in[leg, axis]
+            if not (math.isfinite(length2) and length2 > 0.0):
+                return INVALID
+        normals[:] = normals_in
+    if mu_given:
+        mu[:] = mu_in
+    if friction:
+        fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals,
+                      f_max_axes[0], weights, tangential_weight, balance_weight)
+    else:
+        fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights)
+    code, pivots = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work,
+                                max_pivots, primal_tol, dual_tol)
+    if code == basis_reuse.SINGULAR:   # e.g. the contact change made the old basis singular
+        basis_reuse.slack_basis(basic, status, K.shape[1] - K.shape[0])
+        code, more = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse,
+                                  work, max_pivots, primal_tol, dual_tol)
+        pivots += more
+    if code != basis_reuse.OPTIMAL:
+        return code
+    n = d_W.shape[0]
+    if friction:
+        friction_forces(x, normals, contact, forces)
+        e_plus = LOCAL_COLS_PER_LEG * n + 1
+    else:
+        for leg in range(n):
+            for axis in range(3):
+                forces[leg, axis] = x[3 * leg + axis] if contact[leg] else 0.0
+        e_plus = 3 * n
+    objective = 0.0
+    for j in range(K.shape[1] - K.shape[0]):
+        objective += cost[j] * x[j]
+    residual = 0.0
+    for k in range(N_WRENCH):
+        residual += weights[k] * abs(x[e_plus + k] - x[e_plus + N_WRENCH + k])
+    info[0], info[1], info[2] = objective, residual, pivots
+    return code
 
 
 def _build_highs(cost, A, row_lo, row_hi, col_lo, col_hi, highs_options):

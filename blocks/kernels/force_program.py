@@ -43,6 +43,8 @@ import math
 
 import numpy as np
 
+from gaitflow.blocks.kernels.jit import njit
+
 MODES = ("paper", "friction")
 N_WRENCH = 6
 LOCAL_COLS_PER_LEG = 5  # fn, p1, m1, p2, m2
@@ -72,17 +74,17 @@ def tangent_basis(normals_W):
     t2 = n x t1. Returns (n_W, t1_W, t2_W), each (n_legs, 3), orthonormal and
     right-handed per foot.
     """
-    frames = [ground_frame(normal) for normal in np.asarray(normals_W, dtype=float).tolist()]
+    frames = [ground_frame(normal) for normal in np.asarray(normals_W, dtype=float).reshape(-1, 3)]
     return tuple(np.array(axis, dtype=float).reshape(-1, 3) for axis in zip(*frames))
 
 
+@njit
 def ground_frame(normal):
     """(n, t1, t2) of :func:`tangent_basis` for one foot, as tuples of floats.
 
-    Plain float arithmetic: the distributor calls it per touchdown, where numpy's
-    per-call overhead would dominate.
+    Compiled: the distributor's kernel calls it at every solve.
     """
-    x, y, z = normal
+    x, y, z = normal[0], normal[1], normal[2]
     length = math.sqrt(x * x + y * y + z * z)
     nx, ny, nz = x / length, y / length, z / length
     ax, ay, az = 1.0 - nx * nx, -nx * ny, -nx * nz  # e_x - n_x n
@@ -100,7 +102,7 @@ def leg_ground_coefficients(mu, normal):
     Entries 0-14: tie rows x, y, z against columns fn, p1, m1, p2, m2 (-n, -t1, t1, -t2,
     t2), row-major; entries 15-16: -mu against fn in the two pyramid rows.
     """
-    n, t1, t2 = ground_frame(normal)
+    n, t1, t2 = ground_frame(np.asarray(normal, dtype=float))
     values = []
     for axis in range(3):
         values += [-n[axis], -t1[axis], t1[axis], -t2[axis], t2[axis]]
@@ -126,7 +128,8 @@ def ground_entries(n_legs):
     return entries
 
 
-def _f_max_axes(f_max) -> np.ndarray:
+def force_limit_axes(f_max) -> np.ndarray:
+    """Eq. (7)'s limit per world axis (3,), from a scalar or three values."""
     f_max_axes = np.broadcast_to(np.asarray(f_max, dtype=float), (3,)).copy()
     if not (np.all(np.isfinite(f_max_axes)) and np.all(f_max_axes >= 0)):
         raise ValueError(f"f_max must be finite and >= 0, got {f_max!r}")
@@ -136,7 +139,7 @@ def _f_max_axes(f_max) -> np.ndarray:
 def stance_bounds(mode, f_max):
     """Lower and upper bounds of one stance leg's columns: f (3), then fn, p1..m2."""
     if mode == "paper":
-        f_max_axes = _f_max_axes(f_max)
+        f_max_axes = force_limit_axes(f_max)
         return -f_max_axes, f_max_axes
     return (np.array([-INF] * 3 + [0.0] * 5),
             np.array([INF] * 3 + [f_max] + [INF] * 4))
@@ -243,3 +246,176 @@ def friction_program_matrices(F_req, T_req, d_W, contact, weights, f_max, mu, no
     """
     return _linprog_form(*dense_program("friction", F_req, T_req, d_W, contact, weights, f_max,
                                    mu, normals_W, tangential_weight, balance_weight))
+
+
+# The kernel form: the same programs in the standard form K v = 0, K = [A, -I],
+# v = (columns, row activities), lo <= v <= hi, that the distributor's compiled dual
+# simplex (:mod:`.basis_reuse`) solves. Paper mode is the program above as written. In
+# friction mode the world forces are eliminated: f_l = n fn + t1 (p1 - m1) + t2 (p2 - m2)
+# is substituted into the wrench rows, which drops the 3 n free columns and the 3 n tie
+# rows; the feasible set (in the remaining columns) and the objective are unchanged.
+# Every infinite bound is replaced by a finite one (``artificial``) that no optimum
+# reaches, so that every variable is boxed; the solver's optimality certificate treats
+# those bounds as absent.
+
+def kernel_shape(mode, n_legs):
+    """(number of columns, number of rows) of the kernel form."""
+    if mode == "paper":
+        return 3 * n_legs + 2 * N_WRENCH, N_WRENCH
+    return LOCAL_COLS_PER_LEG * n_legs + 1 + 2 * N_WRENCH, N_WRENCH + 3 * n_legs
+
+
+@njit
+def _max_abs(a):
+    largest = 0.0
+    for value in a.ravel():
+        largest = max(largest, abs(value))
+    return largest
+
+
+@njit
+def fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights):
+    """Write the paper-mode program (eqs. 4-7) for this request into the kernel form.
+
+    Columns [f_1 .. f_n | e+ | e-], rows the six wrench components; K, cost, lo, hi and
+    ``artificial`` (1: lower bound artificial, 2: upper, 0: none) are written in full.
+    """
+    n = d_W.shape[0]
+    n_cols = 3 * n + 2 * N_WRENCH
+    e_plus = 3 * n
+    K[:] = 0.0
+    cost[:] = 0.0
+    artificial[:] = 0
+    f_bound = 0.0
+    for leg in range(n):
+        c = 3 * leg
+        dx, dy, dz = d_W[leg, 0], d_W[leg, 1], d_W[leg, 2]
+        for axis in range(3):
+            K[axis, c + axis] = 1.0
+        K[3, c + 2], K[3, c + 1] = dy, -dz   # T = d x f
+        K[4, c], K[4, c + 2] = dz, -dx
+        K[5, c + 1], K[5, c] = dx, -dy
+        for axis in range(3):
+            limit = f_max_axes[axis] if contact[leg] else 0.0
+            lo[c + axis], hi[c + axis] = -limit, limit
+            f_bound += limit * (1.0 + 2.0 * (abs(dx) + abs(dy) + abs(dz)))
+    # |e+_k - e-_k| <= |R_k| + |A_k f|: twice that bounds e+ and e- at any optimum
+    e_bound = 2.0 * (_max_abs(required) + f_bound) + 1.0
+    for k in range(N_WRENCH):
+        K[k, e_plus + k] = 1.0
+        K[k, e_plus + N_WRENCH + k] = -1.0
+        K[k, n_cols + k] = -1.0
+        for e in (e_plus + k, e_plus + N_WRENCH + k):
+            cost[e] = weights[k]
+            lo[e], hi[e], artificial[e] = 0.0, e_bound, 2
+        lo[n_cols + k] = hi[n_cols + k] = required[k]
+
+
+@njit
+def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals_W, f_max,
+                  weights, tangential_weight, balance_weight):
+    """Write the friction-mode program for this request into the kernel form.
+
+    Columns [(fn, p1, m1, p2, m2) per leg | z | e+ | e-]; rows: the six wrench rows, then
+    per leg the two octagon facets and the peak normal force (fn - z <= 0).
+    """
+    n = d_W.shape[0]
+    z = LOCAL_COLS_PER_LEG * n
+    e_plus = z + 1
+    n_cols = e_plus + 2 * N_WRENCH
+    K[:] = 0.0
+    cost[:] = 0.0
+    artificial[:] = 0
+    mu_max = 0.0
+    f_bound = 0.0
+    for leg in range(n):
+        if contact[leg]:
+            mu_max = max(mu_max, mu[leg])
+    tangential_bound = 2.0 * mu_max * f_max + 1.0   # p, m <= mu fn <= mu f_max
+    peak_bound = 2.0 * f_max + 1.0                  # z = max fn <= f_max at an optimum
+    for leg in range(n):
+        c = LOCAL_COLS_PER_LEG * leg
+        n_W, t1_W, t2_W = ground_frame(normals_W[leg])
+        dx, dy, dz = d_W[leg, 0], d_W[leg, 1], d_W[leg, 2]
+        for k in range(LOCAL_COLS_PER_LEG):  # the columns' force directions n, t1, -t1, t2, -t2
+            axis = n_W if k == 0 else (t1_W if k < 3 else t2_W)
+            sign = -1.0 if k == 2 or k == 4 else 1.0
+            vx, vy, vz = sign * axis[0], sign * axis[1], sign * axis[2]
+            K[0, c + k], K[1, c + k], K[2, c + k] = vx, vy, vz
+            K[3, c + k], K[4, c + k], K[5, c + k] = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
+        row = N_WRENCH + 3 * leg
+        K[row, c] = K[row + 1, c] = -mu[leg]
+        K[row, c + 1] = K[row, c + 2] = K[row + 1, c + 3] = K[row + 1, c + 4] = 1.0
+        K[row, c + 3] = K[row, c + 4] = K[row + 1, c + 1] = K[row + 1, c + 2] = OCTAGON_K
+        K[row + 2, c], K[row + 2, z] = 1.0, -1.0
+        for r in range(row, row + 3):
+            K[r, n_cols + r] = -1.0
+            lo[n_cols + r], hi[n_cols + r], artificial[n_cols + r] = -2.0 * (peak_bound + tangential_bound), 0.0, 1
+        lo[c], hi[c] = 0.0, f_max if contact[leg] else 0.0
+        for k in range(1, LOCAL_COLS_PER_LEG):
+            cost[c + k] = tangential_weight
+            lo[c + k] = 0.0
+            if contact[leg]:
+                hi[c + k], artificial[c + k] = tangential_bound, 2
+            else:
+                hi[c + k] = 0.0
+        if contact[leg]:   # |f_l| per world axis <= fn + |p1 - m1| + |p2 - m2|
+            f_bound += 3.0 * (1.0 + 2.0 * mu[leg]) * f_max * (1.0 + 2.0 * (abs(dx) + abs(dy) + abs(dz)))
+    cost[z] = balance_weight
+    lo[z], hi[z], artificial[z] = 0.0, peak_bound, 2
+    e_bound = 2.0 * (_max_abs(required) + f_bound) + 1.0
+    for k in range(N_WRENCH):
+        K[k, e_plus + k] = 1.0
+        K[k, e_plus + N_WRENCH + k] = -1.0
+        K[k, n_cols + k] = -1.0
+        for e in (e_plus + k, e_plus + N_WRENCH + k):
+            cost[e] = weights[k]
+            lo[e], hi[e], artificial[e] = 0.0, e_bound, 2
+        lo[n_cols + k] = hi[n_cols + k] = required[k]
+
+
+@njit
+def friction_forces(x, normals_W, contact, forces):
+    """World forces f_l = n fn + t1 (p1 - m1) + t2 (p2 - m2) of a kernel-form solution;
+    exactly zero for swing legs."""
+    for leg in range(forces.shape[0]):
+        if not contact[leg]:
+            forces[leg, :] = 0.0
+            continue
+        n_W, t1_W, t2_W = ground_frame(normals_W[leg])
+        c = LOCAL_COLS_PER_LEG * leg
+        fn, a1, a2 = x[c], x[c + 1] - x[c + 2], x[c + 3] - x[c + 4]
+        for axis in range(3):
+            forces[leg, axis] = n_W[axis] * fn + t1_W[axis] * a1 + t2_W[axis] * a2
+
+
+def kernel_program(mode, F_req, T_req, d_W, contact, weights, f_max, mu=None, normals_W=None,
+                   tangential_weight=0.0, balance_weight=0.0):
+    """The kernel form as a row-bounded program (cost, A, row_lo, row_hi, col_lo, col_hi),
+    artificial bounds back to infinite; the same optimum as :func:`dense_program`."""
+    d_W = np.array(d_W, dtype=float).reshape(-1, 3)
+    n = len(d_W)
+    n_cols, n_rows = kernel_shape(mode, n)
+    K = np.zeros((n_rows, n_cols + n_rows))
+    cost, lo, hi = (np.zeros(n_cols + n_rows) for _ in range(3))
+    artificial = np.zeros(n_cols + n_rows, dtype=np.int8)
+    required = np.concatenate([np.asarray(F_req, float).reshape(3), np.asarray(T_req, float).reshape(3)])
+    contact = np.array(contact, dtype=bool).reshape(n)
+    weights = np.array(weights, dtype=float).reshape(N_WRENCH)
+    if mode == "paper":
+        fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, force_limit_axes(f_max), weights)
+    else:
+        mu = np.array(np.broadcast_to(np.asarray(mu, dtype=float), (n,)))
+        fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu,
+                      np.array(normals_W, dtype=float).reshape(n, 3), float(f_max), weights,
+                      float(tangential_weight), float(balance_weight))
+    lo[artificial == 1] = -INF
+    hi[artificial == 2] = INF
+    return (cost[:n_cols], K[:, :n_cols], lo[n_cols:], hi[n_cols:], lo[:n_cols], hi[:n_cols])
+
+
+def kernel_program_matrices(mode, F_req, T_req, d_W, contact, weights, f_max, mu=None, normals_W=None,
+                            tangential_weight=0.0, balance_weight=0.0):
+    """:func:`kernel_program` as scipy.optimize.linprog arguments."""
+    return _linprog_form(*kernel_program(mode, F_req, T_req, d_W, contact, weights, f_max, mu,
+                                         normals_W, tangential_weight, balance_weight))
