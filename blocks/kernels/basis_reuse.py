@@ -21,6 +21,8 @@ two-pass ratio test.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from gaitflow.blocks.kernels.jit import njit
@@ -53,8 +55,8 @@ class Basis:
 def slack_basis(basic, status, n_cols):
     for i in range(basic.shape[0]):
         basic[i] = n_cols + i
-    status[:] = AT_LOWER
-    status[basic] = BASIC
+    for j in range(status.shape[0]):
+        status[j] = BASIC if j >= n_cols else AT_LOWER
 
 
 @njit
@@ -64,9 +66,9 @@ def invert(K, basic, B, inverse):
     for i in range(m):
         for r in range(m):
             B[r, i] = K[r, basic[i]]
-    inverse[:] = 0.0
     for i in range(m):
-        inverse[i, i] = 1.0
+        for j in range(m):
+            inverse[i, j] = 1.0 if i == j else 0.0
     for col in range(m):
         pivot, largest = col, abs(B[col, col])
         for r in range(col + 1, m):
@@ -96,7 +98,8 @@ def _primal_values(K, basic, status, x, inverse, work):
     """x of the basic variables from the nonbasic ones: x_B = -B^-1 K_N x_N."""
     m = basic.shape[0]
     rhs = work[0]
-    rhs[:] = 0.0
+    for r in range(m):
+        rhs[r] = 0.0
     for j in range(x.shape[0]):
         if status[j] != BASIC and x[j] != 0.0:
             for r in range(m):
@@ -117,11 +120,11 @@ def _reduced_costs(K, cost, basic, inverse, d, y):
         for i in range(m):
             total += inverse[i, r] * cost[basic[i]]
         y[r] = total
-    d[:] = cost
-    for r in range(m):
-        if y[r] != 0.0:
-            for j in range(d.shape[0]):
-                d[j] -= K[r, j] * y[r]
+    for j in range(d.shape[0]):
+        total = cost[j]
+        for r in range(m):
+            total -= K[r, j] * y[r]
+        d[j] = total
 
 
 @njit
@@ -133,7 +136,7 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
     n = x.shape[0]
     if not invert(K, basic, work, inverse):
         return SINGULAR, 0
-    y = work[0].copy()
+    y = np.zeros(m)
     _reduced_costs(K, cost, basic, inverse, d, y)
     for j in range(n):  # nonbasic variables onto the bound their reduced cost asks for
         s = status[j]
@@ -146,8 +149,8 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
         status[j] = s
         x[j] = lo[j] if s == AT_LOWER else hi[j]
     _primal_values(K, basic, status, x, inverse, work)
-    alpha = np.empty(n)
-    column = np.empty(m)
+    alpha = np.zeros(n)
+    column = np.zeros(m)
     pivots = 0
     while True:
         # leaving row: the largest infeasibility^2 / |row of B^-1|^2 (dual steepest edge)
@@ -175,14 +178,13 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
         # pivot row alpha_j = (B^-1 K)_{leave, j}; signed so that eligible entries are
         # > 0 at a lower bound and < 0 at an upper one
         sign = -1.0 if to_lower else 1.0
-        alpha[:] = 0.0
-        for r in range(m):
-            rho = inverse[leave, r]
-            if rho != 0.0:
-                for j in range(n):
-                    alpha[j] += rho * K[r, j]
+        for j in range(n):
+            total = 0.0
+            for r in range(m):
+                total += inverse[leave, r] * K[r, j]
+            alpha[j] = total
         # Harris: the largest step within the dual tolerance, then the largest |alpha|
-        bound_step = np.inf
+        bound_step = math.inf
         for j in range(n):
             s = status[j]
             if s == BASIC or lo[j] == hi[j]:
@@ -192,7 +194,7 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
                 bound_step = min(bound_step, (d[j] + dual_tol) / a)
             elif s == AT_UPPER and a < -PIVOT_TOL:
                 bound_step = min(bound_step, (d[j] - dual_tol) / a)
-        if bound_step == np.inf:
+        if bound_step == math.inf:
             return PRIMAL_INFEASIBLE, pivots
         enter, largest = -1, 0.0
         for j in range(n):

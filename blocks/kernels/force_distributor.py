@@ -267,10 +267,14 @@ def _stage(staged, given):
 
 
 @njit
-def _all_finite(a):
-    for value in a.ravel():
+def _all_finite(required, d_W):
+    for value in required:
         if not math.isfinite(value):
             return False
+    for leg in range(d_W.shape[0]):
+        for axis in range(3):
+            if not math.isfinite(d_W[leg, axis]):
+                return False
     return True
 
 
@@ -282,7 +286,7 @@ def _distribute(friction, required, d_W, contact, mu_in, normals_in, mu_given, n
     """One solve, compiled: check the input, write the program, run the dual simplex from
     the last basis, extract the forces. Returns INVALID (nothing changed) or the
     :func:`.basis_reuse.dual_simplex` code; info = (objective, C of eq. 6, pivots)."""
-    if not (_all_finite(required) and _all_finite(d_W)):
+    if not _all_finite(required, d_W):
         return INVALID
     if mu_given:
         for value in mu_in:
@@ -295,9 +299,12 @@ def _distribute(friction, required, d_W, contact, mu_in, normals_in, mu_given, n
                 length2 += normals_in[leg, axis] * normals_in[leg, axis]
             if not (math.isfinite(length2) and length2 > 0.0):
                 return INVALID
-        normals[:] = normals_in
+        for leg in range(normals_in.shape[0]):
+            for axis in range(3):
+                normals[leg, axis] = normals_in[leg, axis]
     if mu_given:
-        mu[:] = mu_in
+        for leg in range(mu_in.shape[0]):
+            mu[leg] = mu_in[leg]
     if friction:
         fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals,
                       f_max_axes[0], weights, tangential_weight, balance_weight)

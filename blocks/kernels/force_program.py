@@ -268,9 +268,40 @@ def kernel_shape(mode, n_legs):
 @njit
 def _max_abs(a):
     largest = 0.0
-    for value in a.ravel():
-        largest = max(largest, abs(value))
+    for i in range(a.shape[0]):
+        largest = max(largest, abs(a[i]))
     return largest
+
+
+@njit
+def _clear(K, cost, artificial):
+    for r in range(K.shape[0]):
+        for j in range(K.shape[1]):
+            K[r, j] = 0.0
+    for j in range(cost.shape[0]):
+        cost[j] = 0.0
+        artificial[j] = 0
+
+
+@njit
+def _force_column(K, col, axis, sign, dx, dy, dz):
+    """A column whose unit of value is the force sign * axis at the lever arm d."""
+    vx, vy, vz = sign * axis[0], sign * axis[1], sign * axis[2]
+    K[0, col], K[1, col], K[2, col] = vx, vy, vz
+    K[3, col], K[4, col], K[5, col] = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
+
+
+@njit
+def _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_cols, e_bound):
+    """e+ and e- of the six wrench rows, and those rows' activities fixed to R."""
+    for k in range(N_WRENCH):
+        for side in range(2):   # e+, then e-
+            e = e_plus + side * N_WRENCH + k
+            K[k, e] = 1.0 - 2.0 * side
+            cost[e] = weights[k]
+            lo[e], hi[e], artificial[e] = 0.0, e_bound, 2
+        K[k, n_cols + k] = -1.0
+        lo[n_cols + k] = hi[n_cols + k] = required[k]
 
 
 @njit
@@ -283,9 +314,7 @@ def fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, 
     n = d_W.shape[0]
     n_cols = 3 * n + 2 * N_WRENCH
     e_plus = 3 * n
-    K[:] = 0.0
-    cost[:] = 0.0
-    artificial[:] = 0
+    _clear(K, cost, artificial)
     f_bound = 0.0
     for leg in range(n):
         c = 3 * leg
@@ -301,14 +330,7 @@ def fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, 
             f_bound += limit * (1.0 + 2.0 * (abs(dx) + abs(dy) + abs(dz)))
     # |e+_k - e-_k| <= |R_k| + |A_k f|: twice that bounds e+ and e- at any optimum
     e_bound = 2.0 * (_max_abs(required) + f_bound) + 1.0
-    for k in range(N_WRENCH):
-        K[k, e_plus + k] = 1.0
-        K[k, e_plus + N_WRENCH + k] = -1.0
-        K[k, n_cols + k] = -1.0
-        for e in (e_plus + k, e_plus + N_WRENCH + k):
-            cost[e] = weights[k]
-            lo[e], hi[e], artificial[e] = 0.0, e_bound, 2
-        lo[n_cols + k] = hi[n_cols + k] = required[k]
+    _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_cols, e_bound)
 
 
 @njit
@@ -323,9 +345,7 @@ def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, norma
     z = LOCAL_COLS_PER_LEG * n
     e_plus = z + 1
     n_cols = e_plus + 2 * N_WRENCH
-    K[:] = 0.0
-    cost[:] = 0.0
-    artificial[:] = 0
+    _clear(K, cost, artificial)
     mu_max = 0.0
     f_bound = 0.0
     for leg in range(n):
@@ -337,20 +357,20 @@ def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, norma
         c = LOCAL_COLS_PER_LEG * leg
         n_W, t1_W, t2_W = ground_frame(normals_W[leg])
         dx, dy, dz = d_W[leg, 0], d_W[leg, 1], d_W[leg, 2]
-        for k in range(LOCAL_COLS_PER_LEG):  # the columns' force directions n, t1, -t1, t2, -t2
-            axis = n_W if k == 0 else (t1_W if k < 3 else t2_W)
-            sign = -1.0 if k == 2 or k == 4 else 1.0
-            vx, vy, vz = sign * axis[0], sign * axis[1], sign * axis[2]
-            K[0, c + k], K[1, c + k], K[2, c + k] = vx, vy, vz
-            K[3, c + k], K[4, c + k], K[5, c + k] = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
+        # the columns' force directions n, t1, -t1, t2, -t2 and their torques d x (.)
+        _force_column(K, c, n_W, 1.0, dx, dy, dz)
+        _force_column(K, c + 1, t1_W, 1.0, dx, dy, dz)
+        _force_column(K, c + 2, t1_W, -1.0, dx, dy, dz)
+        _force_column(K, c + 3, t2_W, 1.0, dx, dy, dz)
+        _force_column(K, c + 4, t2_W, -1.0, dx, dy, dz)
         row = N_WRENCH + 3 * leg
         K[row, c] = K[row + 1, c] = -mu[leg]
         K[row, c + 1] = K[row, c + 2] = K[row + 1, c + 3] = K[row + 1, c + 4] = 1.0
         K[row, c + 3] = K[row, c + 4] = K[row + 1, c + 1] = K[row + 1, c + 2] = OCTAGON_K
         K[row + 2, c], K[row + 2, z] = 1.0, -1.0
-        for r in range(row, row + 3):
-            K[r, n_cols + r] = -1.0
-            lo[n_cols + r], hi[n_cols + r], artificial[n_cols + r] = -2.0 * (peak_bound + tangential_bound), 0.0, 1
+        for r in range(n_cols + row, n_cols + row + 3):
+            K[r - n_cols, r] = -1.0
+            lo[r], hi[r], artificial[r] = -2.0 * (peak_bound + tangential_bound), 0.0, 1
         lo[c], hi[c] = 0.0, f_max if contact[leg] else 0.0
         for k in range(1, LOCAL_COLS_PER_LEG):
             cost[c + k] = tangential_weight
@@ -364,14 +384,7 @@ def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, norma
     cost[z] = balance_weight
     lo[z], hi[z], artificial[z] = 0.0, peak_bound, 2
     e_bound = 2.0 * (_max_abs(required) + f_bound) + 1.0
-    for k in range(N_WRENCH):
-        K[k, e_plus + k] = 1.0
-        K[k, e_plus + N_WRENCH + k] = -1.0
-        K[k, n_cols + k] = -1.0
-        for e in (e_plus + k, e_plus + N_WRENCH + k):
-            cost[e] = weights[k]
-            lo[e], hi[e], artificial[e] = 0.0, e_bound, 2
-        lo[n_cols + k] = hi[n_cols + k] = required[k]
+    _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_cols, e_bound)
 
 
 @njit
@@ -380,7 +393,7 @@ def friction_forces(x, normals_W, contact, forces):
     exactly zero for swing legs."""
     for leg in range(forces.shape[0]):
         if not contact[leg]:
-            forces[leg, :] = 0.0
+            forces[leg, 0] = forces[leg, 1] = forces[leg, 2] = 0.0
             continue
         n_W, t1_W, t2_W = ground_frame(normals_W[leg])
         c = LOCAL_COLS_PER_LEG * leg
