@@ -42,7 +42,8 @@ class Basis:
         self.x = np.zeros(n)
         self.d = np.zeros(n)
         self.inverse = np.zeros((n_rows, n_rows))
-        self.work = np.zeros((n_rows, n_rows))
+        self.work = np.zeros((n_rows, n_rows))   # the basis matrix, eliminated
+        self.scratch = np.zeros((4, n))            # right-hand side, y, pivot row, column
         self.reset()
 
     def reset(self):
@@ -94,10 +95,9 @@ def invert(K, basic, B, inverse):
 
 
 @njit
-def _primal_values(K, basic, status, x, inverse, work):
+def _primal_values(K, basic, status, x, inverse, rhs):
     """x of the basic variables from the nonbasic ones: x_B = -B^-1 K_N x_N."""
     m = basic.shape[0]
-    rhs = work[0]
     for r in range(m):
         rhs[r] = 0.0
     for j in range(x.shape[0]):
@@ -128,15 +128,15 @@ def _reduced_costs(K, cost, basic, inverse, d, y):
 
 
 @njit
-def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, max_iter,
-                 primal_tol, dual_tol):
+def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
+                 max_iter, primal_tol, dual_tol):
     """Solve from the given basis; returns (code, pivots). On OPTIMAL, x is a certified
     optimal vertex (see :func:`certify`); basic and status describe its basis."""
     m = basic.shape[0]
     n = x.shape[0]
     if not invert(K, basic, work, inverse):
         return SINGULAR, 0
-    y = np.zeros(m)
+    rhs, y, alpha, column = scratch[0], scratch[1], scratch[2], scratch[3]
     _reduced_costs(K, cost, basic, inverse, d, y)
     for j in range(n):  # nonbasic variables onto the bound their reduced cost asks for
         s = status[j]
@@ -148,9 +148,7 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
             s = AT_UPPER
         status[j] = s
         x[j] = lo[j] if s == AT_LOWER else hi[j]
-    _primal_values(K, basic, status, x, inverse, work)
-    alpha = np.zeros(n)
-    column = np.zeros(m)
+    _primal_values(K, basic, status, x, inverse, rhs)
     pivots = 0
     while True:
         # leaving row: the largest infeasibility^2 / |row of B^-1|^2 (dual steepest edge)
@@ -191,9 +189,13 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
                 continue
             a = sign * alpha[j]
             if s == AT_LOWER and a > PIVOT_TOL:
-                bound_step = min(bound_step, (d[j] + dual_tol) / a)
+                ratio = (d[j] + dual_tol) / a
+                if ratio < bound_step:
+                    bound_step = ratio
             elif s == AT_UPPER and a < -PIVOT_TOL:
-                bound_step = min(bound_step, (d[j] - dual_tol) / a)
+                ratio = (d[j] - dual_tol) / a
+                if ratio < bound_step:
+                    bound_step = ratio
         if bound_step == math.inf:
             return PRIMAL_INFEASIBLE, pivots
         enter, largest = -1, 0.0
@@ -206,7 +208,9 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
                 if d[j] / a <= bound_step and abs(a) > largest:
                     enter, largest = j, abs(a)
         q = enter
-        step = max(d[q] / (sign * alpha[q]), 0.0)
+        step = d[q] / (sign * alpha[q])
+        if step < 0.0:
+            step = 0.0
         for j in range(n):
             if status[j] != BASIC:
                 d[j] -= step * sign * alpha[j]
@@ -238,24 +242,24 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
         pivots += 1
     if pivots and not invert(K, basic, work, inverse):
         return SINGULAR, pivots
-    if not certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work,
+    if not certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, rhs, y,
                    primal_tol, dual_tol):
         return NOT_CERTIFIED, pivots
     return OPTIMAL, pivots
 
 
 @njit
-def certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, primal_tol, dual_tol):
+def certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, rhs, y, primal_tol, dual_tol):
     """Whether x (its basic part recomputed) is optimal for the program without its
     artificial bounds: K x = 0 to rounding, every bound kept within primal_tol, and
     reduced costs of the right sign within dual_tol (zero at an artificial bound)."""
     m = basic.shape[0]
-    _primal_values(K, basic, status, x, inverse, work)
-    y = work[1]
+    _primal_values(K, basic, status, x, inverse, rhs)
     _reduced_costs(K, cost, basic, inverse, d, y)
     largest = 0.0
     for j in range(x.shape[0]):
-        largest = max(largest, abs(x[j]))
+        if abs(x[j]) > largest:
+            largest = abs(x[j])
         if x[j] < lo[j] - primal_tol or x[j] > hi[j] + primal_tol:
             return False
         s = status[j]

@@ -197,12 +197,20 @@ class ForceLP:
         if normals_given:
             _stage(self._normals_in, normals)
         basis, info = self._basis, self._info
-        code = _distribute(
-            friction, required, self._d_W, self._contact_in, self._mu_in, self._normals_in,
-            mu_given, normals_given, self._mu, self._normals, self._f_max_axes, self.weights,
-            self._program_args[2], self._program_args[3], self._K, self._cost, self._lo,
-            self._hi, self._artificial, basis.basic, basis.status, basis.x, basis.d,
-            basis.inverse, basis.work, self._forces, info, self._max_pivots, PRIMAL_TOL, DUAL_TOL)
+        if friction:
+            code = _distribute_friction(
+                required, self._d_W, self._contact_in, self._mu_in, self._normals_in, mu_given,
+                normals_given, self._mu, self._normals, self._f_max_axes[0], self.weights,
+                self._program_args[2], self._program_args[3], self._K, self._cost, self._lo,
+                self._hi, self._artificial, basis.basic, basis.status, basis.x, basis.d,
+                basis.inverse, basis.work, basis.scratch, self._forces, info, self._max_pivots,
+                PRIMAL_TOL, DUAL_TOL)
+        else:
+            code = _distribute_paper(
+                required, self._d_W, self._contact_in, self._f_max_axes, self.weights, self._K,
+                self._cost, self._lo, self._hi, self._artificial, basis.basic, basis.status,
+                basis.x, basis.d, basis.inverse, basis.work, basis.scratch, self._forces, info,
+                self._max_pivots, PRIMAL_TOL, DUAL_TOL)
         if code == basis_reuse.OPTIMAL:
             pivots = int(info[2])
             if not pivots:
@@ -279,13 +287,12 @@ def _all_finite(required, d_W):
 
 
 @njit
-def _distribute(friction, required, d_W, contact, mu_in, normals_in, mu_given, normals_given,
-                mu, normals, f_max_axes, weights, tangential_weight, balance_weight, K, cost,
-                lo, hi, artificial, basic, status, x, d, inverse, work, forces, info,
-                max_pivots, primal_tol, dual_tol):
-    """One solve, compiled: check the input, write the program, run the dual simplex from
-    the last basis, extract the forces. Returns INVALID (nothing changed) or the
-    :func:`.basis_reuse.dual_simplex` code; info = (objective, C of eq. 6, pivots)."""
+def _distribute_friction(required, d_W, contact, mu_in, normals_in, mu_given, normals_given, mu,
+                         normals, f_max, weights, tangential_weight, balance_weight, K, cost, lo,
+                         hi, artificial, basic, status, x, d, inverse, work, scratch, forces,
+                         info, max_pivots, primal_tol, dual_tol):
+    """One friction-mode solve, compiled: check the input (INVALID: nothing changed), take
+    the new ground, write the program, solve it (:func:`_optimum`), extract the forces."""
     if not _all_finite(required, d_W):
         return INVALID
     if mu_given:
@@ -305,36 +312,58 @@ def _distribute(friction, required, d_W, contact, mu_in, normals_in, mu_given, n
     if mu_given:
         for leg in range(mu_in.shape[0]):
             mu[leg] = mu_in[leg]
-    if friction:
-        fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals,
-                      f_max_axes[0], weights, tangential_weight, balance_weight)
-    else:
-        fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights)
-    code, pivots = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work,
-                                max_pivots, primal_tol, dual_tol)
-    if code == basis_reuse.SINGULAR:   # e.g. the contact change made the old basis singular
-        basis_reuse.slack_basis(basic, status, K.shape[1] - K.shape[0])
-        code, more = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse,
-                                  work, max_pivots, primal_tol, dual_tol)
-        pivots += more
-    if code != basis_reuse.OPTIMAL:
-        return code
-    n = d_W.shape[0]
-    if friction:
+    fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals, f_max,
+                  weights, tangential_weight, balance_weight)
+    code = _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
+                    weights, LOCAL_COLS_PER_LEG * d_W.shape[0] + 1, info, max_pivots,
+                    primal_tol, dual_tol)
+    if code == basis_reuse.OPTIMAL:
         friction_forces(x, normals, contact, forces)
-        e_plus = LOCAL_COLS_PER_LEG * n + 1
-    else:
+    return code
+
+
+@njit
+def _distribute_paper(required, d_W, contact, f_max_axes, weights, K, cost, lo, hi, artificial,
+                      basic, status, x, d, inverse, work, scratch, forces, info, max_pivots,
+                      primal_tol, dual_tol):
+    """One paper-mode solve, compiled (as :func:`_distribute_friction`)."""
+    if not _all_finite(required, d_W):
+        return INVALID
+    fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights)
+    n = d_W.shape[0]
+    code = _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
+                    weights, 3 * n, info, max_pivots, primal_tol, dual_tol)
+    if code == basis_reuse.OPTIMAL:
         for leg in range(n):
             for axis in range(3):
                 forces[leg, axis] = x[3 * leg + axis] if contact[leg] else 0.0
-        e_plus = 3 * n
+    return code
+
+
+@njit
+def _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch, weights,
+             e_plus, info, max_pivots, primal_tol, dual_tol):
+    """The dual simplex from the last basis, or from the slack basis if that one became
+    singular (e.g. at a contact change); info = (objective, C of eq. 6, pivots)."""
+    pivots = 0
+    for _ in range(2):
+        code, more = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse,
+                                  work, scratch, max_pivots, primal_tol, dual_tol)
+        pivots += more
+        if code != basis_reuse.SINGULAR:
+            break
+        basis_reuse.slack_basis(basic, status, K.shape[1] - K.shape[0])
+    if code != basis_reuse.OPTIMAL:
+        return code
     objective = 0.0
     for j in range(K.shape[1] - K.shape[0]):
         objective += cost[j] * x[j]
     residual = 0.0
     for k in range(N_WRENCH):
         residual += weights[k] * abs(x[e_plus + k] - x[e_plus + N_WRENCH + k])
-    info[0], info[1], info[2] = objective, residual, pivots
+    info[0] = objective
+    info[1] = residual
+    info[2] = pivots
     return code
 
 

@@ -269,7 +269,8 @@ def kernel_shape(mode, n_legs):
 def _max_abs(a):
     largest = 0.0
     for i in range(a.shape[0]):
-        largest = max(largest, abs(a[i]))
+        if abs(a[i]) > largest:
+            largest = abs(a[i])
     return largest
 
 
@@ -349,8 +350,8 @@ def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, norma
     mu_max = 0.0
     f_bound = 0.0
     for leg in range(n):
-        if contact[leg]:
-            mu_max = max(mu_max, mu[leg])
+        if contact[leg] and mu[leg] > mu_max:
+            mu_max = mu[leg]
     tangential_bound = 2.0 * mu_max * f_max + 1.0   # p, m <= mu fn <= mu f_max
     peak_bound = 2.0 * f_max + 1.0                  # z = max fn <= f_max at an optimum
     for leg in range(n):
