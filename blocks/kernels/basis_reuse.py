@@ -130,25 +130,54 @@ def _reduced_costs(K, cost, basic, inverse, d, y):
 @njit
 def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
                  max_iter, primal_tol, dual_tol):
-    """Solve from the given basis; returns (code, pivots). On OPTIMAL, x is a certified
-    optimal vertex (see :func:`certify`); basic and status describe its basis."""
+    """Solve from the given basis (from the slack basis if it is singular); returns
+    (code, pivots). On OPTIMAL, x is a certified optimal vertex (see :func:`certified`);
+    basic and status describe its basis. Each helper is called at one place: they are
+    inlined, and the whole solver compiles as one function."""
+    n = x.shape[0]
+    rhs, y, alpha, column = scratch[0], scratch[1], scratch[2], scratch[3]
+    pivots = 0
+    may_restart = True
+    certifying = False
+    while True:
+        if not invert(K, basic, work, inverse):
+            if not may_restart or certifying:
+                return SINGULAR, pivots
+            may_restart = False
+            slack_basis(basic, status, n - basic.shape[0])
+            continue
+        _reduced_costs(K, cost, basic, inverse, d, y)
+        if not certifying:
+            for j in range(n):  # nonbasic variables onto the bound their reduced cost asks for
+                s = status[j]
+                if s == BASIC:
+                    continue
+                if lo[j] == hi[j] or d[j] > dual_tol:
+                    s = AT_LOWER
+                elif d[j] < -dual_tol:
+                    s = AT_UPPER
+                status[j] = s
+                x[j] = lo[j] if s == AT_LOWER else hi[j]
+        _primal_values(K, basic, status, x, inverse, rhs)
+        if not certifying:
+            code, pivots = _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column,
+                                  max_iter, primal_tol, dual_tol)
+            if code != OPTIMAL:
+                return code, pivots
+            if pivots:   # refactor and recompute from scratch before certifying
+                certifying = True
+                continue
+        if certified(K, lo, hi, artificial, basic, status, x, d, primal_tol, dual_tol):
+            return OPTIMAL, pivots
+        return NOT_CERTIFIED, pivots
+
+
+@njit
+def _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column, max_iter, primal_tol, dual_tol):
+    """Dual simplex pivots until the basic variables are within their bounds; returns
+    (OPTIMAL, ITERATION_LIMIT or PRIMAL_INFEASIBLE, pivots)."""
     m = basic.shape[0]
     n = x.shape[0]
-    if not invert(K, basic, work, inverse):
-        return SINGULAR, 0
-    rhs, y, alpha, column = scratch[0], scratch[1], scratch[2], scratch[3]
-    _reduced_costs(K, cost, basic, inverse, d, y)
-    for j in range(n):  # nonbasic variables onto the bound their reduced cost asks for
-        s = status[j]
-        if s == BASIC:
-            continue
-        if lo[j] == hi[j] or d[j] > dual_tol:
-            s = AT_LOWER
-        elif d[j] < -dual_tol:
-            s = AT_UPPER
-        status[j] = s
-        x[j] = lo[j] if s == AT_LOWER else hi[j]
-    _primal_values(K, basic, status, x, inverse, rhs)
     pivots = 0
     while True:
         # leaving row: the largest infeasibility^2 / |row of B^-1|^2 (dual steepest edge)
@@ -168,7 +197,7 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
             if score > best:
                 leave, best, to_lower = i, score, below
         if leave < 0:
-            break
+            return OPTIMAL, pivots
         if pivots >= max_iter:
             return ITERATION_LIMIT, pivots
         p = basic[leave]
@@ -240,22 +269,15 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
         status[q] = BASIC
         status[p] = AT_LOWER if to_lower else AT_UPPER
         pivots += 1
-    if pivots and not invert(K, basic, work, inverse):
-        return SINGULAR, pivots
-    if not certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, rhs, y,
-                   primal_tol, dual_tol):
-        return NOT_CERTIFIED, pivots
-    return OPTIMAL, pivots
 
 
 @njit
-def certify(K, cost, lo, hi, artificial, basic, status, x, d, inverse, rhs, y, primal_tol, dual_tol):
-    """Whether x (its basic part recomputed) is optimal for the program without its
-    artificial bounds: K x = 0 to rounding, every bound kept within primal_tol, and
-    reduced costs of the right sign within dual_tol (zero at an artificial bound)."""
+def certified(K, lo, hi, artificial, basic, status, x, d, primal_tol, dual_tol):
+    """Whether x, with reduced costs d (both freshly computed from the basis), is optimal
+    for the program without its artificial bounds: K x = 0 to rounding, every bound kept
+    within primal_tol, and reduced costs of the right sign within dual_tol (zero at an
+    artificial bound)."""
     m = basic.shape[0]
-    _primal_values(K, basic, status, x, inverse, rhs)
-    _reduced_costs(K, cost, basic, inverse, d, y)
     largest = 0.0
     for j in range(x.shape[0]):
         if abs(x[j]) > largest:

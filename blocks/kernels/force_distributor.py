@@ -343,16 +343,9 @@ def _distribute_paper(required, d_W, contact, f_max_axes, weights, K, cost, lo, 
 @njit
 def _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch, weights,
              e_plus, info, max_pivots, primal_tol, dual_tol):
-    """The dual simplex from the last basis, or from the slack basis if that one became
-    singular (e.g. at a contact change); info = (objective, C of eq. 6, pivots)."""
-    pivots = 0
-    for _ in range(2):
-        code, more = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse,
-                                  work, scratch, max_pivots, primal_tol, dual_tol)
-        pivots += more
-        if code != basis_reuse.SINGULAR:
-            break
-        basis_reuse.slack_basis(basic, status, K.shape[1] - K.shape[0])
+    """The dual simplex from the last basis; info = (objective, C of eq. 6, pivots)."""
+    code, pivots = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse,
+                                work, scratch, max_pivots, primal_tol, dual_tol)
     if code != basis_reuse.OPTIMAL:
         return code
     objective = 0.0
