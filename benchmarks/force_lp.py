@@ -1,7 +1,7 @@
 """Time the persistent force distributor (kernels.force_distributor.ForceLP) against a fresh scipy linprog per step (Section 5).
 
-Run: /work/venv/bin/python benchmarks/force_lp.py [--rounds 5] [--steps 300]
-     [--problems recorded|random|both]
+Run: python benchmarks/force_lp.py [--rounds 5] [--steps 300]
+     [--problems recorded|random|both] [--save PATH.npz]
 
 Two sets of problems, each solved in the same order by our persistent model and by
 scipy.optimize.linprog(method="highs") built from the *_program_matrices functions:
@@ -14,19 +14,20 @@ scipy.optimize.linprog(method="highs") built from the *_program_matrices functio
   contact set changes every 5 steps and a foot touching down gets a random normal.
 
 Between contact events a simulation's programs change little, and the distributor then
-answers most of them from its last basis (re-checked, no HiGHS run); the random set
-defeats that much more often. Prints per-solve median and 95th percentile in
-microseconds; ratio is the median of linprog with the matrices built over ours (mean ratio: the
-same with means, the total time of the sequence); reused
-is the share of solves answered from the last basis; max rel gap is the largest
-|our objective - linprog's| / (1 + |linprog's|) (linprog's default tolerances can leave
-it ~1e-6 above the optimum).
+answers most of them from its last basis (re-checked, no pivot); the random set defeats
+that much more often. Prints per-solve CPU time (time.process_time, as the machine is
+shared), median and 95th percentile in microseconds, each the median over the rounds;
+ratio is linprog with the matrices built over ours (medians); reused is the share of
+solves answered from the last basis without a pivot; no HiGHS the share answered by
+the compiled dual simplex (the rest went to the HiGHS fallback); max rel gap is the
+largest |our objective - linprog's| / (1 + |linprog's|), linprog at 1e-10 tolerances.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
+import os
 import time
 
 import numpy as np
@@ -82,33 +83,54 @@ def problem_sequence(n_stance, steps, rng):
     return problems
 
 
+TIGHT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 RECORDED_FROM = {2: "dog_trot", 3: "dog_walk", 4: "dog_stand"}
 
 
-def recorded_sequence(diagram_name, steps):
-    """[(F_req, T_req, d_W, contact, normals_W)] the diagram's distributor is given.
+PERIOD_S = 0.005   # the dog diagrams' distributor period
+SETTLE_S = 0.5     # the dog getting going: not recorded
 
-    The first 0.5 s (the dog getting going) is skipped; the sequence keeps only solves
-    with the number of legs down that the diagram has most of the time.
-    """
+
+def record_calls(diagram_name, steps):
+    """[(F_req, T_req, d_W, contact, normals_W, mu)] of the diagram's distributor, every
+    call of the ``steps`` after the first SETTLE_S."""
     calls = []
 
     class Recording(ForceLP):
         def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None):
             calls.append((np.array(F_req, float), np.array(T_req, float), np.array(d_W, float),
-                          np.array(contact, bool), np.array(normals, float)))
+                          np.array(contact, bool), np.array(normals, float),
+                          np.broadcast_to(np.asarray(mu, float), (len(contact),)).copy()))
             return super().solve(F_req, T_req, d_W, contact, mu, normals)
 
     kernel, forces.ForceLP = forces.ForceLP, Recording
     try:
-        diagram = load_diagram(diagram_name)
-        period = 0.005
-        simulate(diagram, duration=0.5 + (steps + 1) * period, progress=False)
+        simulate(load_diagram(diagram_name), duration=SETTLE_S + (steps + 1) * PERIOD_S,
+                 progress=False)
     finally:
         forces.ForceLP = kernel
-    calls = calls[int(0.5 / period):][:steps]
+    return calls[int(SETTLE_S / PERIOD_S):][:steps]
+
+
+def recorded_sequence(diagram_name, steps):
+    """[(F_req, T_req, d_W, contact, normals_W)] the diagram's distributor is given, with
+    the number of legs down that the diagram has most of the time."""
+    calls = [call[:5] for call in record_calls(diagram_name, steps)]
     assert all(c[3].sum() == calls[0][3].sum() for c in calls), diagram_name
     return calls
+
+
+def save_recorded(path, steps):
+    """Store ``steps`` consecutive recorded calls per diagram (tests/blocks/kernels uses
+    them as its recorded problems): arrays <name>_<field>, fields as :func:`record_calls`."""
+    fields = ("F_req", "T_req", "d_W", "contact", "normals_W", "mu")
+    arrays = {}
+    for name in RECORDED_FROM.values():
+        calls = record_calls(name, steps)
+        for k, field in enumerate(fields):
+            arrays[f"{name}_{field}"] = np.array([call[k] for call in calls])
+    np.savez_compressed(path, **arrays)
+    print(f"saved {steps} calls of {', '.join(RECORDED_FROM.values())} to {path}")
 
 
 def linprog_matrices(mode, F_req, T_req, d_W, contact, normals_W):
@@ -119,23 +141,25 @@ def linprog_matrices(mode, F_req, T_req, d_W, contact, normals_W):
 
 
 def time_round(distributor, mode, problems):
-    """Per-solve seconds: ours, linprog incl. building matrices, linprog alone; max gap."""
+    """Per-solve CPU seconds: ours, linprog incl. building matrices, linprog alone; the
+    largest relative objective gap to linprog at tight tolerances."""
     ours, ours_objective = [], []
     distributor.reset()
     gc.collect()
+    clock = time.process_time
     for F_req, T_req, d_W, contact, normals_W in problems:
-        start = time.perf_counter()
+        start = clock()
         result = distributor.solve(F_req, T_req, d_W, contact, MU, normals_W)
-        ours.append(time.perf_counter() - start)
+        ours.append(clock() - start)
         ours_objective.append(result.objective)
     built, solved, linprog_objective = [], [], []
     gc.collect()
     for F_req, T_req, d_W, contact, normals_W in problems:
-        start = time.perf_counter()
+        start = clock()
         matrices = linprog_matrices(mode, F_req, T_req, d_W, contact, normals_W)
-        middle = time.perf_counter()
-        solution = linprog(*matrices, method="highs")
-        end = time.perf_counter()
+        middle = clock()
+        solution = linprog(*matrices, method="highs", options=TIGHT)
+        end = clock()
         built.append(end - start)
         solved.append(end - middle)
         linprog_objective.append(solution.fun)
@@ -145,32 +169,31 @@ def time_round(distributor, mode, problems):
 
 
 def table(title, sequences, rounds):
-    """Time both modes on sequences(n_stance, round) -> problems; print one table."""
+    """Time both modes on sequences(n_stance, round) -> problems; print one table. Each
+    round is one repeat of the whole sequence; the figures are medians over rounds."""
     def us(samples):
         return np.median(samples) * 1e6, np.percentile(samples, 95) * 1e6
 
-    print(f"\n{title}; microseconds per solve, median / p95")
-    print(f"{'mode':9s}{'stance':>7s}{'ours':>17s}{'linprog+build':>19s}{'linprog only':>19s}"
-          f"{'ratio':>8s}{'mean ratio':>12s}{'reused':>8s}{'max rel gap':>13s}")
+    print(f"\n{title}; CPU microseconds per solve, median / p95 (median of {rounds} rounds)")
+    print(f"{'mode':9s}{'stance':>7s}{'ours':>15s}{'linprog+build':>19s}{'linprog only':>19s}"
+          f"{'ratio':>8s}{'reused':>8s}{'no HiGHS':>10s}{'max rel gap':>13s}")
     for mode in ("friction", "paper"):
         for n_stance in (2, 3, 4):
             distributor = ForceLP(4, mode, f_max=F_MAX_N, weights=WEIGHTS, mu=MU,
-                                           tangential_weight=TANGENTIAL_WEIGHT,
-                                           balance_weight=BALANCE_WEIGHT)
-            ours, built, solved, gaps, reused, highs_runs = [], [], [], [], 0, 0
+                                  tangential_weight=TANGENTIAL_WEIGHT,
+                                  balance_weight=BALANCE_WEIGHT)
+            rows, gaps, solves, reused, highs_runs = [], [], 0, 0, 0
             for round_ in range(rounds):
                 o, b, s, gap = time_round(distributor, mode, sequences(n_stance, round_))
-                ours += o
-                built += b
-                solved += s
+                rows.append((*us(o), *us(b), *us(s)))
                 gaps.append(gap)
+                solves += len(o)
                 reused += distributor.basis_reuses
                 highs_runs += distributor.highs_runs
-            (om, op), (bm, bp), (sm, sp) = us(ours), us(built), us(solved)
-            print(f"{mode:9s}{n_stance:7d}{om:9.1f} /{op:6.1f}{bm:11.1f} /{bp:6.1f}"
-                  f"{sm:11.1f} /{sp:6.1f}{bm / om:8.1f}{np.mean(built) / np.mean(ours):12.1f}"
-                  f"{100 * reused / len(ours):7.0f}%"
-                  f"{max(gaps):13.1e}  highs {highs_runs}")
+            om, op, bm, bp, sm, sp = np.median(rows, axis=0)
+            print(f"{mode:9s}{n_stance:7d}{om:7.1f} /{op:6.1f}{bm:11.1f} /{bp:6.1f}"
+                  f"{sm:11.1f} /{sp:6.1f}{bm / om:8.0f}{100 * reused / solves:7.0f}%"
+                  f"{100 * (solves - highs_runs) / solves:9.1f}%{max(gaps):13.1e}")
 
 
 def main():
@@ -183,8 +206,14 @@ def run():
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--problems", choices=("recorded", "random", "both"), default="both")
+    parser.add_argument("--save", metavar="PATH.npz",
+                        help="store --steps recorded calls per diagram instead of timing")
     args = parser.parse_args()
-    print(f"{args.rounds} rounds x {args.steps} solves, BLAS on one thread as in a simulation")
+    if args.save:
+        save_recorded(args.save, args.steps)
+        return
+    print(f"{args.rounds} rounds x {args.steps} solves, BLAS on one thread as in a simulation; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     if args.problems in ("recorded", "both"):
         recorded = {n: recorded_sequence(name, args.steps) for n, name in RECORDED_FROM.items()}
         table("recorded from simulations (" + ", ".join(

@@ -150,6 +150,21 @@ class ForceLP:
         self._basis = Basis(n_cols, n_rows)
         self._forces = np.zeros((n, 3))
         self._info = np.zeros(3)   # objective, residual, pivots
+        self._ground_given = np.zeros(2, dtype=bool)   # mu, normals
+        self._mu = np.zeros(n)
+        self._normals = np.zeros((n, 3))
+        basis = self._basis
+        state = (self._K, self._cost, self._lo, self._hi, self._artificial, basis.basic,
+                 basis.status, basis.x, basis.d, basis.inverse, basis.work, basis.scratch,
+                 self._forces, self._info, self._max_pivots, PRIMAL_TOL, DUAL_TOL)
+        if self._friction:
+            self._kernel_args = (self._required, self._d_W, self._contact_in, self._mu_in,
+                                 self._normals_in, self._ground_given, self._mu, self._normals,
+                                 float(f_max), self.weights, float(tangential_weight),
+                                 float(balance_weight), *state)
+        else:
+            self._kernel_args = (self._required, self._d_W, self._contact_in, self._f_max_axes,
+                                 self.weights, *state)
         self.reset()
 
     def reset(self):
@@ -160,8 +175,9 @@ class ForceLP:
         """
         n = self.n_legs
         f_max, mu, tangential_weight, balance_weight = self._program_args
-        self._mu = np.full(n, mu)
-        self._normals = np.tile([0.0, 0.0, 1.0], (n, 1))
+        self._mu[:] = mu
+        self._normals[:] = [0.0, 0.0, 1.0]
+        self._mu_object = self._normals_object = None  # the ground arrays last given
         self._basis.reset()
         self._last_good_forces = np.zeros((n, 3))
         self._highs = _build_highs(*dense_program(
@@ -189,28 +205,26 @@ class ForceLP:
             raise ValueError("F_req and T_req must have 3 components each") from None
         _stage(self._d_W, d_W)
         _stage(self._contact_in, contact)
-        friction = self._friction
-        mu_given = friction and mu is not None
-        normals_given = friction and normals is not None
-        if mu_given:
-            _stage(self._mu_in, mu)
-        if normals_given:
-            _stage(self._normals_in, normals)
-        basis, info = self._basis, self._info
-        if friction:
-            code = _distribute_friction(
-                required, self._d_W, self._contact_in, self._mu_in, self._normals_in, mu_given,
-                normals_given, self._mu, self._normals, self._f_max_axes[0], self.weights,
-                self._program_args[2], self._program_args[3], self._K, self._cost, self._lo,
-                self._hi, self._artificial, basis.basic, basis.status, basis.x, basis.d,
-                basis.inverse, basis.work, basis.scratch, self._forces, info, self._max_pivots,
-                PRIMAL_TOL, DUAL_TOL)
+        given = self._ground_given
+        if self._friction:
+            # The same read-only arrays as last time (a simulation on flat ground) are
+            # not read again: they cannot have changed.
+            given[0] = mu is not None and not (mu is self._mu_object and _read_only(mu))
+            given[1] = normals is not None and not (normals is self._normals_object
+                                                    and _read_only(normals))
+            if given[0]:
+                _stage(self._mu_in, mu)
+            if given[1]:
+                _stage(self._normals_in, normals)
+            code = _distribute_friction(*self._kernel_args)
+            if code != INVALID:
+                if mu is not None:
+                    self._mu_object = mu
+                if normals is not None:
+                    self._normals_object = normals
         else:
-            code = _distribute_paper(
-                required, self._d_W, self._contact_in, self._f_max_axes, self.weights, self._K,
-                self._cost, self._lo, self._hi, self._artificial, basis.basic, basis.status,
-                basis.x, basis.d, basis.inverse, basis.work, basis.scratch, self._forces, info,
-                self._max_pivots, PRIMAL_TOL, DUAL_TOL)
+            code = _distribute_paper(*self._kernel_args)
+        info = self._info
         if code == basis_reuse.OPTIMAL:
             pivots = int(info[2])
             if not pivots:
@@ -222,7 +236,7 @@ class ForceLP:
         contact = self._contact_in.copy()
         if code == INVALID:
             return self._fallback("invalid_input", required, self._d_W, contact, 0, start)
-        basis.reset()   # the next solve starts from the slack basis, not this one
+        self._basis.reset()   # the next solve starts from the slack basis, not this one
         return self._solve_highs(required, self._d_W, contact, start)
 
     def _solve_highs(self, required, d_W, contact, start) -> LPResult:
@@ -266,6 +280,10 @@ class ForceLP:
                         time.perf_counter() - start, iterations)
 
 
+def _read_only(a) -> bool:
+    return isinstance(a, np.ndarray) and not a.flags.writeable
+
+
 def _stage(staged, given):
     """Copy an input into its staging array (same shape, or the same number of values)."""
     try:
@@ -287,12 +305,12 @@ def _all_finite(required, d_W):
 
 
 @njit
-def _distribute_friction(required, d_W, contact, mu_in, normals_in, mu_given, normals_given, mu,
-                         normals, f_max, weights, tangential_weight, balance_weight, K, cost, lo,
+def _distribute_friction(required, d_W, contact, mu_in, normals_in, given, mu, normals, f_max, weights, tangential_weight, balance_weight, K, cost, lo,
                          hi, artificial, basic, status, x, d, inverse, work, scratch, forces,
                          info, max_pivots, primal_tol, dual_tol):
     """One friction-mode solve, compiled: check the input (INVALID: nothing changed), take
     the new ground, write the program, solve it (:func:`_optimum`), extract the forces."""
+    mu_given, normals_given = given[0], given[1]
     if not _all_finite(required, d_W):
         return INVALID
     if mu_given:
