@@ -29,7 +29,8 @@ from gaitflow.blocks.kernels.jit import njit
 
 BASIC, AT_LOWER, AT_UPPER = 0, 1, 2
 OPTIMAL, SINGULAR, ITERATION_LIMIT, PRIMAL_INFEASIBLE, NOT_CERTIFIED = 0, 1, 2, 3, 4
-PIVOT_TOL = 1e-9
+PIVOT_TOL = 1e-7    # smallest |pivot row entry| a column may enter on
+MAX_RESTARTS = 2
 
 
 class Basis:
@@ -137,13 +138,15 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
     n = x.shape[0]
     rhs, y, alpha, column = scratch[0], scratch[1], scratch[2], scratch[3]
     pivots = 0
-    may_restart = True
+    restarts = 0      # from the slack basis, after a singular basis or a failed certificate
+    refreshed = 0     # refactorings after a ratio test found no entering column
     certifying = False
     while True:
         if not invert(K, basic, work, inverse):
-            if not may_restart or certifying:
+            if restarts == MAX_RESTARTS:
                 return SINGULAR, pivots
-            may_restart = False
+            restarts += 1
+            certifying = False
             slack_basis(basic, status, n - basic.shape[0])
             continue
         _reduced_costs(K, cost, basic, inverse, d, y)
@@ -160,16 +163,24 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
                 x[j] = lo[j] if s == AT_LOWER else hi[j]
         _primal_values(K, basic, status, x, inverse, rhs)
         if not certifying:
-            code, pivots = _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column,
-                                  max_iter, primal_tol, dual_tol)
+            code, more = _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column,
+                                max_iter - pivots, primal_tol, dual_tol)
+            pivots += more
+            if code == PRIMAL_INFEASIBLE and refreshed < MAX_RESTARTS:
+                refreshed += 1   # rounding in the updated inverse: refactor, go on
+                continue
             if code != OPTIMAL:
                 return code, pivots
-            if pivots:   # refactor and recompute from scratch before certifying
+            if more:   # refactor and recompute from scratch before certifying
                 certifying = True
                 continue
         if certified(K, lo, hi, artificial, basic, status, x, d, primal_tol, dual_tol):
             return OPTIMAL, pivots
-        return NOT_CERTIFIED, pivots
+        if restarts == MAX_RESTARTS:
+            return NOT_CERTIFIED, pivots
+        restarts += 1
+        certifying = False
+        slack_basis(basic, status, n - basic.shape[0])
 
 
 @njit
