@@ -38,7 +38,6 @@ _STATUS = {
     highspy.HighsModelStatus.kIterationLimit: "iteration_limit",
     highspy.HighsModelStatus.kTimeLimit: "time_limit",
 }
-INVALID = -1
 # The compiled solver's tolerances (N, and cost per N): tighter than HiGHS's 1e-7, so
 # that its optimum is the exact vertex optimum to ~1e-12 relative.
 PRIMAL_TOL, DUAL_TOL = 1e-9, 1e-10
@@ -149,22 +148,29 @@ class ForceLP:
         self._artificial = np.zeros(n_cols + n_rows, dtype=np.int8)
         self._basis = Basis(n_cols, n_rows)
         self._forces = np.zeros((n, 3))
-        self._info = np.zeros(3)   # objective, residual, pivots
+        self._info = np.zeros(2)   # objective, residual
+        self._e_plus_kernel = LOCAL_COLS_PER_LEG * n + 1 if self._friction else 3 * n
         self._ground_given = np.zeros(2, dtype=bool)   # mu, normals
         self._mu = np.zeros(n)
         self._normals = np.zeros((n, 3))
         basis = self._basis
-        state = (self._K, self._cost, self._lo, self._hi, self._artificial, basis.basic,
-                 basis.status, basis.x, basis.d, basis.inverse, basis.work, basis.scratch,
-                 self._forces, self._info, self._max_pivots, PRIMAL_TOL, DUAL_TOL)
+        program = (self._K, self._cost, self._lo, self._hi, self._artificial)
         if self._friction:
-            self._kernel_args = (self._required, self._d_W, self._contact_in, self._mu_in,
-                                 self._normals_in, self._ground_given, self._mu, self._normals,
-                                 float(f_max), self.weights, float(tangential_weight),
-                                 float(balance_weight), *state)
+            self._prepare = _prepare_friction
+            self._prepare_args = (self._required, self._d_W, self._contact_in, self._mu_in,
+                                  self._normals_in, self._ground_given, self._mu, self._normals,
+                                  float(f_max), self.weights, float(tangential_weight),
+                                  float(balance_weight), *program)
         else:
-            self._kernel_args = (self._required, self._d_W, self._contact_in, self._f_max_axes,
-                                 self.weights, *state)
+            self._prepare = _prepare_paper
+            self._prepare_args = (self._required, self._d_W, self._contact_in, self._f_max_axes,
+                                  self.weights, *program)
+        self._simplex_args = (*program, basis.basic, basis.status, basis.x, basis.d,
+                              basis.inverse, basis.work, basis.scratch, self._max_pivots,
+                              PRIMAL_TOL, DUAL_TOL)
+        self._result_args = (self._friction, basis.x, self._normals, self._contact_in,
+                             self._forces, self._cost, self.weights, self._e_plus_kernel,
+                             n_cols, self._info)
         self.reset()
 
     def reset(self):
@@ -216,28 +222,29 @@ class ForceLP:
                 _stage(self._mu_in, mu)
             if given[1]:
                 _stage(self._normals_in, normals)
-            code = _distribute_friction(*self._kernel_args)
-            if code != INVALID:
+            valid = _prepare_friction(*self._prepare_args)
+            if valid:
                 if mu is not None:
                     self._mu_object = mu
                 if normals is not None:
                     self._normals_object = normals
         else:
-            code = _distribute_paper(*self._kernel_args)
-        info = self._info
+            valid = _prepare_paper(*self._prepare_args)
+        if not valid:
+            return self._fallback("invalid_input", required, self._d_W, self._contact_in.copy(), 0,
+                                  start)
+        code, pivots = dual_simplex(*self._simplex_args)
         if code == basis_reuse.OPTIMAL:
-            pivots = int(info[2])
+            info = self._info
+            _result(*self._result_args)
             if not pivots:
                 self.basis_reuses += 1
             forces = self._forces.copy()
             self._last_good_forces = forces
             return LPResult(forces, float(info[1]), "optimal", float(info[0]),
                             time.perf_counter() - start, pivots)
-        contact = self._contact_in.copy()
-        if code == INVALID:
-            return self._fallback("invalid_input", required, self._d_W, contact, 0, start)
         self._basis.reset()   # the next solve starts from the slack basis, not this one
-        return self._solve_highs(required, self._d_W, contact, start)
+        return self._solve_highs(required, self._d_W, self._contact_in.copy(), start)
 
     def _solve_highs(self, required, d_W, contact, start) -> LPResult:
         """The request on the HiGHS model of the program as written (dense_program)."""
@@ -305,77 +312,61 @@ def _all_finite(required, d_W):
 
 
 @njit
-def _distribute_friction(required, d_W, contact, mu_in, normals_in, given, mu, normals, f_max, weights, tangential_weight, balance_weight, K, cost, lo,
-                         hi, artificial, basic, status, x, d, inverse, work, scratch, forces,
-                         info, max_pivots, primal_tol, dual_tol):
-    """One friction-mode solve, compiled: check the input (INVALID: nothing changed), take
-    the new ground, write the program, solve it (:func:`_optimum`), extract the forces."""
-    mu_given, normals_given = given[0], given[1]
+def _prepare_friction(required, d_W, contact, mu_in, normals_in, given, mu, normals, f_max,
+                      weights, tangential_weight, balance_weight, K, cost, lo, hi, artificial):
+    """Check a friction-mode request (False: invalid, nothing changed), take the new
+    ground, write the program. The solve is three compiled calls (this, the dual
+    simplex, :func:`_result`): nesting them would compile the solver twice over."""
     if not _all_finite(required, d_W):
-        return INVALID
-    if mu_given:
+        return False
+    if given[0]:
         for value in mu_in:
             if not (math.isfinite(value) and value >= 0.0):
-                return INVALID
-    if normals_given:
+                return False
+    if given[1]:
         for leg in range(normals_in.shape[0]):
             length2 = 0.0
             for axis in range(3):
                 length2 += normals_in[leg, axis] * normals_in[leg, axis]
             if not (math.isfinite(length2) and length2 > 0.0):
-                return INVALID
+                return False
         for leg in range(normals_in.shape[0]):
             for axis in range(3):
                 normals[leg, axis] = normals_in[leg, axis]
-    if mu_given:
+    if given[0]:
         for leg in range(mu_in.shape[0]):
             mu[leg] = mu_in[leg]
     fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals, f_max,
                   weights, tangential_weight, balance_weight)
-    code = _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
-                    weights, LOCAL_COLS_PER_LEG * d_W.shape[0] + 1, info, max_pivots,
-                    primal_tol, dual_tol)
-    if code == basis_reuse.OPTIMAL:
-        friction_forces(x, normals, contact, forces)
-    return code
+    return True
 
 
 @njit
-def _distribute_paper(required, d_W, contact, f_max_axes, weights, K, cost, lo, hi, artificial,
-                      basic, status, x, d, inverse, work, scratch, forces, info, max_pivots,
-                      primal_tol, dual_tol):
-    """One paper-mode solve, compiled (as :func:`_distribute_friction`)."""
+def _prepare_paper(required, d_W, contact, f_max_axes, weights, K, cost, lo, hi, artificial):
+    """Check a paper-mode request (False: invalid), write the program."""
     if not _all_finite(required, d_W):
-        return INVALID
+        return False
     fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights)
-    n = d_W.shape[0]
-    code = _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
-                    weights, 3 * n, info, max_pivots, primal_tol, dual_tol)
-    if code == basis_reuse.OPTIMAL:
-        for leg in range(n):
+    return True
+
+
+@njit
+def _result(friction, x, normals, contact, forces, cost, weights, e_plus, n_cols, info):
+    """The forces of an optimal x, and info[:2] = (objective, C of eq. 6)."""
+    if friction:
+        friction_forces(x, normals, contact, forces)
+    else:
+        for leg in range(forces.shape[0]):
             for axis in range(3):
                 forces[leg, axis] = x[3 * leg + axis] if contact[leg] else 0.0
-    return code
-
-
-@njit
-def _optimum(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch, weights,
-             e_plus, info, max_pivots, primal_tol, dual_tol):
-    """The dual simplex from the last basis; info = (objective, C of eq. 6, pivots)."""
-    code, pivots = dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse,
-                                work, scratch, max_pivots, primal_tol, dual_tol)
-    if code != basis_reuse.OPTIMAL:
-        return code
     objective = 0.0
-    for j in range(K.shape[1] - K.shape[0]):
+    for j in range(n_cols):
         objective += cost[j] * x[j]
     residual = 0.0
     for k in range(N_WRENCH):
         residual += weights[k] * abs(x[e_plus + k] - x[e_plus + N_WRENCH + k])
     info[0] = objective
     info[1] = residual
-    info[2] = pivots
-    return code
 
 
 def _build_highs(cost, A, row_lo, row_hi, col_lo, col_hi, highs_options):
