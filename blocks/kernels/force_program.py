@@ -50,6 +50,7 @@ N_WRENCH = 6
 LOCAL_COLS_PER_LEG = 5  # fn, p1, m1, p2, m2
 FRICTION_ROWS_PER_LEG = 6  # tie x, y, z; two octagon facets; peak normal force
 OCTAGON_K = math.sqrt(2.0) - 1.0   # facets of the regular octagon with vertices on the cone
+CONE_MARGIN = 1.0 - 1e-9   # the tangential force delivered, as a share of the program's
 INF = math.inf   # = highspy.kHighsInf: no bound
 # The six non-zero entries of d x f per leg: (torque row, force component, sign,
 # d component), e.g. T_x = d_y f_z - d_z f_y.
@@ -398,7 +399,9 @@ def friction_forces(x, normals_W, contact, forces):
             continue
         n_W, t1_W, t2_W = ground_frame(normals_W[leg])
         c = LOCAL_COLS_PER_LEG * leg
-        fn, a1, a2 = x[c], x[c + 1] - x[c + 2], x[c + 3] - x[c + 4]
+        # A force on an octagon vertex lies on the cone itself: shrink the tangential part
+        # by 1e-9 so that rounding never puts it outside (the ground would clip it).
+        fn, a1, a2 = x[c], CONE_MARGIN * (x[c + 1] - x[c + 2]), CONE_MARGIN * (x[c + 3] - x[c + 4])
         for axis in range(3):
             forces[leg, axis] = n_W[axis] * fn + t1_W[axis] * a1 + t2_W[axis] * a2
 
