@@ -133,8 +133,8 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
                  max_iter, primal_tol, dual_tol):
     """Solve from the given basis (from the slack basis if it is singular); returns
     (code, pivots). On OPTIMAL, x is a certified optimal vertex (see :func:`certified`);
-    basic and status describe its basis. Each helper is called at one place: they are
-    inlined, and the whole solver compiles as one function."""
+    basic and status describe its basis. Each helper is called at one place only: numba
+    compiles a compiled callee once on its own and again inside each caller."""
     n = x.shape[0]
     rhs, y, alpha, column = scratch[0], scratch[1], scratch[2], scratch[3]
     pivots = 0
