@@ -20,6 +20,9 @@ live:
   - lp.weights.5: [0.0, 20.0]
   - terrain.friction.mu: [0.05, 1.5]
   - gait.creature.gaits.walk.speed.1: [0.2, 3.0]
+  # the walk's stride frequency at zero speed: the creature's 0.5 Hz gives 1.5 s stances in
+  # which the body drifts out of the hips' reach (jams); 1.2 steps in place without drifting
+  - gait.creature.gaits.walk.frequency.0: [0.3, 2.0]
   - gait.creature.gaits.trot.speed.0: [0.2, 3.0]
   - command.max_speed: [0.0, 4.0]
   - command.max_accel: [0.1, 3.0]

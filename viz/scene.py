@@ -534,6 +534,51 @@ class Scene:
         out[ok, 1] = (1.0 - ndc[:, 1]) * 0.5 * h - 0.5
         return out
 
+    def ground_point(self, u: float, v: float) -> np.ndarray | None:
+        """The terrain point (x, y, G(x, y)) seen at pixel (u, v) of the last frame
+        (column from the left, row from the top, as ``project``), or None where the
+        pixel shows sky: the ray from the camera through the pixel, met with the ground
+        by bisection on z - G(x, y) (exact on flat ground, within 1 mm on any terrain)."""
+        w, h = self.plotter.window_size
+        cam = self.plotter.camera
+        M = cam.GetCompositeProjectionTransformMatrix(w / h, -1, 1)
+        A = np.linalg.inv(np.array([[M.GetElement(i, j) for j in range(4)] for i in range(4)]))
+        x, y = 2.0 * (u + 0.5) / w - 1.0, 1.0 - 2.0 * (v + 0.5) / h
+        near, far = (A @ np.array([x, y, z, 1.0]) for z in (-1.0, 1.0))
+        a, b = near[:3] / near[3], far[:3] / far[3]
+
+        def above(s):
+            p = a + s * (b - a)
+            return p[2] - float(self._ground_z(p[0], p[1]))
+
+        ss = np.linspace(0.0, 1.0, 513)
+        pts = a[None] + ss[:, None] * (b - a)[None]
+        gap = pts[:, 2] - self._ground_z(pts[:, 0], pts[:, 1])
+        below = np.flatnonzero(gap <= 0.0)
+        if not len(below) or below[0] == 0:
+            return None
+        lo, hi = ss[below[0] - 1], ss[below[0]]
+        while (hi - lo) * np.linalg.norm(b - a) > 1e-4:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if above(mid) > 0.0 else (lo, mid)
+        p = a + 0.5 * (lo + hi) * (b - a)
+        x0, x1, y0, y1, _, _ = self.terrain_mesh.bounds
+        if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):   # beyond the ground drawn: sky there
+            return None
+        return np.array([p[0], p[1], float(self._ground_z(p[0], p[1]))])
+
+    def follow(self, rec: Recording, target, yaw: float, dist: float | None = None) -> None:
+        """Show ``rec`` (the latest seconds of the same run: a live session's window) with
+        the camera aimed at ``target`` from ``yaw`` (and ``dist``, or the distance it had),
+        held there instead of the recorded path; then ``set_time`` poses it."""
+        self.rec = rec
+        self.track = Track(rec)
+        n = len(self.track.t)
+        dist = float(self.cam_dist[-1]) if dist is None else float(dist)
+        self.cam_target = np.repeat(np.asarray(target, float)[None], n, 0)
+        self.cam_yaw = np.full(n, float(yaw))
+        self.cam_dist = np.full(n, dist)
+
     def close(self) -> None:
         self.plotter.close()
 

@@ -25,6 +25,10 @@ class Ball(Block):
 
     Rolling sphere on a slope: a = -(5/7) g grad G - mu_r g v/|v| (the slope term of a
     solid ball rolling without slipping; the friction term stops it).
+
+    ``place`` (x, y) is set from outside while the diagram runs (a stepping session's
+    ``set_input("ball", [x, y])``, a click on the ground in ``gaitflow live``): when it
+    changes, the ball is put down there, at rest, inside the arena.
     """
 
     params = (TERRAIN,
@@ -46,7 +50,10 @@ class Ball(Block):
     discrete_states = (State("p", (3,), unit="m", doc="centre of the ball, world"),
                        State("v", (3,), unit="m/s", doc="velocity of the ball, world"),
                        State("n_caught", doc="times the dog has caught the ball"),
-                       State("since", unit="s", doc="time since the last catch"))
+                       State("since", unit="s", doc="time since the last catch"),
+                       State("place", (2,), unit="m", doc="where the ball is put (x, y; set from outside)"),
+                       State("placed", (2,), unit="m", doc="the place last acted on"))
+    external_inputs = ("place",)
     feedthrough = False
 
     def __init__(self, name, p):
@@ -62,7 +69,7 @@ class Ball(Block):
     def initial_discrete_state(self):
         x, y = self.p.start
         return {"p": self._on_ground(x, y), "v": np.zeros(3), "n_caught": np.array(0.0),
-                "since": np.array(1e9)}
+                "since": np.array(1e9), "place": np.array([x, y], float), "placed": np.array([x, y], float)}
 
     def output(self, t, u, x, s):
         d = s.d
@@ -74,6 +81,12 @@ class Ball(Block):
         px, py = float(d["p"][0]), float(d["p"][1])
         vx, vy = float(d["v"][0]), float(d["v"][1])
         catches, since = float(d["n_caught"]), float(d["since"]) + h
+        x_min, x_max, y_min, y_max = p.arena
+        place = d["place"]
+        if not np.array_equal(place, d["placed"]):        # put down by hand, at rest
+            px, py = min(max(float(place[0]), x_min), x_max), min(max(float(place[1]), y_min), y_max)
+            vx = vy = 0.0
+            s.note(t, f"the ball put at ({px:.2f}, {py:.2f})")
         dog = u.dog
         if math.hypot(dog[0] - px, dog[1] - py) < p.catch_radius and since >= p.cooldown:
             catches += 1
@@ -92,7 +105,6 @@ class Ball(Block):
                 vy -= stop * vy / speed
             vx += ax * h
             vy += ay * h
-        x_min, x_max, y_min, y_max = p.arena
         px, py = px + vx * h, py + vy * h
         if not x_min <= px <= x_max:            # the arena's walls bounce it back
             px, vx = min(max(px, x_min), x_max), -0.5 * vx
@@ -100,7 +112,8 @@ class Ball(Block):
             py, vy = min(max(py, y_min), y_max), -0.5 * vy
         pos = self._on_ground(px, py)
         vz = float(gx) * vx + float(gy) * vy
-        return {"p": pos, "v": np.array([vx, vy, vz]), "n_caught": np.array(catches), "since": np.array(since)}
+        return {"p": pos, "v": np.array([vx, vy, vz]), "n_caught": np.array(catches), "since": np.array(since),
+                "place": place, "placed": place.copy()}
 
     def _kick(self, px, py, dog, rng):
         """Velocity that rolls the ball roll_distance away, away from the dog give or take

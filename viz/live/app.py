@@ -26,9 +26,11 @@ from gaitflow.diagrams.model.loader import diagram_to_dict
 from gaitflow.solvers.session import Session
 from gaitflow.viz.live.charts import footfall, panel
 from gaitflow.viz.recording import Recording
-from gaitflow.viz.scene import Scene
+from gaitflow.viz.scene import VIEWS, Scene
 
 FPS = 30.0            # frames the page is sent at most, per second
+SLICE_S = 0.01        # the simulation is advanced at least this often (s of wall time)
+JPEG_QUALITY = 70     # of the frames streamed to the page (about 20 kB at 720x480)
 CHART_HZ = 5.0        # strip chart updates per second
 WINDOW_S = 6.0        # seconds the charts show
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -51,6 +53,23 @@ KEY_SCRIPT = """
   }
   window.addEventListener("keydown", (e) => send(e, true));
   window.addEventListener("keyup", (e) => send(e, false));
+  // a click on the 3D view: the pixel, for the ball (the view's own mouse handling,
+  // which would turn a camera that follows the animal anyway, does not get it)
+  let down = null;
+  function view(e) { return e.target.closest && e.target.closest("#view3d"); }
+  for (const type of ["pointerdown", "mousedown", "pointerup", "mouseup", "wheel", "pointermove", "mousemove"]) {
+    window.addEventListener(type, (e) => {
+      const el = view(e);
+      if (!el) return;
+      e.stopPropagation();
+      const r = el.getBoundingClientRect();
+      if (type === "pointerdown") down = [e.clientX, e.clientY];
+      if (type === "pointerup" && down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) < 6) {
+        window.trame.trigger("live_click", [e.clientX - r.left, e.clientY - r.top, r.width, r.height]);
+        down = null;
+      }
+    }, true);
+  }
 })();
 """
 
@@ -61,21 +80,24 @@ class LiveLab:
 
     def __init__(self, diagram, out_dir: str | Path, size=(720, 480)):
         self.diagram = diagram
+        self._diagram_dict = diagram_to_dict(diagram)   # what a Recording carries (creature, ground)
         self.out_dir = Path(out_dir)
         self.size = size
         self.knobs = {k.path: k for k in diagram.live}
         self.speed = 1.0
         self.paused = False
         self.reset()
-        self.command = next((b.name for b in self.session.system.blocks if b.type_name == "gait.UserCommand"), None)
+        blocks = self.session.system.blocks
+        self.command = next((b.name for b in blocks if b.type_name == "gait.UserCommand"), None)
+        self.ball = next((b.name for b in blocks if b.type_name == "world.Ball"), None)
 
     def reset(self) -> None:
         self.session = Session(self.diagram)
         self._wall = time.perf_counter()
         self._sim_at_wall = self.session.t
         self.lag_s = 0.0
-        self.scene = None
-        self._cam = None
+        self.scene = getattr(self, "scene", None)
+        self._fresh = True    # the next frame builds the scene anew (where the animal starts)
 
     # ---- driving ------------------------------------------------------------------
     def key(self, key: str, down: bool) -> None:
@@ -84,6 +106,18 @@ class LiveLab:
             return
         what, value = KEYS[key]
         self.session.set_input(f"{self.command}.{what}", value if down else 0.0)
+
+    def click(self, x: float, y: float, width: float, height: float):
+        """A click at (x, y) on the page's 3D view of ``width`` x ``height`` (CSS pixels):
+        in a pursuit the ball is put on the ground seen there (Scene.ground_point with the
+        camera of the frame shown); the point, or None (no ball, the sky, the run over)."""
+        if self.ball is None or self.scene is None or self.session.status != "ok" or width <= 0 or height <= 0:
+            return None
+        w, h = self.scene.plotter.window_size
+        point = self.scene.ground_point((x + 0.5) * w / width - 0.5, (y + 0.5) * h / height - 0.5)
+        if point is not None:
+            self.session.set_input(self.ball, [round(float(point[0]), 4), round(float(point[1]), 4)])
+        return point
 
     def turn(self, path: str, value) -> str:
         """A knob turned on the page: only the live: section's; '' or the refusal."""
@@ -117,9 +151,9 @@ class LiveLab:
         self._wall = time.perf_counter()
         self._sim_at_wall = self.session.t
 
-    def tick(self, budget_s: float = 0.5 / FPS) -> None:
+    def tick(self, budget_s: float = 0.2) -> None:
         """Advance the session toward the wall clock times the speed (at most ``budget_s``
-        of computing; what could not be done is ``lag_s``)."""
+        of wall time; what could not be done is ``lag_s``). The frames take what is left."""
         if self.paused or self.session.status != "ok":
             self._sync()
             return
@@ -180,40 +214,65 @@ class LiveLab:
         return [leg.name for leg in creature.legs] if creature is not None else []
 
     # ---- the 3D view -------------------------------------------------------------------
-    def recording(self, seconds: float = 3.0) -> Recording:
+    def recording(self, seconds: float = 1.0) -> Recording:
         t, sig = self.session.window(seconds)
-        return Recording(Path(self.diagram.name), t, sig, {"metrics": {}}, diagram_to_dict(self.diagram))
+        return Recording(Path(self.diagram.name), t, sig, {"metrics": {}}, self._diagram_dict)
 
-    def frame_scene(self) -> Scene:
-        """The scene posed at the session's time, the camera following smoothly."""
-        rec = self.recording()
+    def frame_scene(self, rec: Recording | None = None) -> Scene:
+        """The scene posed at the end of ``rec`` (default: the session now), the camera
+        following smoothly."""
+        rec = self.recording() if rec is None else rec
+        if self._fresh:
+            if self.scene is not None:
+                self.scene.close()
+            self.scene, self._cam, self._fresh = None, None, False
         if self.scene is None:
             self.scene = self._new_scene(rec)
         sc = self.scene
-        sc.rec = rec
-        from gaitflow.viz.scene import Track
-        sc.track = track = Track(rec)
-        c, yaw = track.c[-1], float(track.rpy[-1, 2])
-        target = c - np.array([0.0, 0.0, 0.35 * track.geometry.creature.height])
-        if len(track.t) > 1 and track.t[-1] > track.t[-2]:   # aim where the body will be in 0.3 s
-            v = (track.c[-1] - track.c[-2]) / (track.t[-1] - track.t[-2])
+        c, rpy, t = rec.get("body.c"), rec.get("body.rpy"), rec.t
+        yaw = float(rpy[-1, 2])
+        g = sc.track.geometry
+        target = c[-1] - np.array([0.0, 0.0, 0.35 * g.creature.height])
+        if len(t) > 1 and t[-1] > t[-2]:   # aim where the body will be in 0.3 s
+            v = (c[-1] - c[-2]) / (t[-1] - t[-2])
             target = target + 0.3 * np.array([v[0], v[1], 0.0])
+        dist = VIEWS["follow"][2] * max(g.L, 0.35)
+        ball = rec.get("ball.position")
+        if ball is not None:   # a pursuit: the stretch between dog and ball in view, as Scene frames it
+            gap = ball[-1, :2] - c[-1, :2]
+            d = float(np.hypot(*gap))
+            seen = min(d, 9.0)
+            target = target + np.array([*(0.45 * seen / max(d, 1e-9) * gap), 0.0])
+            yaw = math.atan2(gap[1], gap[0]) if d > 1.0 else yaw
+            dist += 1.1 * seen
         if self._cam is None:
-            self._cam = [target, yaw]
+            self._cam = [target, yaw, dist]
         a = 0.35   # a first-order follow per frame: keeps a trotting dog in the frame
         self._cam[0] = (1 - a) * self._cam[0] + a * target
-        d = math.atan2(math.sin(yaw - self._cam[1]), math.cos(yaw - self._cam[1]))
-        self._cam[1] += 0.08 * d
-        n = len(track.t)
-        sc.cam_target = np.repeat(self._cam[0][None], n, 0)
-        sc.cam_yaw = np.full(n, self._cam[1])
-        sc.cam_dist = np.full(n, float(sc.cam_dist[0]))
-        sc.set_time(float(track.t[-1]))
+        turn = math.atan2(math.sin(yaw - self._cam[1]), math.cos(yaw - self._cam[1]))
+        self._cam[1] += 0.08 * turn
+        self._cam[2] += 0.1 * (dist - self._cam[2])
+        sc.follow(rec, *self._cam)
+        sc.set_time(float(t[-1]))
+        c = c[-1]
         if np.max(np.abs(c[:2] - self._centre)) > self._reach:   # near the edge of the ground drawn
             self.scene.close()
             self.scene = None
-            return self.frame_scene()
+            return self.frame_scene(rec)
         return sc
+
+    def image(self, rec: Recording | None = None, quality: int = JPEG_QUALITY) -> bytes:
+        """The 3D view at the end of ``rec`` (default: now), as a JPEG: the scene posed
+        (frame_scene), rendered, read back."""
+        import io
+
+        from PIL import Image
+        sc = self.frame_scene(rec)
+        sc.plotter.render()
+        rgb = sc.plotter.screenshot(return_img=True)[:, :, :3]
+        out = io.BytesIO()
+        Image.fromarray(rgb).save(out, format="JPEG", quality=quality)
+        return out.getvalue()
 
     def _new_scene(self, rec: Recording) -> Scene:
         """A scene whose ground covers 12 m around where the animal is now."""
@@ -230,6 +289,52 @@ class LiveLab:
         return self.session.save(self.out_dir)
 
 
+class FrameThread:
+    """The lab's frames rendered off the web server's event loop (VTK lets go of the GIL
+    while it renders), so that keys, clicks and the simulation's slices never wait for a
+    frame: the loop hands over the latest recording window (``request``), and takes the
+    newest JPEG once it is ready (``take``). Only this thread touches the scene's plotter."""
+
+    def __init__(self, lab: LiveLab):
+        import threading
+        self.lab = lab
+        self._cv = threading.Condition()
+        self._wanted: Recording | None = None
+        self._ready: bytes | None = None
+        self.busy = False
+        threading.Thread(target=self._run, name="gaitflow-live-frames", daemon=True).start()
+
+    def request(self, rec: Recording) -> None:
+        with self._cv:
+            self._wanted, self.busy = rec, True
+            self._cv.notify()
+
+    def take(self) -> bytes | None:
+        with self._cv:
+            out, self._ready = self._ready, None
+            return out
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                while self._wanted is None:
+                    self._cv.wait()
+                rec, self._wanted = self._wanted, None
+            try:
+                jpeg = self.lab.image(rec)
+            except Exception as exc:   # noqa: BLE001 - a frame lost, the page goes on
+                print(f"gaitflow live: a frame failed: {exc}", flush=True)
+                jpeg = None
+            with self._cv:
+                self._ready = jpeg if jpeg is not None else self._ready
+                self.busy = self._wanted is not None
+
+
+def _data_url(jpeg: bytes) -> str:
+    import base64
+    return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")
+
+
 def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) -> None:
     """The trame page for a LiveLab, served until interrupted; saves on exit."""
     import json
@@ -237,7 +342,6 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
     from trame.app import get_server
     from trame.ui.vuetify3 import SinglePageLayout
     from trame.widgets import client, html
-    from trame.widgets import vtk as vtk_widgets
     from trame.widgets import vuetify3 as v3
 
     server = get_server("gaitflow-live", client_type="vue3")
@@ -253,7 +357,7 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
     knobs = list(lab.knobs.values())
     for k, knob in enumerate(knobs):
         state[f"knob{k}"] = lab.session.value(knob.path)
-    scene = lab.frame_scene()
+    state.frame = ""
 
     @ctrl.trigger("live_step")
     def single_step():
@@ -286,10 +390,11 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
             with v3.VContainer(fluid=True, classes="pa-1"):
                 with v3.VRow(dense=True):
                     with v3.VCol(cols=7):
-                        with html.Div(style=f"width: {lab.size[0]}px; height: {lab.size[1]}px", id="view3d"):
-                            view = vtk_widgets.VtkRemoteView(scene.plotter.render_window, interactive_ratio=1,
-                                                             still_quality=80, interactive_quality=60)
-                            ctrl.view_update = view.update
+                        with html.Div(style=f"width: {lab.size[0]}px; height: {lab.size[1]}px; cursor: crosshair",
+                                      id="view3d"):
+                            # the frames: JPEGs the server renders off-screen (viz.scene.Scene), as data URLs
+                            html.Img(src=("frame",), width=lab.size[0], height=lab.size[1], draggable="false",
+                                     style="display: block; user-select: none")
                         html.Div("t = {{ readout.t }} s · speed {{ readout.speed }} m/s (command {{ readout.speed_cmd }})"
                                  " · heading {{ readout.heading }}° (command {{ readout.heading_cmd }}°)"
                                  " · lag {{ readout.lag }} s · {{ readout.status }} {{ readout.message }}",
@@ -328,21 +433,37 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
     def _key(key, down):
         lab.key(key, bool(down))
 
+    @ctrl.trigger("live_click")
+    def _click(x, y, width, height):
+        point = lab.click(float(x), float(y), float(width), float(height))
+        if point is not None:
+            state.saved = f"ball put at ({point[0]:.2f}, {point[1]:.2f})"
+
     async def loop():
-        next_chart = 0.0
+        next_chart = next_frame = 0.0
+        shown = None
+        frames = FrameThread(lab)
         while True:
-            start = time.perf_counter()
             lab.tick()
-            lab.frame_scene()
-            ctrl.view_update()
-            with state:
-                state.readout = lab.readout()
-                state.frames += 1
-                if start >= next_chart:
-                    state.charts = lab.charts()
-                    next_chart = start + 1.0 / CHART_HZ
-            # at least 10 ms for the web socket: keys and knobs are handled between frames
-            await asyncio.sleep(max(0.01, 1.0 / FPS - (time.perf_counter() - start)))
+            now = time.perf_counter()
+            jpeg = frames.take()
+            if jpeg is not None:
+                state.frame = _data_url(jpeg)
+                state.flush()
+            # a frame asked for when one is due, the last is done and the scene changed
+            scene_now = (id(lab.session), lab.session.n, len(lab.session.inputs))
+            if now >= next_frame and not frames.busy and scene_now != shown:
+                next_frame = max(next_frame + 1.0 / FPS, now)
+                shown = scene_now
+                frames.request(lab.recording())
+                with state:
+                    state.readout = lab.readout()
+                    state.frames += 1
+                    if now >= next_chart:
+                        state.charts = lab.charts()
+                        next_chart = now + 1.0 / CHART_HZ
+            # the web socket's turn: keys, clicks and knobs are handled while this waits
+            await asyncio.sleep(max(0.003, min(next_frame, now + SLICE_S) - time.perf_counter()))
 
     @ctrl.add("on_server_ready")
     def _ready(**_):

@@ -95,3 +95,29 @@ def test_the_arena_walls_bounce_it_back_at_half_speed(ball):
         b.update(dog=FAR)
     p, v, _ = b.output(dog=FAR)
     assert p[0] == 1.0 and v[0] == -1.5
+
+
+def test_put_somewhere_it_is_there_at_rest_inside_the_arena_then_rolls_on_from_there(ball):
+    """``place`` (set from outside: a click in the live page) puts the ball down at rest
+    on the ground there, once (a place that does not change moves nothing), clipped to
+    the arena; on a slope it then rolls from that point."""
+    b = ball(start=[0.0, 0.0], rolling_friction=0.0, radius=0.1, arena=[-4.0, 4.0, -4.0, 4.0],
+             terrain={"kind": "ramp", "angle": 0.1, "x_start": -10.0, "x_end": 10.0})
+    for _ in range(20):
+        b.update(dog=FAR)
+    assert b.output(dog=FAR)[1][0] < 0.0                # rolling down the ramp
+    b.state.d["place"] = np.array([2.5, -1.0])
+    b.update(dog=FAR)
+    p, v, _ = b.output(dog=FAR)
+    a = -5.0 / 7.0 * G * math.tan(0.1)
+    # one step from rest at (2.5, -1): v = a h, p = place + v h, on the ground + radius
+    assert v[0] == pytest.approx(a * H, rel=1e-12) and v[1] == 0.0
+    assert p[0] == pytest.approx(2.5 + a * H * H, rel=1e-12) and p[1] == -1.0
+    assert p[2] == pytest.approx(math.tan(0.1) * (p[0] + 10.0) + 0.1, abs=1e-12)   # the ramp rises from x = -10
+    assert [e["message"] for e in b.events] == ["the ball put at (2.50, -1.00)"]
+    b.update(dog=FAR)                                   # the same place: not put again
+    assert b.output(dog=FAR)[1][0] == pytest.approx(2 * a * H, rel=1e-12) and len(b.events) == 1
+    b.state.d["place"] = np.array([9.0, 9.0])          # outside the arena: at its corner
+    b.update(dog=FAR)
+    p, _, _ = b.output(dog=FAR)
+    assert p[0] == pytest.approx(4.0 + a * H * H, abs=1e-12) and p[1] == 4.0
