@@ -1,17 +1,19 @@
 """The live lab in a real browser (issue 15): headless Debian chromium driven by selenium
-through /usr/bin/chromedriver (nothing downloads a browser or a driver, nothing calls out).
+through /usr/bin/chromedriver (viz/live/browser.py: nothing downloads a browser or a
+driver, nothing calls out), every action a real key press or mouse click.
 
 ``gaitflow live dog_live`` on a free port of 127.0.0.1: the 3D view shows the animal
 (its pixels change between two screenshots), the up arrow held 2 s then the left arrow
-1 s; a knob turned; saved. The saved run shows the commanded and the actual speed rising
-and the heading turning left, the knob's parameter changing at the time it was turned;
-``gaitflow render`` draws the folder and ``gaitflow run --replay`` repeats it exactly."""
+1 s; a click on a knob's slider; a click on save. The saved run shows the commanded and
+the actual speed rising and the heading turning left, the knob's parameter changing at
+the time it was clicked; ``gaitflow render`` draws the folder and ``gaitflow run
+--replay`` repeats it exactly. ``gaitflow live dog_live_pursuit``: a click on the ground
+puts the ball there, and the dog turns towards it."""
 from __future__ import annotations
 
-import io
 import json
+import math
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -20,47 +22,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gaitflow.viz.live.browser import chromium, free_port, open_page, start_live, stop
+
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[2]
-CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def browser(profile: Path):
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-    os.environ["SE_AVOID_STATS"] = "true"
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
-    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 f"--user-data-dir={profile}", "--window-size=1400,900"):
-        opts.add_argument(flag)
-    return webdriver.Chrome(service=Service(DRIVER), options=opts)
-
-
-def start_live(out: Path, port: int) -> subprocess.Popen:
-    env = {**os.environ, "PYVISTA_OFF_SCREEN": "true"}
-    proc = subprocess.Popen([sys.executable, "-m", "gaitflow", "live", "dog_live", "--port", str(port),
-                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        line = proc.stdout.readline()
-        if "http://127.0.0.1:" in line:
-            return proc
-        if proc.poll() is not None:
-            raise AssertionError("gaitflow live ended: " + line + proc.stdout.read())
-    proc.kill()
-    raise AssertionError("gaitflow live did not announce its address")
 
 
 def view_pixels(driver) -> np.ndarray:
+    import io
+
     from PIL import Image
     png = driver.find_element("id", "view3d").screenshot_as_png
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
@@ -73,30 +44,35 @@ def hold(driver, key, seconds: float) -> None:
     ActionChains(driver).key_up(key).perform()
 
 
+def click(driver, element, dx: float = 0.0, dy: float = 0.0) -> None:
+    """A real mouse click at (dx, dy) CSS pixels from the element's centre."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    ActionChains(driver).move_to_element_with_offset(element, int(dx), int(dy)).click().perform()
+
+
+def save(driver, out: Path) -> None:
+    click(driver, driver.find_element("id", "save"))
+    deadline = time.time() + 30
+    while time.time() < deadline and not (out / "run.json").exists():
+        time.sleep(0.3)
+    assert (out / "run.json").exists(), "the save button wrote no run folder"
+
+
 @pytest.fixture
-def live_page(tmp_path):
-    assert Path(CHROMIUM).exists() and Path(DRIVER).exists(), \
-        "install Debian's chromium and chromium-driver (apt-get install -y chromium chromium-driver)"
-    port = free_port()
+def live_page(tmp_path, request):
     out = tmp_path / "session"
-    proc = start_live(out, port)
-    driver = browser(tmp_path / "profile")
+    proc, url = start_live([request.param, "--port", str(free_port()), "--out", str(out)])
+    driver = chromium(tmp_path / "profile")
     try:
-        driver.get(f"http://127.0.0.1:{port}/")
-        deadline = time.time() + 60
-        while time.time() < deadline and not driver.find_elements("css selector", "#view3d img, #view3d canvas"):
-            time.sleep(0.5)
-        time.sleep(3.0)
+        open_page(driver, url)
+        time.sleep(2.0)
         yield driver, out
     finally:
         driver.quit()
-        proc.terminate()
-        try:
-            proc.wait(60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop(proc)
 
 
+@pytest.mark.parametrize("live_page", ["dog_live"], indirect=True)
 def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
     from selenium.webdriver.common.keys import Keys
     driver, out = live_page
@@ -107,17 +83,12 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
     assert first.std() > 10 and np.abs(first - second).max() > 30
     hold(driver, Keys.ARROW_UP, 2.0)
     hold(driver, Keys.ARROW_LEFT, 1.0)
-    # a knob: the controller's w (the state its slider is bound to)
-    assert driver.find_elements("id", "knob1")
-    driver.execute_script("window.trame.state.set('knob1', 6.0)")
+    # a knob: the controller's w, a click on its slider's track where 6.0 is (range 0.5 .. 12)
+    track = driver.find_element("id", "knob1").find_element(
+        "xpath", "./ancestor::div[contains(@class, 'v-slider')][1]//div[contains(@class, 'v-slider-track')]")
+    click(driver, track, ((6.0 - 0.5) / 11.5 - 0.5) * track.size["width"])
     time.sleep(2.0)
-    assert driver.find_element("id", "save").is_displayed()
-    # what the page's save button sends (a selenium click on it after a knob change does not reach it yet)
-    driver.execute_script("window.trame.trigger('live_save')")
-    deadline = time.time() + 30
-    while time.time() < deadline and not (out / "run.json").exists():
-        time.sleep(0.5)
-    assert (out / "run.json").exists(), "the save button wrote no run folder"
+    save(driver, out)
     # the README's picture: written into docs/images only when asked (GAITFLOW_UPDATE_IMAGES=1)
     images = ROOT / "docs" / "images" if os.environ.get("GAITFLOW_UPDATE_IMAGES") == "1" else tmp_path
     images.mkdir(parents=True, exist_ok=True)
@@ -140,12 +111,12 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
     ks = np.searchsorted(t, steer[0]["t"])
     assert sig["command.yaw_d"][-1] > sig["command.yaw_d"][ks] + 0.3, "the heading command did not turn left"
     assert sig["body.rpy"][-1, 2] > sig["body.rpy"][ks, 2] + 0.1, "the dog did not turn left"
-    knob = [e for e in entries if e.get("set") == "controller.w"]
-    assert knob and knob[0]["value"] == pytest.approx(6.0)
+    knob = [e for e in entries if e.get("set") == "controller.w" and abs(e["value"] - 3.14) > 0.1]
+    assert knob and knob[0]["value"] == pytest.approx(6.0, abs=0.5), "the click on the slider did not set ~6"
     w = sig["live.controller.w"]
-    kk = knob[0]["step"]
-    assert w[0] == pytest.approx(3.14) and w[-1] == pytest.approx(6.0)
-    assert w[kk] == pytest.approx(3.14) and w[kk + 1] == pytest.approx(6.0)   # from just after its step
+    kk, value = knob[0]["step"], knob[0]["value"]
+    assert w[0] == pytest.approx(3.14, abs=0.01) and w[-1] == pytest.approx(value)
+    assert w[kk] == pytest.approx(3.14, abs=0.01) and w[kk + 1] == pytest.approx(value)   # from just after its step
 
     env = {**os.environ, "PYVISTA_OFF_SCREEN": "true"}
     render = subprocess.run([sys.executable, "-m", "gaitflow", "render", str(out), "--filmstrip"],
@@ -159,3 +130,28 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
     again = np.load(rerun / "signals.npz")
     for key in ("t", "body.c", "body.rpy", "body.c_dot", "contact.f_feet", "gait.leg_state", "command.speed"):
         np.testing.assert_allclose(again[key], sig[key], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("live_page", ["dog_live_pursuit"], indirect=True)
+def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(live_page):
+    driver, out = live_page
+    time.sleep(2.0)
+    # lower left of the view: the ground between the camera and the dog, away from the ball
+    view = driver.find_element("id", "view3d")
+    click(driver, view, -0.35 * view.size["width"], 0.35 * view.size["height"])
+    time.sleep(5.0)
+    save(driver, out)
+    sig = np.load(out / "signals.npz")
+    entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
+    put = [e for e in entries if e.get("input") == "ball"]
+    assert len(put) == 1, f"the click put no ball (entries: {entries})"
+    k, place = put[0]["step"], np.array(put[0]["value"])
+    ball, c, yaw = sig["ball.position"], sig["body.c"], sig["body.rpy"][:, 2]
+    assert np.linalg.norm(ball[k, :2] - place) > 1.0                       # somewhere else before
+    np.testing.assert_allclose(ball[k + 5, :2], place, atol=1e-9)          # there within 5 steps (25 ms)
+
+    def off(j):   # the heading's angle off the bearing to the ball
+        b = math.atan2(place[1] - c[j, 1], place[0] - c[j, 0])
+        return abs(math.remainder(b - yaw[j], 2 * math.pi))
+    assert off(k) > 0.5, "the test's click did not ask for a turn"
+    assert off(len(yaw) - 1) < off(k) - 0.4, f"the dog did not turn towards the ball: {off(k):.2f} -> {off(-1):.2f} rad"

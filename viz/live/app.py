@@ -256,8 +256,8 @@ class LiveLab:
         sc.set_time(float(t[-1]))
         c = c[-1]
         if np.max(np.abs(c[:2] - self._centre)) > self._reach:   # near the edge of the ground drawn
-            self.scene.close()
-            self.scene = None
+            old, self.scene = sc, self._new_scene(rec)   # (a click meanwhile still finds a scene)
+            old.close()
             return self.frame_scene(rec)
         return sc
 
@@ -279,9 +279,11 @@ class LiveLab:
         c = rec.get("body.c")[-1]
         self._centre, self._reach = c[:2].copy(), 8.0
         box = np.array([[12.0, 12.0, 0.0], [-12.0, -12.0, 0.0]])
-        plan = Recording(rec.path, np.array([0.0, 1.0]),
-                         {**{k: np.repeat(v[-1:], 2, 0) for k, v in rec.signals.items()},
-                          "body.c": c + box}, rec.summary, rec.diagram)
+        signals = {k: np.repeat(v[-1:], 2, 0) for k, v in rec.signals.items()}
+        signals["body.c"] = c + box
+        if "ball.position" in signals:   # (at the dog: the ground is framed for the dog, not the gap)
+            signals["ball.position"] = signals["body.c"]
+        plan = Recording(rec.path, np.array([0.0, 1.0]), signals, rec.summary, rec.diagram)
         return Scene(plan, size=self.size, overlays=("forces", "support", "heading"))
 
     # ---- saving ------------------------------------------------------------------------
