@@ -28,7 +28,7 @@ from gaitflow.viz.live.charts import footfall, panel
 from gaitflow.viz.recording import Recording
 from gaitflow.viz.scene import VIEWS, Scene
 
-FPS = 30.0            # frames the page is sent at most, per second
+FPS = 24.0            # frames the page is sent at most, per second
 SLICE_S = 0.01        # the simulation is advanced at least this often (s of wall time)
 JPEG_QUALITY = 70     # of the frames streamed to the page (about 20 kB at 720x480)
 CHART_HZ = 5.0        # strip chart updates per second
@@ -256,6 +256,11 @@ class LiveLab:
         sc.set_time(float(t[-1]))
         c = c[-1]
         if np.max(np.abs(c[:2] - self._centre)) > self._reach:   # near the edge of the ground drawn
+            if self._uniform_ground:   # the same ground everywhere: moved along by whole checker squares
+                shift = np.round(c[:2] - self._centre)
+                sc.terrain_mesh.points = sc.terrain_mesh.points + np.array([shift[0], shift[1], 0.0])
+                self._centre = self._centre + shift
+                return sc
             old, self.scene = sc, self._new_scene(rec)   # (a click meanwhile still finds a scene)
             old.close()
             return self.frame_scene(rec)
@@ -278,6 +283,10 @@ class LiveLab:
         """A scene whose ground covers 12 m around where the animal is now."""
         c = rec.get("body.c")[-1]
         self._centre, self._reach = c[:2].copy(), 8.0
+        # flat with one friction: the ground drawn (its 1 m checker) can follow by whole metres
+        q = np.random.default_rng(0).uniform(-100.0, 100.0, (2, 400))
+        self._uniform_ground = bool(np.ptp(np.asarray(rec.terrain.height(*q), float)) == 0.0 and
+                                    np.ptp(np.asarray(rec.friction.mu(*q), float) * np.ones(400)) == 0.0)
         box = np.array([[12.0, 12.0, 0.0], [-12.0, -12.0, 0.0]])
         signals = {k: np.repeat(v[-1:], 2, 0) for k, v in rec.signals.items()}
         signals["body.c"] = c + box

@@ -57,3 +57,15 @@ def test_a_click_on_the_sky_puts_nothing_anywhere(lab):
     finally:
         cam.focal_point = focal
     assert len(lab.session.inputs) == before
+
+
+def test_the_clicks_are_in_inputs_jsonl_and_replay_to_the_same_arrays(lab, tmp_path):
+    from gaitflow.solvers.session import read_inputs, replay
+    lab.session.step(0.1)
+    out = lab.session.save(tmp_path / "run")
+    entries = read_inputs(out / "inputs.jsonl")
+    assert sum(e.get("input") == "ball" for e in entries) >= 8       # every click of the first test
+    saved = np.load(out / "signals.npz")
+    again = replay(load_diagram(out / "diagram.yaml"), entries).result()
+    for key in ("ball.position", "body.c", "body.rpy", "contact.f_feet", "planner.v_d"):
+        np.testing.assert_array_equal(again[key], saved[key])
