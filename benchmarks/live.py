@@ -2,7 +2,7 @@
 page show, how soon does a key or a click act (issue 15).
 
     python benchmarks/live.py [--diagram dog_live --diagram dog_live_pursuit] [--seconds 15]
-                              [--repeats 3] [--fps 30]
+                              [--repeats 3] [--fps 24]
 
 Each run starts ``gaitflow live DIAGRAM`` (in a process of its own, the simulation's
 slices stamped with the wall clock: ``--serve`` below), opens the page in headless
@@ -19,6 +19,8 @@ session saved:
 * sim/wall: simulated time over wall time across the window (1x: 1.0; goal >= 0.98);
 * frames/s: images the page's 3D view loaded (its <img>'s load events, counted in the
   page), over the window (goal >= 20);
+* CPU a frame: the server's CPU time outside its main thread (the frame thread and the
+  renderer's), per frame rendered; and the main thread's share (simulation, web socket);
 * latency: from the key event (or the click's pointerup) in the page, on the page's
   clock, to the wall time of the slice in which the command's output changed: the user
   command's ``yaw_rate_d`` for a steer key, the ball's position for a click (median and
@@ -61,28 +63,19 @@ def serve(diagram: str, out: Path, port: int, fps: float) -> int:
             n = self.session.n
             super().tick(*a, **kw)
             if self.session.n != n:
-                self.slices.append((time.time(), self.session.n, time.process_time()))
-
-        def key(self, key, down):
-            self.received.append((time.time(), self.session.n))
-            return super().key(key, down)
-
-        def click(self, *a):
-            self.received.append((time.time(), self.session.n))
-            return super().click(*a)
+                self.slices.append((time.time(), self.session.n, time.process_time(), time.thread_time()))
 
         def frame_scene(self, rec=None):
-            self.rendered += 1
+            self.rendered.append(time.time())
             return super().frame_scene(rec)
 
         def reset(self):
             super().reset()
-            self.slices, self.rendered, self.received = [], 0, []
+            self.slices, self.rendered = [], []
 
         def save(self):
             path = super().save()
             (out.parent / SLICES).write_text(json.dumps({"slices": self.slices, "rendered": self.rendered,
-                                                         "received": self.received,
                                                          "h": self.session.h}))
             return path
 
@@ -182,6 +175,8 @@ def one_run(diagram: str, seconds: float, fps: float, tmp: Path) -> dict:
     h = stamped["h"]
     n0, n1 = np.interp([t0, t1], slices[:, 0], slices[:, 1])
     c0, c1 = np.interp([t0, t1], slices[:, 0], slices[:, 2])
+    m0, m1 = np.interp([t0, t1], slices[:, 0], slices[:, 3])      # the main thread's: the simulation, the web
+    rendered = sum(t0 <= r <= t1 for r in stamped["rendered"])
     frames = [f for f in probe["frames"] if t0 * 1000 <= f <= t1 * 1000]
     sig = np.load(out / "signals.npz")
     entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
@@ -195,7 +190,9 @@ def one_run(diagram: str, seconds: float, fps: float, tmp: Path) -> dict:
         lat = effect_latencies(events, entries, "command.steer", sig["command.yaw_rate_d"], slices, log_every)
         n_events = len(events)
     return {"ratio": (n1 - n0) * h / (t1 - t0), "fps": len(frames) / (t1 - t0), "latency": lat, "events": n_events,
-            "cpu": (c1 - c0) / (t1 - t0), "rendered": stamped["rendered"], "offset_ms": 1000 * statistics.median(offset),
+            "cpu": (c1 - c0) / (t1 - t0), "rendered": rendered,
+            "frame_ms": 1000 * ((c1 - c0) - (m1 - m0)) / max(rendered, 1), "main": (m1 - m0) / (t1 - t0),
+            "offset_ms": 1000 * statistics.median(offset),
             "load": 0.5 * (load0 + load1)}
 
 
@@ -204,7 +201,7 @@ def main(argv=None) -> int:
     ap.add_argument("--diagram", action="append", help="a live diagram (default: dog_live and dog_live_pursuit)")
     ap.add_argument("--seconds", type=float, default=15.0, help="wall time driven per run")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--fps", type=float, default=30.0, help="frames the server sends at most, per second")
+    ap.add_argument("--fps", type=float, default=24.0, help="frames the server sends at most, per second")
     ap.add_argument("--serve", help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
     ap.add_argument("--port", type=int, default=0, help=argparse.SUPPRESS)
@@ -232,8 +229,10 @@ def main(argv=None) -> int:
         print(f"{diagram:18s} {ratio:8.3f} {fps:8.1f} {med:8.1f} {p95:8.1f} {len(lat):3d}/{events:<3d}"
               f"{100 * statistics.median(r['cpu'] for r in runs):9.0f} % {statistics.median(r['load'] for r in runs):5.2f}")
         each = {key: " ".join(fmt.format(r[key]) for r in runs)
-                for key, fmt in (("ratio", "{:.3f}"), ("fps", "{:.1f}"), ("offset_ms", "{:+.1f}"), ("rendered", "{}"))}
+                for key, fmt in (("ratio", "{:.3f}"), ("fps", "{:.1f}"), ("offset_ms", "{:+.1f}"), ("rendered", "{}"),
+                                 ("frame_ms", "{:.0f}"), ("main", "{:.2f}"))}
         print(f"{'':18s} runs: sim/wall {each['ratio']}, frames/s {each['fps']}, frames rendered {each['rendered']}, "
+              f"CPU a frame {each['frame_ms']} ms, main thread (simulation, web) {each['main']} cores, "
               f"page clock - time.time() {each['offset_ms']} ms")
         ok &= ratio >= GOALS["ratio"] and fps >= GOALS["fps"] and p95 < GOALS["latency_ms"] and len(lat) > 0
     print(f"goals: sim/wall >= {GOALS['ratio']}, frames/s >= {GOALS['fps']:g}, latency median and p95 < "

@@ -246,13 +246,17 @@ class LiveLab:
             yaw = math.atan2(gap[1], gap[0]) if d > 1.0 else yaw
             dist += 1.1 * seen
         if self._cam is None:
-            self._cam = [target, yaw, dist]
-        a = 0.35   # a first-order follow per frame: keeps a trotting dog in the frame
+            self._cam = [target, yaw, dist, float(t[-1])]
+        # first-order follows in simulated time (whatever the frame rate): the target within
+        # 0.1 s (keeps a trotting dog in the frame), the heading 0.6 s, the distance 1 s
+        dt = max(float(t[-1]) - self._cam[3], 0.0)
+        self._cam[3] = float(t[-1])
+        a = 1.0 - math.exp(-dt / 0.1)
         self._cam[0] = (1 - a) * self._cam[0] + a * target
         turn = math.atan2(math.sin(yaw - self._cam[1]), math.cos(yaw - self._cam[1]))
-        self._cam[1] += 0.08 * turn
-        self._cam[2] += 0.1 * (dist - self._cam[2])
-        sc.follow(rec, *self._cam)
+        self._cam[1] += (1.0 - math.exp(-dt / 0.6)) * turn
+        self._cam[2] += (1.0 - math.exp(-dt / 1.0)) * (dist - self._cam[2])
+        sc.follow(rec, *self._cam[:3])
         sc.set_time(float(t[-1]))
         c = c[-1]
         if np.max(np.abs(c[:2] - self._centre)) > self._reach:   # near the edge of the ground drawn
