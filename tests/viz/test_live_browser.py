@@ -87,7 +87,10 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
     track = driver.find_element("id", "knob1").find_element(
         "xpath", "./ancestor::div[contains(@class, 'v-slider')][1]//div[contains(@class, 'v-slider-track')]")
     click(driver, track, ((6.0 - 0.5) / 11.5 - 0.5) * track.size["width"])
-    time.sleep(2.0)
+    deadline = time.time() + 30   # the page says when the simulation runs with it
+    while time.time() < deadline and "controller.w = " not in driver.find_element("id", "saved").text:
+        time.sleep(0.3)
+    time.sleep(1.0)
     save(driver, out)
     # the README's picture: written into docs/images only when asked (GAITFLOW_UPDATE_IMAGES=1)
     images = ROOT / "docs" / "images" if os.environ.get("GAITFLOW_UPDATE_IMAGES") == "1" else tmp_path
@@ -136,10 +139,11 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
 def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(live_page):
     driver, out = live_page
     time.sleep(2.0)
-    # lower left of the view: the ground between the camera and the dog, away from the ball
+    # the camera looks across from the dog (left) to the ball (right): low right of the centre
+    # is ground in front of the dog, nearer the camera than the ball (off its way, in its sight)
     view = driver.find_element("id", "view3d")
-    click(driver, view, -0.35 * view.size["width"], 0.35 * view.size["height"])
-    time.sleep(5.0)
+    click(driver, view, 0.15 * view.size["width"], 0.3 * view.size["height"])
+    time.sleep(6.0)
     save(driver, out)
     sig = np.load(out / "signals.npz")
     entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
@@ -154,4 +158,8 @@ def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(
         b = math.atan2(place[1] - c[j, 1], place[0] - c[j, 0])
         return abs(math.remainder(b - yaw[j], 2 * math.pi))
     assert off(k) > 0.5, "the test's click did not ask for a turn"
-    assert off(len(yaw) - 1) < off(k) - 0.4, f"the dog did not turn towards the ball: {off(k):.2f} -> {off(-1):.2f} rad"
+    # it turned to face the ball (within 0.35 rad; it may reach it and run on) and came closer
+    best = min(off(j) for j in range(k, len(yaw), 20))
+    assert best < min(off(k) - 0.3, 0.35), f"the dog did not turn towards the ball: {off(k):.2f} -> {best:.2f} rad"
+    gap = np.linalg.norm(c[:, :2] - place, axis=1)
+    assert gap[k:].min() < gap[k] - 0.5, f"the dog did not come closer: {gap[k]:.2f} -> {gap[k:].min():.2f} m"

@@ -3,7 +3,8 @@
     gaitflow live dog_live [--host 127.0.0.1] [--port 8080]
 
 The page shows the 3D animal with the camera following (the same viz.scene.Scene the
-videos use, rendered off-screen and streamed as images), the simulation paced to the
+videos use, rendered off-screen in a thread of its own and streamed as JPEGs), in a
+pursuit the ball put where the ground is clicked; the simulation paced to the
 wall clock (speed 0.25x..4x), pause, single step and reset; the arrow keys or W/A/S/D
 hold the user command's throttle and steer (gait.UserCommand: a held key ramps the
 desired speed and turns the heading); the commanded and actual speed and heading;
@@ -434,6 +435,8 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
             if value == lab.session.value(knob.path):
                 return
             state.knob_error = lab.turn(knob.path, value)
+            if not state.knob_error:   # what the simulation now runs with, and since when
+                state.saved = f"{knob.path} = {lab.session.value(knob.path)} from t = {lab.session.t:.2f} s"
         state.change(f"knob{k}")(changed)
 
     @state.change("speed_x")
