@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.ndimage import gaussian_filter
 
 __all__ = [
     "TerrainModel",
@@ -419,6 +418,8 @@ class RandomRough(TerrainModel):
                  f"extent must be (x_min, x_max, y_min, y_max), got {self.extent}")
         nx, ny, _ = rough_grid_size(self.extent, self.resolution, self.correlation_length)
         dx, dy = (x_max - x_min) / (nx - 1), (y_max - y_min) / (ny - 1)
+
+        from scipy.ndimage import gaussian_filter  # here: importing it costs ~0.3 s CPU
 
         noise = np.random.default_rng(self.seed).standard_normal((nx, ny))
         smooth = gaussian_filter(noise, _sigma_cells(self.correlation_length, dx, dy), mode="reflect",

@@ -45,8 +45,6 @@ from gaitflow.blocks.locomotion.creature import DEFAULT_FORCE_PER_KG, Creature, 
 REACH_TOL = 1e-3
 #: Share of the forward reach a set-down point may use (gait.GaitController._clamp).
 SET_DOWN_SHARE = 0.9
-#: Samples of the phase clock over one stride for the support check.
-PHASES = 400
 
 
 @dataclass(frozen=True)
@@ -178,16 +176,26 @@ def max_band_speed(gait: Gait, length: float) -> float:
 
 
 def support(creature: Creature, gait: Gait) -> GaitSupport:
-    """The support of a gait over one stride (see the module docstring)."""
+    """The support of a gait over one stride (see the module docstring), exactly: the set
+    of feet down changes only at the touch-downs (phase offsets) and lift-offs (+ duty), and
+    between two such events every stance foot moves back at the same rate S / duty, so the
+    support polygon only translates along x. The line x = 0 then meets it over an interval
+    of phases (its ends move linearly), and the c.o.g.'s lateral distance to the polygon's
+    chord on that line is convex in the phase: both are checked at the two ends of each
+    interval between events (the right end as the limit from inside, the lifting foot still
+    down), which bounds every phase in it."""
     v = 0.5 * (gait.speed[0] + gait.speed[1])
     S = stance_length(gait, v)
     neutral = creature.hips_B[:, :2] + np.array([leg.stance_offset for leg in creature.legs])
     names = creature.leg_names
+    phase = np.asarray(gait.phase, float)
+    events = np.unique(np.concatenate([[0.0, 1.0], phase % 1.0, (phase + gait.duty) % 1.0]))
     counts, carriers, sway, static = [], [], 0.0, True
-    for phi in np.arange(PHASES) / PHASES:
-        psi = (phi - gait.phase) % 1.0
-        down = psi < gait.duty
-        feet = neutral[down] + np.column_stack([S * (0.5 - psi[down] / gait.duty), np.zeros(down.sum())])
+    for a, b in zip(events[:-1], events[1:]):
+        if b - a < 1e-12:
+            continue
+        psi_mid = (0.5 * (a + b) - phase) % 1.0
+        down = psi_mid < gait.duty
         counts.append(int(down.sum()))
         names_down = tuple(n for n, d in zip(names, down) if d)
         if not carriers or carriers[-1] != names_down:
@@ -197,12 +205,14 @@ def support(creature: Creature, gait: Gait) -> GaitSupport:
         if down.sum() < 3:
             static = False
             continue
-        ys = _lateral_interval(feet)
-        if ys is None:
-            static = False
-            continue
-        if not ys[0] <= 0.0 <= ys[1]:
-            sway = max(sway, min(abs(ys[0]), abs(ys[1])))
+        for psi in (psi_mid[down] - (0.5 * (b - a)), psi_mid[down] + 0.5 * (b - a)):
+            feet = neutral[down] + np.column_stack([S * (0.5 - psi / gait.duty), np.zeros(len(psi))])
+            ys = _lateral_interval(feet)
+            if ys is None:
+                static = False
+                break
+            if not ys[0] <= 0.0 <= ys[1]:
+                sway = max(sway, min(abs(ys[0]), abs(ys[1])))
     if static and sway > 0 and gait.duty <= 0.5:
         static = False   # the controller sways only in gaits with duty > 0.5
     dynamic_sets = [] if static else list(dict.fromkeys(carriers))

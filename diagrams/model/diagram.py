@@ -10,10 +10,10 @@ every problem reported at the place that caused it:
 """
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import networkx as nx
 import numpy as np
 
 from gaitflow.blocks.framework.block import Block
@@ -350,20 +350,20 @@ class DiagramBuilder:
 
     def _schedule(self, blocks, errors) -> list[str]:
         """Block-level feedthrough graph -> evaluation order; a cycle is an algebraic loop."""
-        g = nx.DiGraph()
-        g.add_nodes_from(blocks)
         edge_conn: dict[tuple[str, str], Connection] = {}
         for c in self.connections:
             blk = blocks[c.dst.block]
             k = [p.name for p in blk.input_ports].index(c.dst.port)
             if any(k in blk.feeds_through(j) for j in range(len(blk.output_ports))):
-                g.add_edge(c.src.block, c.dst.block)
                 edge_conn.setdefault((c.src.block, c.dst.block), c)
-        try:
-            cycle = nx.find_cycle(g)
-        except nx.NetworkXNoCycle:
-            rank = {n: i for i, n in enumerate(blocks)}
-            return list(nx.lexicographical_topological_sort(g, key=rank.__getitem__))
+        order = lexicographic_topological_order(list(blocks), list(edge_conn))
+        if order is not None:
+            return order
+        import networkx as nx  # only for the error: importing it costs validate ~0.3 s CPU
+        g = nx.DiGraph()
+        g.add_nodes_from(blocks)
+        g.add_edges_from(edge_conn)
+        cycle = nx.find_cycle(g)
         path = " -> ".join(str(edge_conn[e]) for e in cycle)
         first = edge_conn[cycle[0]]
         errors.append(GaitflowError(
@@ -426,3 +426,26 @@ def builder_from(diagram: Diagram, changes: dict[str, Any] | None = None) -> Dia
     for ep in diagram.log:
         b.log(ep)
     return b
+
+
+def lexicographic_topological_order(nodes: list, edges: list) -> list | None:
+    """Kahn's topological order of the graph, taking among the nodes ready the one first
+    in ``nodes`` (networkx's lexicographical_topological_sort keyed by that rank); None
+    when the edges have a cycle."""
+    rank = {n: i for i, n in enumerate(nodes)}
+    succ: dict = {n: [] for n in nodes}
+    indegree = dict.fromkeys(nodes, 0)
+    for a, b in edges:
+        succ[a].append(b)
+        indegree[b] += 1
+    ready = [rank[n] for n in nodes if indegree[n] == 0]
+    heapq.heapify(ready)
+    order = []
+    while ready:
+        n = nodes[heapq.heappop(ready)]
+        order.append(n)
+        for m in succ[n]:
+            indegree[m] -= 1
+            if indegree[m] == 0:
+                heapq.heappush(ready, rank[m])
+    return order if len(order) == len(nodes) else None

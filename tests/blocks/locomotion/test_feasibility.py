@@ -127,6 +127,34 @@ def test_support_of_the_shipped_gaits():
     assert "statically stable, 3 feet down" in tripod.describe()
 
 
+def test_the_support_check_is_exact_at_the_events_and_bounds_a_dense_sampling():
+    """The dog's walk sways most at the limit of a stance, just before a lift-off: the
+    event-based check finds that supremum, which a dense sampling of the phase clock
+    (independent: every phase, the chord of x = 0 through the hull of the feet down)
+    approaches from below."""
+    dog = parse_creature(load_file(shipped.find("dog", "creature")))
+    gait = dog.gait("walk")
+    exact = support(dog, gait)
+    S = exact.stance_length
+    neutral = dog.hips_B[:, :2] + np.array([leg.stance_offset for leg in dog.legs])
+    phases = np.arange(20000) / 20000
+    psi = (phases[:, None] - np.asarray(gait.phase)) % 1.0
+    x = neutral[None, :, 0] + S * (0.5 - psi / gait.duty)
+    y = np.broadcast_to(neutral[None, :, 1], x.shape)
+    down = psi < gait.duty
+    lo, hi = np.full(len(phases), np.inf), np.full(len(phases), -np.inf)
+    for i in range(4):
+        for j in range(4):
+            ok = down[:, i] & down[:, j] & (x[:, i] <= 0.0) & (x[:, j] > 0.0)
+            yc = y[:, i] + (y[:, j] - y[:, i]) * -x[:, i] / np.where(ok, x[:, j] - x[:, i], 1.0)
+            lo, hi = np.where(ok, np.minimum(lo, yc), lo), np.where(ok, np.maximum(hi, yc), hi)
+    assert np.all(np.isfinite(lo))                            # the line meets the hull at every phase
+    sampled = np.max(np.maximum(np.maximum(lo, -hi), 0.0))
+    assert exact.static and down.sum(axis=1).min() == exact.min_feet == 3
+    assert sampled <= exact.sway < sampled + 5e-5
+    assert exact.sway > 1e-3                                  # 400 samples saw only a third of it
+
+
 def test_line_and_point_support_is_dynamic_with_its_carriers_and_the_balance_hint():
     """The biped and the three-legged dog are not refused: their walks are reported dynamic,
     carried by lines of two feet and (the biped) single feet, and the hint names the gait
