@@ -39,6 +39,8 @@ from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
+#: The forward speed error is integrated only within this share of the command (not the start).
+INTEGRATE_BAND = 0.5
 _CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
 
 
@@ -77,7 +79,13 @@ class GaitController(Block):
     gait's offsets; ``k_capture`` scales xi - c), over a line at Raibert's point along the
     heading and the capture point plus its neutral offset across it; before a lift-off
     the body is asked to bring the capture point over the support left (weight shift,
-    ``weight_shift``) and the phase clock waits until it is (``shift_tolerance``).
+    ``weight_shift``) and the phase clock waits until it is (``shift_tolerance``), at most
+    ``max_wait`` at one lift-off (the stance feet would run out of reach behind). The
+    forward speed error's integral (over the steps near the command, not the start's
+    deficit) makes it a PI speed control: over a point the set-down point moves forward by
+    ``k_speed_integral`` x it (a longer step brakes a pendulum that walks fast: the biped's
+    speed does not hang on ``k_capture``), and the body's commanded velocity drops by
+    ``k_body_speed_integral`` x it (the three-legged dog, whose lines of support slow it).
     """
 
     params = (_CREATURE, TERRAIN,
@@ -96,6 +104,14 @@ class GaitController(Block):
                     "(1: the LIP's own)", bounds=(0.0, None)),
               Param("shift_tolerance", "float", 1.0, "balance: capture: a lift-off waits until the capture "
                     "point is within this share of b_lat (at least 5 mm) of its target across the support", bounds=(0.0, None)),
+              Param("k_speed_integral", "float", 0.4, "balance: capture: over a point of support, the set-down "
+                    "point moves forward by this x the integral of the forward speed error (how far the body "
+                    "is ahead of its commanded path: a step too long brakes it; 0: none)", bounds=(0.0, None)),
+              Param("k_body_speed_integral", "float", 0.0, "balance: capture: the body's commanded velocity "
+                    "along the heading less this x the integral of the forward speed error (0: none)", "1/s",
+                    bounds=(0.0, None)),
+              Param("max_wait", "float", 0.0, "balance: capture: longest the clock waits at one lift-off "
+                    "(0: no limit)", "s", bounds=(0.0, None)),
               Param("weight_shift", "float", 1.0, "balance: capture: lateral velocity asked of the body toward "
                     "the next support before a lift-off, per LIP frequency w and metre off it (0: none)",
                     bounds=(0.0, None)))
@@ -110,7 +126,10 @@ class GaitController(Block):
                        State("jam_count", doc="jams so far"),
                        State("freq", unit="Hz", doc="stride frequency"),
                        State("psi", ("n_legs",), doc="phase of each leg in its stride"),
-                       State("v_body", (2,), unit="m/s", doc="desired body velocity (v_d plus sway)"))
+                       State("v_body", (2,), unit="m/s", doc="desired body velocity (v_d plus sway)"),
+                       State("waited", unit="s", doc="balance: capture: how long the clock has waited"),
+                       State("speed_int", unit="m", doc="balance: capture: integral of the forward speed "
+                             "error (bounded)"))
     inputs = (Port("c", (3,), unit="m", doc="c.o.g. position, world"),
               Port("c_dot", (3,), unit="m/s", doc="c.o.g. velocity, world"),
               Port("rpy", (3,), unit="rad", doc="roll, pitch, yaw"),
@@ -205,7 +224,8 @@ class GaitController(Block):
         return {"phi": 0.0, "beta": beta, "target": beta,
                 "state": [STANCE if q < duty else LIFT for q in psi], "foot": feet,
                 "start": [list(q) for q in feet], "mid": [list(q) for q in feet],
-                "jam_left": [0.0] * c.n_legs, "jam_count": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0]}
+                "jam_left": [0.0] * c.n_legs, "jam_count": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0],
+                "speed_int": 0.0, "waited": 0.0}
 
     def output(self, t, u, x, s):
         d = s.d
@@ -232,7 +252,9 @@ class GaitController(Block):
         duty, offsets = self._blend(beta)
         freq = self._frequency(beta, speed)
         phi = (d["phi"] + freq * h) % 1.0
-        if p.balance == "capture" and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw):
+        waiting = (p.balance == "capture" and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
+                   and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw))
+        if waiting:
             phi = d["phi"]                     # weight shift first: the clock waits at the lift-off
         t_stance = duty / freq
         cyaw, syaw = math.cos(yaw), math.sin(yaw)
@@ -266,9 +288,15 @@ class GaitController(Block):
             sx = nx + (vx - wz * ay) * tt + ex
             sy_ = ny + (vy + wz * ax) * tt + ey
             set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
+        speed_int = d["speed_int"]
         if p.balance == "capture":
+            # bounded so that its share of the placement stays within a quarter of the forward reach
+            bound = 0.25 * min(r[0] for r in self._reach_list) / max(p.k_speed_integral, 1e-9)
+            err = cyaw * (vx - vdx) + syaw * (vy - vdy)   # integrated near the command only: not
+            if abs(err) < INTEGRATE_BAND * math.hypot(vdx, vdy):      # the start's deficit (no overshoot)
+                speed_int = min(max(speed_int + err * h, -bound), bound)
             self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
-                                   cyaw, syaw, vdx, vdy, ex, ey)
+                                   cyaw, syaw, vdx, vdy, ex, ey, p.k_speed_integral * speed_int)
         # ground under the points feet may go to
         zs = self._terrain.heights_at([q[0] for q in set_down + neutral],
                                       [q[1] for q in set_down + neutral])
@@ -328,10 +356,14 @@ class GaitController(Block):
         if jammed_now:
             s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
         v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
+        if p.balance == "capture" and p.k_body_speed_integral > 0.0:   # the PI's integral on the body
+            v_body = [v_body[0] - p.k_body_speed_integral * speed_int * cyaw,
+                      v_body[1] - p.k_body_speed_integral * speed_int * syaw]
         return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
                 "start": start, "mid": mid,
                 "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
-                "jam_count": jams, "freq": freq, "psi": psi, "v_body": v_body}
+                "jam_count": jams, "freq": freq, "psi": psi, "v_body": v_body,
+                "speed_int": speed_int, "waited": d["waited"] + h if waiting else 0.0}
 
     def _lift_waits(self, d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw) -> bool:
         """``balance: capture``: a stance foot due to lift waits (the phase clock holds)
@@ -382,7 +414,7 @@ class GaitController(Block):
         return qx, qy, b_lat
 
     def _capture_set_down(self, set_down, neutral, state, foot, psi, duty, freq, cx, cy, vx, vy,
-                          cyaw, syaw, vdx, vdy, ex, ey):
+                          cyaw, syaw, vdx, vdy, ex, ey, e_int=0.0):
         """``balance: capture``: each swing foot's set-down point from the capture point
         xi = c + c_dot / w that the linear inverted pendulum over the support now (the
         stance feet's hull point nearest the c.o.g.) reaches at touchdown. Over one foot:
@@ -397,6 +429,7 @@ class GaitController(Block):
         b_fwd, _ = capture_offsets(w, step_time, (cyaw * vdx + syaw * vdy) * step_time, 0.0)
         k = self.p.k_capture
         e_fwd = cyaw * ex + syaw * ey            # the Raibert correction along the heading only:
+        e_pt = e_fwd + e_int                     # over a point with the speed error's integral
         ex, ey = cyaw * e_fwd, syaw * e_fwd      # across it the capture point already has it
         for i in range(n):
             if state[i] not in (LIFT, PLACE):
@@ -422,8 +455,8 @@ class GaitController(Block):
             # point at touchdown, plus the Raibert correction
             _, b_lat = capture_offsets(w, step_time, 0.0, 2.0 * abs(oy))
             lat = math.copysign(b_lat, oy) if oy else 0.0
-            gx = tx + k * tvx / w - cyaw * b_fwd - syaw * lat + ex
-            gy = ty + k * tvy / w - syaw * b_fwd + cyaw * lat + ey
+            gx = tx + k * tvx / w - cyaw * b_fwd - syaw * lat + cyaw * e_pt
+            gy = ty + k * tvy / w - syaw * b_fwd + cyaw * lat + syaw * e_pt
             nx, ny = tx + cyaw * ox - syaw * oy, ty + syaw * ox + cyaw * oy   # the neutral foot then
             set_down[i] = self._clamp(gx - nx, gy - ny, nx, ny, cyaw, syaw, i, 0.9)
 

@@ -35,6 +35,7 @@ legs:
 head: {neck_base: [0.34, 0.0, 0.08], neck_length: 0.24, head_length: 0.25, neck_pitch: 0.7}
 tail: {base: [-0.42, 0.0, 0.06], length: 0.40, pitch: -0.6}
 gaits:
-  # one leg up at a time, LF -> RF -> H; the hind leg hops with a short swing
-  walk: {duty: 0.8, phase: {LF: 0.0, RF: 0.333, H: 0.667}, speed: [0.0, 1.0], frequency: [1.0, 0.8]}
+  # one leg up at a time, LF -> RF -> H, in short frequent steps (1.98 Hz by the clock at 0.6 m/s, 1.8 with its waits; a
+  # 0.08 s swing): the lines of two feet, over which the body is a pendulum, are short
+  walk: {duty: 0.85, phase: {LF: 0.0, RF: 0.333, H: 0.667}, speed: [0.0, 1.0], frequency: [1.5, 0.8]}
 swing_height: 0.07

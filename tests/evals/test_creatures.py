@@ -88,12 +88,43 @@ def test_the_biped_walks_20_s_balanced_on_a_line_and_a_point_of_support():
     assert np.ptp(r["body.c"][r.t >= 5.0, 1]) < 0.3                   # no sideways drift
 
 
+@pytest.mark.parametrize("k_capture, k_int, within", [(1.08, None, True), (1.32, None, True),
+                                                     (1.08, 0.0, False), (1.32, 0.0, False)])
+def test_the_biped_speed_is_robust_to_its_placement_gain(k_capture, k_int, within):
+    """The speed error's integral in the placement (gait's k_speed_integral) holds the
+    biped within 5 % of its command with k_capture 10 % off the shipped 1.2 either way
+    (10 s runs); without it the same gains walk more than 5 % off."""
+    changes = {"gait.k_capture": k_capture} | ({} if k_int is None else {"gait.k_speed_integral": k_int})
+    r = simulate(load_diagram("biped_walk", changes, duration=10.0), progress=False)
+    m = r.metrics
+    assert r.status == "ok" and not m["fell"]
+    v = r["command.v_d"][-1, 0]
+    assert (abs(m["forward_speed"] - v) / v < 0.05) == within, m["forward_speed"]
+
+
 def test_the_three_legged_dog_walks_20_s_on_its_lines_of_support():
-    """No fall in 20 s and forward speed within 5 % of the command. Its reach error is not
-    yet below 1 cm everywhere (the lift-offs the weight shift delays jam some feet)."""
+    """No fall in 20 s, forward speed within 5 % of the command, every foot within 1 cm of
+    reach at every sample, no jam, a foot always down, its three legs lifting in turn."""
     r = simulate(load_diagram("tripod_dog_walk"), progress=False)
     m = r.metrics
     assert r.status == "ok" and r.t[-1] == pytest.approx(20.0) and not m["fell"]
     v = r["command.v_d"][-1, 0]
     assert abs(m["forward_speed"] - v) / v < 0.05, m["forward_speed"]
-    assert m["reach_error_m"]["over_1cm_fraction"] < 0.01
+    assert m["reach_error_m"]["max"] < 0.01 and np.max(r["legs.reach_error"]) < 0.01
+    assert r["gait.jams"][-1] <= 2 and m["no_foot_down_s"] == 0.0 and m["min_feet_down"] == 2
+    assert m["lift_order"] == ["LF", "RF", "H"]
+
+
+@pytest.mark.parametrize("changes, within", [
+    ({"gait.k_body_speed_integral": 1.8}, True), ({"gait.k_body_speed_integral": 2.2}, True),
+    ({"gait.weight_shift": 0.9}, True), ({"gait.weight_shift": 1.1}, True),
+    ({"creature.body.mass": 25.2}, True), ({"creature.body.mass": 30.8}, True),
+    ({"gait.k_body_speed_integral": 0.0}, False)])
+def test_the_three_legged_dog_is_robust_to_its_gains_and_mass(changes, within):
+    """Gains and mass 10 % off (10 s runs): no fall, feet within 1 cm of reach, within 5 %
+    of the command; without the speed integral on the body's command it walks slow."""
+    r = simulate(load_diagram("tripod_dog_walk", changes, duration=10.0), progress=False)
+    m = r.metrics
+    assert r.status == "ok" and not m["fell"] and np.max(r["legs.reach_error"]) < 0.01
+    v = r["command.v_d"][-1, 0]
+    assert (abs(m["forward_speed"] - v) / v < 0.05) == within, m["forward_speed"]

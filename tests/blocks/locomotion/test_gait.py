@@ -242,6 +242,46 @@ def test_the_weight_shifts_over_the_remaining_foot_before_the_lift_off(biped):
     assert d["state"][1] != STANCE
 
 
+def test_the_clock_waits_at_most_max_wait_for_the_weight_shift(biped):
+    """The standing biped's R waits at its lift-off (above) with no limit; with max_wait
+    0.1 s the clock holds 0.1 s there (26 steps of 1/256 s), then R lifts."""
+    g, still = biped(balance="capture", max_wait=0.1)
+    held = 0
+    for _ in range(400):
+        d = g.update(**still)
+        if d["state"][1] != STANCE:
+            break
+        held += d["waited"] > 0.0
+    assert d["state"][1] == LIFT and held == math.ceil(0.1 / H)
+
+
+def test_the_speed_integral_moves_the_set_down_point_forward_over_a_point(biped):
+    """Over a point the set-down point moves along the heading by the integral's share
+    k_speed_integral x integral, exactly (inside the reach); the body's command drops by
+    k_body_speed_integral x the integral, along the heading."""
+    g, _ = biped(balance="capture", k_velocity=0.0)
+    blk = g.block
+    yaw = 0.3
+    cyaw, syaw = math.cos(yaw), math.sin(yaw)
+    args = ([(0.02, 0.1), (0.02, -0.1)], [STANCE, PLACE], [[0.0, 0.1, 0.0], [0.0, -0.1, 0.05]], [0.3, 0.8],
+            0.6, 1.2, 0.02, 0.01, 0.5, -0.05, cyaw, syaw, 0.6 * cyaw, 0.6 * syaw, 0.0, 0.0)
+    plain, shifted = [(9.0, 9.0)] * 2, [(9.0, 9.0)] * 2
+    blk._capture_set_down(plain, *args)
+    blk._capture_set_down(shifted, *args, 0.03)
+    assert np.subtract(shifted[1], plain[1]) == pytest.approx((0.03 * cyaw, 0.03 * syaw), abs=1e-12)
+    # the body: 2 s walking 0.1 m/s slow (within the integrating band) with k_body 1.5
+    g, still = biped(balance="capture", k_body_speed_integral=1.5, k_speed_integral=0.0)
+    v_d = np.array([0.5, 0.0])
+    moving = dict(still, c_dot=np.array([0.4, 0.0, 0.0]), v_d=v_d)
+    for _ in range(400):
+        d = g.update(**moving)
+    assert d["speed_int"] == pytest.approx(-0.1 * 400 * H, rel=1e-9)
+    base = biped(balance="capture", k_speed_integral=0.0)[0]
+    for _ in range(400):
+        d0 = base.update(**moving)
+    assert np.subtract(d["v_body"], d0["v_body"]) == pytest.approx((1.5 * 0.1 * 400 * H, 0.0), abs=1e-9)
+
+
 def test_over_a_line_the_swing_foot_goes_raiberts_way_along_and_captures_across(blocks):
     """The three-legged dog with LF up over the line RF-H: along the heading the set-down
     point stays Raibert's, across it it is the neutral foot's lateral offset about the
