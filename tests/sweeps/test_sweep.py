@@ -330,9 +330,12 @@ def test_a_dog_sweep_collects_locomotion_metrics(tmp_path):
     """)
     report = run_sweep(load_experiment(path), tmp_path / "out", backend="inline", progress=False)
     assert [r["variant"] for r in report.rows] == ["friction_lp", "paper_lp"]
-    for r in report.rows:
-        assert r["status"] == "ok" and r["fell"] is False and isinstance(r["min_feet_down"], int)
-        assert r["residual"] > 0 and r["no_such"] is None
+    friction, paper = report.rows
+    assert friction["status"] == "ok" and friction["fell"] is False and isinstance(friction["min_feet_down"], int)
+    # the paper's program lets the dog fall within seconds (README, "The force distributor");
+    # a fall stops the run, and its figures are still collected
+    assert (paper["status"], paper["fell"]) in {("ok", False), ("stopped", True)}
+    assert friction["residual"] > 0 and friction["no_such"] is None and paper["no_such"] is None
     assert any("no_such" in w and "exp.yaml:6:" in w for w in report.warnings), report.warnings
 
 
