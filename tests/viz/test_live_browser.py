@@ -143,10 +143,20 @@ def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(
     # is ground in front of the dog, nearer the camera than the ball (off its way, in its sight)
     view = driver.find_element("id", "view3d")
     click(driver, view, 0.15 * view.size["width"], 0.3 * view.size["height"])
-    time.sleep(6.0)
-    save(driver, out)
-    sig = np.load(out / "signals.npz")
-    entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
+    # 6 s of simulated time after the click (on a busy machine the page may run behind
+    # the wall clock): save again until the saved session holds them
+    deadline = time.time() + 90
+    while True:
+        time.sleep(3.0)
+        before = (out / "run.json").stat().st_mtime_ns if (out / "run.json").exists() else None
+        save(driver, out)
+        while time.time() < deadline and (out / "run.json").stat().st_mtime_ns == before:
+            time.sleep(0.3)
+        sig = np.load(out / "signals.npz")
+        entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
+        put = [e for e in entries if e.get("input") == "ball"]
+        if time.time() > deadline or (put and sig["t"][-1] - sig["t"][put[0]["step"]] >= 6.0):
+            break
     put = [e for e in entries if e.get("input") == "ball"]
     assert len(put) == 1, f"the click put no ball (entries: {entries})"
     k, place = put[0]["step"], np.array(put[0]["value"])
