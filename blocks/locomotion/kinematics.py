@@ -202,7 +202,7 @@ class LegKinematics(Block):
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
         cx, cy, cz = c.tolist()
         width = self.n_segments + 1
-        joints, points, errors = [], [], []
+        joints, points, errors = [], [], []      # flat: one np.array of floats, then reshaped
         for (px, py, pz), leg in zip(p_W.tolist(), self._leg_constants):
             (hx, hy, hz, side, bend, nseg, sprawled, k1, L1, L2, L3, Ll, lo, hi, far, near, two_Ll, c12, c21,
              two_L1, two_L2, arc) = leg
@@ -211,13 +211,15 @@ class LegKinematics(Block):
             dy = ex * r01 + ey * r11 + ez * r21 - hy
             dz = ex * r02 + ey * r12 + ez * r22 - hz
             if sprawled:      # the vertical plane through the hip and the foot
-                rot = min(max(math.atan2(dx, side * dy), lo[1]), hi[1])
+                rot = math.atan2(dx, side * dy)
+                rot = lo[1] if rot < lo[1] else (hi[1] if rot > hi[1] else rot)
                 sy, cyw = math.sin(rot), math.cos(rot)
                 e1, e2 = (sy, side * cyw, 0.0), (0.0, 0.0, -1.0)
                 X, Z = sy * dx + side * cyw * dy, 0.0 - dz
                 a_down = math.atan2(-(r20 * sy + r21 * side * cyw), r22)
             else:             # the fore-aft plane, rolled sideways
-                rot = min(max(side * math.atan2(dy, 0.0 - dz), lo[1]), hi[1])   # (0.0 - dz: no -0.0)
+                rot = side * math.atan2(dy, 0.0 - dz)                         # (0.0 - dz: no -0.0)
+                rot = lo[1] if rot < lo[1] else (hi[1] if rot > hi[1] else rot)
                 phi = side * rot
                 sp, cp = math.sin(phi), math.cos(phi)
                 e1, e2 = (1.0, 0.0, 0.0), (0.0, sp, -cp)
@@ -250,8 +252,9 @@ class LegKinematics(Block):
                 if j0 < lo[0] or j0 > hi[0]:
                     j0, j2, j3 = self._hip_at_limit(j0, X, Z, leg)
                 j = [j0, rot, j2, j3, 0.0]
-            j = [min(max(v, a), b) for v, a, b in zip(j, lo, hi)]
-            joints.append(j[:width])
+            # clamped to the limits (as min(max(v, a), b), lo <= hi, without two calls per angle)
+            j = [a if v < a else (b if v > b else v) for v, a, b in zip(j, lo, hi)]
+            joints += j[:width]
 
             # forward kinematics of the clamped angles (body frame, then world)
             pts = [(hx, hy, hz)]
@@ -263,13 +266,14 @@ class LegKinematics(Block):
                 bx, by, bz = bx + sa * e1[0] + ca * e2[0], by + sa * e1[1] + ca * e2[1], bz + sa * e1[2] + ca * e2[2]
                 pts.append((bx, by, bz))
             pts += [pts[-1]] * (width - len(pts))
-            world = [(r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
-                      r20 * x + r21 * y + r22 * z + cz) for x, y, z in pts]
-            points.append(world)
-            tx, ty, tz = world[-1]
+            for x, y, z in pts:
+                points += (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
+                           r20 * x + r21 * y + r22 * z + cz)
+            tx, ty, tz = points[-3:]
             err = math.sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
             errors.append(0.0 if err < REACH_TOLERANCE else err)
-        return np.array(joints), np.array(points), np.array(errors)
+        n = len(errors)
+        return (np.array(joints).reshape(n, width), np.array(points).reshape(n, width, 3), np.array(errors))
 
     @staticmethod
     def _arc(bP, DP, X, Z, a_last, leg) -> list:
@@ -457,9 +461,9 @@ class HeadNeckTail(Block):
 
     def update(self, t, u, x, s):
         noise = self._a_noise * float(s.d["noise"]) + self._s_noise * s.rng.standard_normal()
-        want = self.look_angles(np.asarray(u.c, float), np.asarray(u.R, float), u.target) if u.look else np.zeros(2)
-        prev = s.d["look_angles"]
-        return {"noise": np.array(noise), "look_angles": prev + self._b_look * (want - prev)}
+        want = self.look_angles(np.asarray(u.c, float), np.asarray(u.R, float), u.target) if u.look else (0.0, 0.0)
+        (p0, p1), (w0, w1), b = s.d["look_angles"].tolist(), tuple(want), self._b_look
+        return {"noise": np.array(noise), "look_angles": np.array((p0 + b * (w0 - p0), p1 + b * (w1 - p1)))}
 
     def output(self, t, u, x, s):
         """Angles, eyes, gaze and points on plain floats (a few 3-vectors: numpy's
@@ -478,10 +482,13 @@ class HeadNeckTail(Block):
         t_B = (-ctp * math.cos(ty), -ctp * math.sin(ty), math.sin(tp))
         pivot, tail, head_l = self._pivot_list, self._tail_list, geo["head_length"]
         pts_B = (self._neck_list, pivot, _along(pivot, head_l, g_B), tail, _along(tail, geo["tail_length"], t_B))
-        points = [_to_world(R, c, q) for q in pts_B]
+        points = []                                   # flat: one np.array of floats, then reshaped
+        for q in pts_B:
+            points += _to_world(R, c, q)
         eyes = _to_world(R, c, _along(pivot, p.eye_fraction * head_l, g_B))
         gaze = _to_world(R, (0.0, 0.0, 0.0), g_B)
-        return (np.array([geo["neck_pitch"], hy, hp, ty, tp]), np.array(eyes), np.array(gaze), np.array(points))
+        return (np.array([geo["neck_pitch"], hy, hp, ty, tp]), np.array(eyes), np.array(gaze),
+                np.array(points).reshape(5, 3))
 
 
 def _along(a, length, direction):
