@@ -257,19 +257,21 @@ class LegKinematics(Block):
             joints += j[:width]
 
             # forward kinematics of the clamped angles (body frame, then world)
-            pts = [(hx, hy, hz)]
-            bx, by, bz = hx, hy, hz
+            (u0, u1, u2), (w0, w1, w2) = e1, e2
+            x, y, z = hx, hy, hz
+            world = (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy, r20 * x + r21 * y + r22 * z + cz)
+            points += world
             a = 0.0
-            for k, L in enumerate((L1, L2, L3, Ll)[:nseg] if nseg == 4 else (L1, L2, Ll)[:nseg]):
-                a += j[0] if k == 0 else j[k + 1]
+            lengths = (L1, L2, L3, Ll)[:nseg] if nseg == 4 else (L1, L2, Ll)[:nseg]
+            for L, turn in zip(lengths, (j[0], j[2], j[3], j[4])):   # a segment's angle: the joints' sum
+                a += turn
                 sa, ca = math.sin(a) * L, math.cos(a) * L
-                bx, by, bz = bx + sa * e1[0] + ca * e2[0], by + sa * e1[1] + ca * e2[1], bz + sa * e1[2] + ca * e2[2]
-                pts.append((bx, by, bz))
-            pts += [pts[-1]] * (width - len(pts))
-            for x, y, z in pts:
-                points += (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
-                           r20 * x + r21 * y + r22 * z + cz)
-            tx, ty, tz = points[-3:]
+                x, y, z = x + sa * u0 + ca * w0, y + sa * u1 + ca * w1, z + sa * u2 + ca * w2
+                world = (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
+                         r20 * x + r21 * y + r22 * z + cz)
+                points += world
+            points += world * (width - 1 - len(lengths))      # padded with the tip
+            tx, ty, tz = world
             err = math.sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
             errors.append(0.0 if err < REACH_TOLERANCE else err)
         n = len(errors)
