@@ -69,6 +69,9 @@ def load_creature(value) -> Creature:
         raise ParamError(f"parameter 'creature': {exc}") from None
 
 
+_MATH = (math.sin, math.cos, math.atan2, math.acos, math.hypot, math.copysign, math.sqrt)
+
+
 def _unit(x: float) -> float:
     """x clamped to [-1, 1] (an acos argument)."""
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
@@ -199,6 +202,7 @@ class LegKinematics(Block):
 
         Leg by leg on plain floats: for four to eight legs that is several times faster
         than numpy, each of whose calls costs about a microsecond whatever its size."""
+        sin, cos, atan2, acos, hypot, copysign, sqrt = _MATH   # locals: looked up once a call
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
         cx, cy, cz = c.tolist()
         width = self.n_segments + 1
@@ -211,41 +215,41 @@ class LegKinematics(Block):
             dy = ex * r01 + ey * r11 + ez * r21 - hy
             dz = ex * r02 + ey * r12 + ez * r22 - hz
             if sprawled:      # the vertical plane through the hip and the foot
-                rot = math.atan2(dx, side * dy)
+                rot = atan2(dx, side * dy)
                 rot = lo[1] if rot < lo[1] else (hi[1] if rot > hi[1] else rot)
-                sy, cyw = math.sin(rot), math.cos(rot)
+                sy, cyw = sin(rot), cos(rot)
                 e1, e2 = (sy, side * cyw, 0.0), (0.0, 0.0, -1.0)
                 X, Z = sy * dx + side * cyw * dy, 0.0 - dz
-                a_down = math.atan2(-(r20 * sy + r21 * side * cyw), r22)
+                a_down = atan2(-(r20 * sy + r21 * side * cyw), r22)
             else:             # the fore-aft plane, rolled sideways
-                rot = side * math.atan2(dy, 0.0 - dz)                         # (0.0 - dz: no -0.0)
+                rot = side * atan2(dy, 0.0 - dz)                         # (0.0 - dz: no -0.0)
                 rot = lo[1] if rot < lo[1] else (hi[1] if rot > hi[1] else rot)
                 phi = side * rot
-                sp, cp = math.sin(phi), math.cos(phi)
+                sp, cp = sin(phi), cos(phi)
                 e1, e2 = (1.0, 0.0, 0.0), (0.0, sp, -cp)
                 X, Z = dx, sp * dy - cp * dz                 # Z along the leg plane's down axis
-                a_down = math.atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
-            D = math.hypot(X, Z)
-            beta = math.atan2(X, Z)
+                a_down = atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
+            D = hypot(X, Z)
+            beta = atan2(X, Z)
 
             # last segment (3 and 4 segments): the rule, then turned toward beta if out of reach
             dev = k1 * (beta - a_down)
             Dt = max(D, _TINY) * two_Ll
-            dev_max = math.acos(_unit((D * D - far) / Dt))
-            dev_min = min(math.acos(_unit((D * D - near) / Dt)), dev_max)
-            a_last = beta + math.copysign(min(max(abs(dev), dev_min), dev_max), dev)
-            PX = X - Ll * math.sin(a_last)                   # Ll = 0 on 2-segment legs
-            PZ = Z - Ll * math.cos(a_last)
+            dev_max = acos(_unit((D * D - far) / Dt))
+            dev_min = min(acos(_unit((D * D - near) / Dt)), dev_max)
+            a_last = beta + copysign(min(max(abs(dev), dev_min), dev_max), dev)
+            PX = X - Ll * sin(a_last)                   # Ll = 0 on 2-segment legs
+            PZ = Z - Ll * cos(a_last)
 
             # the upper segments, hip -> P
-            DP = max(math.hypot(PX, PZ), _TINY)
-            bP = math.atan2(PX, PZ)
+            DP = max(hypot(PX, PZ), _TINY)
+            bP = atan2(PX, PZ)
             if nseg == 4:
                 j = self._arc(bP, DP, X, Z, a_last, leg)
                 j[1] = rot
             else:
-                gam = math.acos(_unit((DP * DP + c12) / (two_L1 * DP)))
-                dlt = math.acos(_unit((DP * DP + c21) / (two_L2 * DP)))
+                gam = acos(_unit((DP * DP + c12) / (two_L1 * DP)))
+                dlt = acos(_unit((DP * DP + c21) / (two_L2 * DP)))
                 j0 = bP - bend * gam
                 j2 = bend * (gam + dlt)
                 j3 = (a_last - j0 - j2) * (nseg == 3)
@@ -265,14 +269,14 @@ class LegKinematics(Block):
             lengths = (L1, L2, L3, Ll)[:nseg] if nseg == 4 else (L1, L2, Ll)[:nseg]
             for L, turn in zip(lengths, (j[0], j[2], j[3], j[4])):   # a segment's angle: the joints' sum
                 a += turn
-                sa, ca = math.sin(a) * L, math.cos(a) * L
+                sa, ca = sin(a) * L, cos(a) * L
                 x, y, z = x + sa * u0 + ca * w0, y + sa * u1 + ca * w1, z + sa * u2 + ca * w2
                 world = (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
                          r20 * x + r21 * y + r22 * z + cz)
                 points += world
             points += world * (width - 1 - len(lengths))      # padded with the tip
             tx, ty, tz = world
-            err = math.sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
+            err = sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
             errors.append(0.0 if err < REACH_TOLERANCE else err)
         n = len(errors)
         return (np.array(joints).reshape(n, width), np.array(points).reshape(n, width, 3), np.array(errors))
