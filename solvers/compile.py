@@ -406,9 +406,10 @@ class CompiledSystem:
     def _deriv_source(self, e: _Emitter) -> list[str]:
         variant = "deriv"
         lines = ["def deriv(t, X, S, H):", "    xs = X.tolist()"]
+        read = {v for k in self.minor_blocks for v in self.inputs_of[k]}
         for i in sorted({self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}):
-            if self.group_of[i] is not None:   # discrete blocks: their held outputs
-                outs = self._outs(i)
+            if self.group_of[i] is not None:   # discrete blocks: their held outputs read by the stages
+                outs = [v for v in self._outs(i) if v in read]
                 lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
         feeding = {self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}
         for i in self.minor_blocks:
