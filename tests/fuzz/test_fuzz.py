@@ -24,7 +24,10 @@ mutate = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(mutate)
 
 pytestmark = pytest.mark.fuzz
-SECONDS = 5.0   # of CPU time: the bound is on the work, not on how busy the machine is
+#: A bound on this thread's CPU time (the work, not how busy the machine is): the largest rough
+#: terrain the limits accept (4e6 points, 1e9 filter multiply-adds) costs about 2 s alone, and CPU
+#: time itself stretches on a shared machine's contended caches (a 5 s bound failed at 5.8 s in CI).
+SECONDS = 10.0
 
 
 @pytest.fixture(scope="module")
@@ -34,13 +37,13 @@ def ws(tmp_path_factory):
 
 def check(args: list[str]) -> tuple[int, str, float]:
     err = io.StringIO()
-    t0 = time.process_time()
+    t0 = time.thread_time()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         try:
             code = main(args)
         except SystemExit as exc:   # argparse
             code = exc.code
-    return code, err.getvalue(), time.process_time() - t0
+    return code, err.getvalue(), time.thread_time() - t0
 
 
 @settings(max_examples=200, deadline=None, derandomize=True, database=None,
