@@ -243,20 +243,26 @@ def gaitflow_diagram(case: Case, duration: float):
         b.add("src", "sources.Constant", k=1.0)
     else:
         b.add("src", "sources.Sine", amplitude=1.0, f=SINE_F)
-    prev = "src.y"
     for i, item in enumerate(case.chain()):
         name = f"b{i}"
         if item[0] == "gain":
             b.add(name, "math.Gain", k=item[1])
         else:
             b.add(name, "math.Saturation", lower=item[1], upper=item[2])
+    return _chain(b, [f"b{i}" for i in range(len(case.chain()))], duration), "integ.y"
+
+
+def _chain(b, names: list[str], duration: float):
+    """Wire src -> names... -> an integrator (logged), rk4 at STEP, and build it."""
+    prev = "src.y"
+    for name in names:
         b.connect(prev, f"{name}.u")
         prev = f"{name}.y"
     b.add("integ", "continuous.Integrator", y_start=0.0)
     b.connect(prev, "integ.u")
     b.log("integ.y")
     b.settings = b.settings.replace(duration=duration, step=STEP, solver="rk4")
-    return b.build(), "integ.y"
+    return b.build()
 
 
 def gaitflow_run(case: Case, solver: str, duration: float, teaching: Teaching) -> Run:
@@ -508,16 +514,9 @@ def user_chain_diagram(n: int, duration: float):
     user_gain_type()
     b = DiagramBuilder(f"user_chain_{n}")
     b.add("src", "sources.Sine", amplitude=1.0, f=SINE_F)
-    prev = "src.y"
     for i in range(n):
         b.add(f"b{i}", "bench.UserGain", k=2.0 if i % 2 == 0 else 0.5)
-        b.connect(prev, f"b{i}.u")
-        prev = f"b{i}.y"
-    b.add("integ", "continuous.Integrator", y_start=0.0)
-    b.connect(prev, "integ.u")
-    b.log("integ.y")
-    b.settings = b.settings.replace(duration=duration, step=STEP, solver="rk4")
-    return b.build()
+    return _chain(b, [f"b{i}" for i in range(n)], duration)
 
 
 def user_body_cost(n: int, repeats: int = 7, rounds: int = 2000) -> float:
