@@ -35,6 +35,7 @@ from gaitflow.blocks.kernels.balance import (
     normal_toward,
 )
 from gaitflow.blocks.kernels.rigid_body import wrap_angle
+from gaitflow.blocks.kernels.terrain import Flat
 from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
@@ -162,6 +163,14 @@ class GaitController(Block):
         self._omega = lip_frequency(c.height)
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
+        # per leg: the stance offset, the reach, and the set-down point's bounds (90 % of it, _clamp)
+        self._leg_geometry = [(ox, oy, r[0], r[1], r[2], -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2])
+                              for (ox, oy), r in zip(self._offsets_list, self._reach_list)]
+        self._bands = [tuple(g.speed) for g in c.gaits]
+        self._frequencies = [tuple(g.frequency) for g in c.gaits]
+        self._blend_step = p.period / p.blend_time
+        self._capture = p.balance == "capture"
+        self._flat_z = float(self._terrain.z0) if type(self._terrain) is Flat else None
         super().__init__(name, p)
 
     def dim(self, name):
@@ -183,21 +192,24 @@ class GaitController(Block):
         return duty, offsets
 
     def _frequency(self, beta: float, speed: float) -> float:
-        c = self.creature
-        i = min(int(math.floor(beta)), len(c.gaits) - 1)
-        j = min(i + 1, len(c.gaits) - 1)
+        """The stride frequency a + b speed of the gait (Gait.stride_frequency), blended."""
+        table = self._frequencies
+        i = min(int(math.floor(beta)), len(table) - 1)
+        j = min(i + 1, len(table) - 1)
         a = beta - i
+        fa, fb = table[i]
         if a == 0.0:
-            return c.gaits[i].stride_frequency(speed)
-        return (1 - a) * c.gaits[i].stride_frequency(speed) + a * c.gaits[j].stride_frequency(speed)
+            return fa + fb * speed
+        ga, gb = table[j]
+        return (1 - a) * (fa + fb * speed) + a * (ga + gb * speed)
 
     def _next_gait(self, target: int, speed: float, speed_cmd: float) -> int:
         """Up a gait when the body is faster than this gait's band; down when both the body
         and the command are slower than it (the bands overlap: that is the hysteresis)."""
-        gaits = self.creature.gaits
-        if target + 1 < len(gaits) and speed > gaits[target].speed[1]:
+        bands = self._bands
+        if target + 1 < len(bands) and speed > bands[target][1]:
             return target + 1
-        if target > 0 and max(speed, speed_cmd) < gaits[target].speed[0]:
+        if target > 0 and max(speed, speed_cmd) < bands[target][0]:
             return target - 1
         return target
 
@@ -227,32 +239,53 @@ class GaitController(Block):
                 "jam_left": [0.0] * c.n_legs, "jam_count": 0.0, "freq": 0.0, "psi": psi, "v_body": [0.0, 0.0],
                 "speed_int": 0.0, "waited": 0.0}
 
+    def make_cache(self):
+        """The state dict last output, its outputs, and its automaton states: output() for
+        the same dict again returns them, and the int and bool arrays of the automaton
+        states are made anew only when the states change (any other dict, e.g. a
+        snapshot's copy, is converted afresh)."""
+        return [None, None, None]
+
     def output(self, t, u, x, s):
-        d = s.d
-        state = np.array(d["state"], dtype=np.int64)
-        return (state == STANCE, np.array(d["foot"]), state, np.array(d["psi"]), d["beta"], d["freq"],
-                int(d["jam_count"]), np.array(d["v_body"]))
+        d, cache = s.d, s.cache
+        if cache is not None and cache[0] is d:
+            return cache[1]
+        state = d["state"]
+        if cache is not None and cache[1] is not None and cache[2] == state:
+            contact, leg_state = cache[1][0], cache[1][2]
+        else:
+            leg_state = np.array(state, dtype=np.int64)
+            contact = leg_state == STANCE
+        outs = (contact, np.array(d["foot"], dtype=float), leg_state, np.array(d["psi"], dtype=float),
+                d["beta"], d["freq"], int(d["jam_count"]), np.array(d["v_body"], dtype=float))
+        if cache is not None:       # kept: a reader must not change them
+            for value in outs[:4] + outs[7:]:
+                value.setflags(write=False)
+            cache[0], cache[1], cache[2] = d, outs, state
+        return outs
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
-        with four to six legs that is several times faster than numpy on tiny arrays)."""
-        c, c_dot, rpy, omega_B, v_d, slip, f_cmd = u.c, u.c_dot, u.rpy, u.omega, u.v_d, u.slip, u.f_cmd
+        with four to six legs that is several times faster than numpy on tiny arrays;
+        per-leg constants precomputed, entries of the lists replaced, never changed)."""
         p, d = self.p, s.d
         h = p.period
-        cx, cy, _ = c.tolist()
-        vx, vy, _ = c_dot.tolist()
+        cx, cy, _ = u.c.tolist()
+        vx, vy, _ = u.c_dot.tolist()
+        v_d = u.v_d
         vdx, vdy = float(v_d[0]), float(v_d[1])
-        roll, pitch, yaw = rpy.tolist()
-        w0, w1, w2 = omega_B.tolist()
+        roll, pitch, yaw = u.rpy.tolist()
+        w0, w1, w2 = u.omega.tolist()
         speed = math.hypot(vx, vy)
         target = self._next_gait(int(d["target"]), speed, math.hypot(vdx, vdy))
         beta = d["beta"]
-        step = h / p.blend_time
+        step = self._blend_step
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
         duty, offsets = self._blend(beta)
         freq = self._frequency(beta, speed)
         phi = (d["phi"] + freq * h) % 1.0
-        waiting = (p.balance == "capture" and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
+        capture = self._capture
+        waiting = (capture and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
                    and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw))
         if waiting:
             phi = d["phi"]                     # weight shift first: the clock waits at the lift-off
@@ -262,34 +295,43 @@ class GaitController(Block):
         wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
         kv = p.k_velocity
         ex, ey = kv * (vx - vdx), kv * (vy - vdy)
-        n = self.creature.n_legs
-        if isinstance(slip, np.ndarray) and slip.shape == (n,):
+        n = len(self._leg_geometry)
+        slip = u.slip
+        if slip.__class__ is np.ndarray and slip.shape == (n,):
             slip_l = slip.tolist()
         else:
             slip_l = np.broadcast_to(np.asarray(slip, bool), (n,)).tolist()
-        push = (-np.asarray(f_cmd, float)).reshape(-1, 3)[:, :2].tolist() if any(slip_l) else None
+        push = (-np.asarray(u.f_cmd, float)).reshape(-1, 3)[:, :2].tolist() if True in slip_l else None
 
         state = list(d["state"])
-        foot = [list(q) for q in d["foot"]]
-        start = list(d["start"])   # entries are replaced, never changed in place
+        foot = list(d["foot"])     # entries are replaced, never changed in place
+        start = list(d["start"])
         mid = list(d["mid"])
         jam_left = [j - h for j in d["jam_left"]]
         jams = d["jam_count"]
         jammed_now = []
         psi = [(phi - o) % 1.0 for o in offsets]
         neutral, set_down = [], []
-        for i in range(n):
-            ox, oy = self._offsets_list[i]
+        half_stance = 0.5 * t_stance
+        for i, (ox, oy, _, _, _, fwd_lo, fwd_hi, lat_lo, lat_hi) in enumerate(self._leg_geometry):
             ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
             nx, ny = cx + ax, cy + ay
             neutral.append((nx, ny))
-            # feet go half a stance ahead of where the hip will be at touchdown (Raibert)
-            tt = (0.0 if psi[i] < duty else (1.0 - psi[i]) / freq) + 0.5 * t_stance
-            sx = nx + (vx - wz * ay) * tt + ex
-            sy_ = ny + (vy + wz * ax) * tt + ey
-            set_down.append(self._clamp(sx - nx, sy_ - ny, nx, ny, cyaw, syaw, i, 0.9))
+            # feet go half a stance ahead of where the hip will be at touchdown (Raibert),
+            # inside 90 % of the reach (_clamp)
+            q = psi[i]
+            tt = (0.0 if q < duty else (1.0 - q) / freq) + half_stance
+            dx = nx + (vx - wz * ay) * tt + ex - nx
+            dy = ny + (vy + wz * ax) * tt + ey - ny
+            fwd, lat = cyaw * dx + syaw * dy, -syaw * dx + cyaw * dy
+            # min(max(v, lo), hi), without the calls
+            fwd = fwd_lo if fwd_lo > fwd else fwd
+            fwd = fwd_hi if fwd_hi < fwd else fwd
+            lat = lat_lo if lat_lo > lat else lat
+            lat = lat_hi if lat_hi < lat else lat
+            set_down.append((nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat))
         speed_int = d["speed_int"]
-        if p.balance == "capture":
+        if capture:
             # bounded so that its share of the placement stays within a quarter of the forward reach
             bound = 0.25 * min(r[0] for r in self._reach_list) / max(p.k_speed_integral, 1e-9)
             err = cyaw * (vx - vdx) + syaw * (vy - vdy)   # integrated near the command only: not
@@ -298,65 +340,79 @@ class GaitController(Block):
             self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
                                    cyaw, syaw, vdx, vdy, ex, ey, p.k_speed_integral * speed_int)
         # ground under the points feet may go to
-        zs = self._terrain.heights_at([q[0] for q in set_down + neutral],
-                                      [q[1] for q in set_down + neutral])
-        z_set, z_neutral = zs[:n], zs[n:]
+        flat = self._flat_z
+        if flat is None:
+            zs = self._terrain.heights_at([q[0] for q in set_down + neutral], [q[1] for q in set_down + neutral])
+            z_set, z_neutral = zs[:n], zs[n:]
+        else:
+            z_set = z_neutral = [flat] * n
 
-        prog = [0.0] * n
         denom = max(1.0 - duty, 1e-6)
-        swing_queries = []   # (leg, from point, to point, blend, lift shape)
-        for i in range(n):
+        lift = self.creature.swing_height
+        queries = []   # feet to put on the ground: (leg, x, y, None) or, in the air, (leg, x, y, base, lift)
+        for i, (_, _, reach_fwd, reach_back, reach_lat, *_) in enumerate(self._leg_geometry):
             st = state[i]
             nx, ny = neutral[i]
-            in_stance = psi[i] < duty
+            q = psi[i]
+            in_stance = q < duty
             if st == STANCE:
-                if slip_l[i] and push is not None:      # a slipping foot slides along its push
+                f = foot[i]
+                if push is not None and slip_l[i]:      # a slipping foot slides along its push
                     px, py = push[i]
                     norm = math.hypot(px, py)
                     if norm > 1e-9:
                         step_len = p.slide_speed * h / norm
-                        foot[i][0] += px * step_len
-                        foot[i][1] += py * step_len
-                        swing_queries.append((i, None, None, 0.0, 0.0))   # re-ground it
-                fx, fy = foot[i][0] - nx, foot[i][1] - ny
+                        foot[i] = f = [f[0] + px * step_len, f[1] + py * step_len, f[2]]
+                        queries.append((i, f[0], f[1], None, 0.0))   # re-ground it
+                fx, fy = f[0] - nx, f[1] - ny
                 fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
-                reach = self._reach_list[i]
-                if fwd > reach[0] or fwd < -reach[1] or abs(lat) > reach[2]:
+                if fwd > reach_fwd or fwd < -reach_back or abs(lat) > reach_lat:
                     state[i] = st = JAMMED             # 4 -> 3: out of the operational range
-                    start[i] = list(foot[i])
+                    start[i] = f
                     jam_left[i] = p.jam_recovery_time
                     jams += 1
                     jammed_now.append(i)
                 elif not in_stance:
                     state[i] = st = LIFT               # 4 -> 1: the duty interval is over
-                    start[i] = list(foot[i])
-            prog[i] = min(max((psi[i] - duty) / denom, 0.0), 1.0)
-            if st == LIFT and prog[i] >= 0.5:          # 1 -> 2: the centre of the swing
+                    start[i] = f
+            if st == STANCE and in_stance:          # stays down: nothing more to do
+                continue
+            prog = (q - duty) / denom
+            prog = 0.0 if 0.0 > prog else 1.0 if 1.0 < prog else prog     # min(max(prog, 0), 1)
+            if st == LIFT and prog >= 0.5:          # 1 -> 2: the centre of the swing
                 state[i] = st = PLACE
                 mid[i] = [nx, ny, z_neutral[i]]
-            if st in (LIFT, PLACE) and in_stance:      # 2 -> 4: set the foot down
+            if (st == LIFT or st == PLACE) and in_stance:   # 2 -> 4: set the foot down
                 state[i] = st = STANCE
                 foot[i] = [set_down[i][0], set_down[i][1], z_set[i]]
             if st == JAMMED and jam_left[i] <= 0.0:    # 3 -> 4: safe again, near the centre
                 state[i] = st = STANCE
                 foot[i] = [nx, ny, z_neutral[i]]
+            if st == STANCE:
+                continue
+            # in the air: between two ground points, lifted swing_height x shape
             if st == LIFT:
-                a = _smooth1(2.0 * prog[i])
-                swing_queries.append((i, start[i], (nx, ny, z_neutral[i]), a,
-                                      0.5 * (1.0 - math.cos(math.pi * prog[i]))))
+                a_pt, bx, by, bz = start[i], nx, ny, z_neutral[i]
+                blend, shape = _smooth1(2.0 * prog), 0.5 * (1.0 - math.cos(math.pi * prog))
             elif st == PLACE:
-                a = _smooth1(2.0 * prog[i] - 1.0)
-                swing_queries.append((i, mid[i], (set_down[i][0], set_down[i][1], z_set[i]), a,
-                                      0.5 * (1.0 + math.cos(math.pi * (2.0 * prog[i] - 1.0)))))
-            elif st == JAMMED:
-                q = min(max(1.0 - jam_left[i] / p.jam_recovery_time, 0.0), 1.0)
-                swing_queries.append((i, start[i], (nx, ny, z_neutral[i]), _smooth1(q), math.sin(math.pi * q)))
-        if swing_queries:
-            self._place_swing_feet(foot, swing_queries)
+                a_pt, (bx, by), bz = mid[i], set_down[i], z_set[i]
+                blend = _smooth1(2.0 * prog - 1.0)
+                shape = 0.5 * (1.0 + math.cos(math.pi * (2.0 * prog - 1.0)))
+            else:
+                a_pt, bx, by, bz = start[i], nx, ny, z_neutral[i]
+                r = min(max(1.0 - jam_left[i] / p.jam_recovery_time, 0.0), 1.0)
+                blend, shape = _smooth1(r), math.sin(math.pi * r)
+            ax, ay, az = a_pt
+            queries.append((i, ax + (bx - ax) * blend, ay + (by - ay) * blend, az + (bz - az) * blend, lift * shape))
+        if queries:
+            ground = ([flat] * len(queries) if flat is not None else
+                      self._terrain.heights_at([q[1] for q in queries], [q[2] for q in queries]))
+            for (i, fx, fy, base, up), g in zip(queries, ground):
+                foot[i] = [fx, fy, g] if base is None else [fx, fy, max(g, base) + up]
         if jammed_now:
             s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
         v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
-        if p.balance == "capture" and p.k_body_speed_integral > 0.0:   # the PI's integral on the body
+        if capture and p.k_body_speed_integral > 0.0:   # the PI's integral on the body
             v_body = [v_body[0] - p.k_body_speed_integral * speed_int * cyaw,
                       v_body[1] - p.k_body_speed_integral * speed_int * syaw]
         return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
@@ -460,24 +516,6 @@ class GaitController(Block):
             nx, ny = tx + cyaw * ox - syaw * oy, ty + syaw * ox + cyaw * oy   # the neutral foot then
             set_down[i] = self._clamp(gx - nx, gy - ny, nx, ny, cyaw, syaw, i, 0.9)
 
-    def _place_swing_feet(self, foot, queries):
-        """Feet in the air between two ground points, lifted swing_height * shape above the
-        ground under them; a sliding stance foot is put back on the ground."""
-        xy = []
-        for i, a_pt, b_pt, blend, _ in queries:
-            if a_pt is None:
-                xy.append((foot[i][0], foot[i][1]))
-            else:
-                xy.append((a_pt[0] + (b_pt[0] - a_pt[0]) * blend, a_pt[1] + (b_pt[1] - a_pt[1]) * blend))
-        ground = self._terrain.heights_at([q[0] for q in xy], [q[1] for q in xy])
-        lift = self.creature.swing_height
-        for (i, a_pt, b_pt, blend, shape), (x, y), g in zip(queries, xy, ground):
-            if a_pt is None:
-                foot[i] = [x, y, g]
-            else:
-                base = max(g, a_pt[2] + (b_pt[2] - a_pt[2]) * blend)
-                foot[i] = [x, y, base + lift * shape]
-
     def _clamp(self, dx, dy, nx, ny, cyaw, syaw, i, share):
         """A point nx + dx, ny + dy kept inside share of leg i's operational range."""
         reach = self._reach_list[i]
@@ -550,15 +588,25 @@ class MotionCommand(Block):
                 raise ParamError(f"parameter {key!r}: expected rows of [time, value] with times increasing")
         self._speed_table = (p.speed[:, 0].tolist(), p.speed[:, 1].tolist())
         self._heading_table = (p.heading[:, 0].tolist(), p.heading[:, 1].tolist())
+        self._max_rate = float(p.max_turn_rate)
+        # beyond the end of both tables the command is constant: made once (read-only)
+        self._t_const = max(self._speed_table[0][-1], self._heading_table[0][-1])
+        self._const = self._command(self._t_const)
+        for value in self._const:
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
         super().__init__(name, p)
 
     def sample_time(self):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
+        return self._const if t >= self._t_const else self._command(t)
+
+    def _command(self, t):
         v, dv = _interp_and_slope(*self._speed_table, t)
         yaw, dyaw = _interp_and_slope(*self._heading_table, t)
-        dyaw = max(-self.p.max_turn_rate, min(self.p.max_turn_rate, dyaw))
+        dyaw = max(-self._max_rate, min(self._max_rate, dyaw))
         cy, sy = math.cos(yaw), math.sin(yaw)
         a = np.array([dv * cy - v * dyaw * sy, dv * sy + v * dyaw * cy])
         return np.array([v * cy, v * sy]), yaw, v, a, dyaw
@@ -603,13 +651,13 @@ class UserCommand(Block):
 
     def initial_discrete_state(self):
         p = self.p
-        return {"desired_speed": np.array(p.speed), "desired_heading": np.array(p.heading), "throttle": np.array(0.0),
-                "steer": np.array(0.0), "speed_cmd": np.array(p.speed), "heading_cmd": np.array(p.heading),
-                "rate": np.array(0.0), "accel": np.array(0.0)}
+        speed, heading = float(p.speed), float(p.heading)
+        return {"desired_speed": speed, "desired_heading": heading, "throttle": 0.0, "steer": 0.0,
+                "speed_cmd": speed, "heading_cmd": heading, "rate": 0.0, "accel": 0.0}
 
     def output(self, t, u, x, s):
         d = s.d
-        speed, yaw, rate, accel = float(d["speed_cmd"]), float(d["heading_cmd"]), float(d["rate"]), float(d["accel"])
+        speed, yaw, rate, accel = d["speed_cmd"], d["heading_cmd"], d["rate"], d["accel"]
         cy, sy = math.cos(yaw), math.sin(yaw)
         a_d = np.array([accel * cy - speed * rate * sy, accel * sy + speed * rate * cy])
         return np.array([speed * cy, speed * sy]), yaw, speed, a_d, rate
@@ -623,9 +671,8 @@ class UserCommand(Block):
         speed, yaw = float(d["speed_cmd"]), float(d["heading_cmd"])
         accel = max(-p.max_decel, min(p.max_accel, (want - speed) / h))
         rate = max(-p.max_turn_rate, min(p.max_turn_rate, wrap_angle(heading - yaw) / h))
-        return {"desired_speed": np.array(want), "desired_heading": np.array(heading), "throttle": np.array(throttle),
-                "steer": np.array(steer), "speed_cmd": np.array(max(speed + accel * h, 0.0)),
-                "heading_cmd": np.array(yaw + rate * h), "rate": np.array(rate), "accel": np.array(accel)}
+        return {"desired_speed": want, "desired_heading": heading, "throttle": throttle, "steer": steer,
+                "speed_cmd": max(speed + accel * h, 0.0), "heading_cmd": yaw + rate * h, "rate": rate, "accel": accel}
 
 
 def _interp_and_slope(times: list, values: list, t: float) -> tuple[float, float]:
