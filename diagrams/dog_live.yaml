@@ -7,6 +7,8 @@ name: dog_live
 extends: dog_walk.yaml
 blocks:
   command: {type: gait.UserCommand, params: {speed: 0.0, heading: 0.0, max_speed: 2.5, period: 0.005}}
+  # below 5 cm/s (command and body) the dog stands, every foot down, instead of stepping in place
+  gait: {params: {stand_speed: 0.05}}
 log: [command.speed, command.a_d, command.yaw_rate_d]
 live:
   - controller.u: [0.1, 2.0]
@@ -24,6 +26,7 @@ live:
   # which the body drifts out of the hips' reach (jams); 1.2 steps in place without drifting
   - gait.creature.gaits.walk.frequency.0: [0.3, 2.0]
   - gait.creature.gaits.trot.speed.0: [0.2, 3.0]
+  - gait.stand_speed: [0.0, 0.5]
   - command.max_speed: [0.0, 4.0]
   - command.max_accel: [0.1, 3.0]
 simulation: {duration: 60.0}

@@ -87,6 +87,12 @@ class GaitController(Block):
     ``k_speed_integral`` x it (a longer step brakes a pendulum that walks fast: the biped's
     speed does not hang on ``k_capture``), and the body's commanded velocity drops by
     ``k_body_speed_integral`` x it (the three-legged dog, whose lines of support slow it).
+
+    ``stand_speed`` (off by default): while both the command and the body's speed along its
+    heading (not its sway) are below it, no stance foot lifts, the swing feet go on to their set-down points, and once every
+    foot is down the phase clock waits: the animal stands (a walk at zero speed would step
+    in place, its long stances carrying the body out of the hips' reach). When either is
+    faster the clock goes on from where it stopped: the leg that was due lifts first.
     """
 
     params = (_CREATURE, TERRAIN,
@@ -115,7 +121,10 @@ class GaitController(Block):
                     "(0: no limit)", "s", bounds=(0.0, None)),
               Param("weight_shift", "float", 1.0, "balance: capture: lateral velocity asked of the body toward "
                     "the next support before a lift-off, per LIP frequency w and metre off it (0: none)",
-                    bounds=(0.0, None)))
+                    bounds=(0.0, None)),
+              Param("stand_speed", "float", 0.0, "stand while both the command and the body's speed along its "
+                    "heading are below this: feet that are down stay down, swing feet set down, then the phase "
+                    "clock waits (0: never; at zero speed the gait steps in place)", "m/s", bounds=(0.0, None)))
     discrete_states = (State("phi", doc="phase clock, 0..1"),
                        State("beta", doc="gait index, fractional while blending"),
                        State("target", doc="gait index being blended to"),
@@ -163,8 +172,8 @@ class GaitController(Block):
         self._omega = lip_frequency(c.height)
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
-        # per leg: the stance offset, the reach, and the set-down point's bounds (90 % of it, _clamp)
-        self._leg_geometry = [(ox, oy, r[0], r[1], r[2], -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2])
+        # per leg: the stance offset and the set-down point's bounds (90 % of the reach, _clamp)
+        self._leg_geometry = [(ox, oy, -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2])
                               for (ox, oy), r in zip(self._offsets_list, self._reach_list)]
         self._bands = [tuple(g.speed) for g in c.gaits]
         self._frequencies = [tuple(g.frequency) for g in c.gaits]
@@ -240,29 +249,31 @@ class GaitController(Block):
                 "speed_int": 0.0, "waited": 0.0}
 
     def make_cache(self):
-        """The state dict last output, its outputs, and its automaton states: output() for
-        the same dict again returns them, and the int and bool arrays of the automaton
-        states are made anew only when the states change (any other dict, e.g. a
-        snapshot's copy, is converted afresh)."""
-        return [None, None, None]
+        """The automaton states and v_body last output and their (read-only) arrays: made
+        anew only when they change (they change at a few steps of a stride)."""
+        return [None, None, None, None, None]
 
     def output(self, t, u, x, s):
         d, cache = s.d, s.cache
-        if cache is not None and cache[0] is d:
-            return cache[1]
-        state = d["state"]
-        if cache is not None and cache[1] is not None and cache[2] == state:
-            contact, leg_state = cache[1][0], cache[1][2]
+        state, v = d["state"], d["v_body"]
+        if cache is not None and cache[0] == state:
+            leg_state, contact = cache[1], cache[2]
         else:
             leg_state = np.array(state, dtype=np.int64)
             contact = leg_state == STANCE
-        outs = (contact, np.array(d["foot"], dtype=float), leg_state, np.array(d["psi"], dtype=float),
-                d["beta"], d["freq"], int(d["jam_count"]), np.array(d["v_body"], dtype=float))
-        if cache is not None:       # kept: a reader must not change them
-            for value in outs[:4] + outs[7:]:
-                value.setflags(write=False)
-            cache[0], cache[1], cache[2] = d, outs, state
-        return outs
+            leg_state.setflags(write=False)     # kept: a reader must not change them
+            contact.setflags(write=False)
+            if cache is not None:
+                cache[0], cache[1], cache[2] = state, leg_state, contact
+        if cache is not None and cache[3] == v:
+            v_body = cache[4]
+        else:
+            v_body = np.array(v, dtype=float)
+            v_body.setflags(write=False)
+            if cache is not None:
+                cache[3], cache[4] = v, v_body
+        return (contact, np.array(d["foot"], dtype=float), leg_state, np.array(d["psi"], dtype=float),
+                d["beta"], d["freq"], int(d["jam_count"]), v_body)
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
@@ -287,10 +298,12 @@ class GaitController(Block):
         capture = self._capture
         waiting = (capture and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
                    and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw))
-        if waiting:
-            phi = d["phi"]                     # weight shift first: the clock waits at the lift-off
         t_stance = duty / freq
         cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        # standing: the command and the body's speed along its heading (not its sway) slow
+        stand = abs(cyaw * vx + syaw * vy) < p.stand_speed and math.hypot(vdx, vdy) < p.stand_speed
+        if waiting or (stand and all(st == STANCE for st in d["state"])):
+            phi = d["phi"]          # weight shift first, or standing: the clock waits at the lift-off
         # world yaw rate: third row of R (Z-Y-X) times omega_B
         wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
         kv = p.k_velocity
@@ -313,7 +326,7 @@ class GaitController(Block):
         psi = [(phi - o) % 1.0 for o in offsets]
         neutral, set_down = [], []
         half_stance = 0.5 * t_stance
-        for i, (ox, oy, _, _, _, fwd_lo, fwd_hi, lat_lo, lat_hi) in enumerate(self._leg_geometry):
+        for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi) in enumerate(self._leg_geometry):
             ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
             nx, ny = cx + ax, cy + ay
             neutral.append((nx, ny))
@@ -350,13 +363,15 @@ class GaitController(Block):
         denom = max(1.0 - duty, 1e-6)
         lift = self.creature.swing_height
         queries = []   # feet to put on the ground: (leg, x, y, None) or, in the air, (leg, x, y, base, lift)
-        for i, (_, _, reach_fwd, reach_back, reach_lat, *_) in enumerate(self._leg_geometry):
+        reaches = self._reach_list
+        for i in range(n):
             st = state[i]
             nx, ny = neutral[i]
             q = psi[i]
             in_stance = q < duty
             if st == STANCE:
                 f = foot[i]
+                reach_fwd, reach_back, reach_lat = reaches[i]
                 if push is not None and slip_l[i]:      # a slipping foot slides along its push
                     px, py = push[i]
                     norm = math.hypot(px, py)
@@ -372,7 +387,7 @@ class GaitController(Block):
                     jam_left[i] = p.jam_recovery_time
                     jams += 1
                     jammed_now.append(i)
-                elif not in_stance:
+                elif not in_stance and not stand:
                     state[i] = st = LIFT               # 4 -> 1: the duty interval is over
                     start[i] = f
             if st == STANCE and in_stance:          # stays down: nothing more to do
@@ -531,11 +546,13 @@ class GaitController(Block):
         instead the weight shift: w x weight_shift x the c.o.g.'s distance, across the next
         support, from the capture point's target over it (:meth:`_shift_target`), so the
         capture point reaches the target; its lateral part."""
-        capture = self.p.balance == "capture"
+        capture = self._capture
         weight = self._omega * self.p.weight_shift if capture else \
             min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
+        if weight == 0.0:           # a trot balances dynamically
+            return [vdx, vdy]
         stance = [i for i, st in enumerate(state) if st == STANCE]
-        if weight == 0.0 or not stance:
+        if not stance:
             return [vdx, vdy]
         next_lift = max(stance, key=lambda i: psi[i])
         pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]

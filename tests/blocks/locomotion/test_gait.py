@@ -306,3 +306,68 @@ def test_over_a_line_the_swing_foot_goes_raiberts_way_along_and_captures_across(
     xi_T = p + (c + v / w - p) * math.exp(w * tau)
     assert set_down[0] == pytest.approx((raibert[0], xi_T[1] + 0.09), abs=1e-9)
     assert set_down[1:] == [(9.0, 9.0), (9.0, 9.0)]
+
+
+# ---- standing (stand_speed) -----------------------------------------------------------------
+def test_below_stand_speed_the_swing_foot_sets_down_and_the_clock_waits_with_every_foot_down(gait):
+    """At rest with stand_speed 0.05 m/s: RH (lifted at the start) sets down on time at step
+    128, RF, due to lift then (phase 0.75), stays down, and from then on the clock holds at
+    0.25 with all four feet down; a command of 0.1 m/s starts it again where it stopped,
+    RF lifting first. Without stand_speed RF lifts at 128 (the first test)."""
+    g = gait(stand_speed=0.05)
+    for _ in range(128):
+        d = g.update(**STILL)
+    assert d["state"] == [STANCE] * 4 and d["phi"] == 128 / STRIDE
+    psi = list(d["psi"])
+    feet = np.array(d["foot"])
+    for _ in range(2000):                    # 7.8 s: the clock, the phases and the feet hold
+        d = g.update(**STILL)
+    assert d["state"] == [STANCE] * 4 and d["phi"] == 128 / STRIDE and list(d["psi"]) == psi
+    np.testing.assert_array_equal(np.array(d["foot"]), feet)
+    d = g.update(**dict(STILL, v_d=np.array([0.1, 0.0])))
+    assert d["state"] == [STANCE, LIFT, STANCE, STANCE] and d["phi"] == 129 / STRIDE
+    # the body's own speed along its heading above stand_speed walks too (sideways it does not)
+    g = gait(stand_speed=0.05)
+    for _ in range(129):
+        g.update(**STILL)
+    assert g.update(**dict(STILL, c_dot=np.array([0.0, 0.2, 0.0])))["state"] == [STANCE] * 4
+    assert g.update(**dict(STILL, c_dot=np.array([0.06, 0.0, 0.0])))["state"][1] == LIFT
+
+
+@pytest.mark.slow
+def test_the_live_dog_stands_at_zero_throttle_and_walks_off_when_told():
+    """dog_live (stand_speed 0.05) at zero throttle for 30 s: the body stays within a few cm
+    of where it stood at 2 s (the sway toward the next support settles), no jam, every
+    foot down; then a held throttle for 1 s (desired speed 0.6 m/s): it walks off and
+    tracks the command. With stand_speed 0 the same 30 s step in place at 0.5 Hz: the
+    body drifts metres and legs jam."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.session import Session
+
+    def stand_30_s(**settings):
+        s = Session(load_diagram("dog_live"))
+        for key, value in settings.items():
+            s.set(key, value)
+        s.advance_to(30.0)
+        return s, s.result()
+
+    s, r = stand_30_s()
+    t, c = np.asarray(r.t), np.asarray(r["body.c"])
+    drift = np.hypot(*(c[t >= 2.0, :2] - c[np.searchsorted(t, 2.0), :2]).T).max()
+    assert drift < 0.03
+    assert np.asarray(r["gait.jams"])[-1] == 0
+    assert np.all(np.asarray(r["gait.leg_state"])[t >= 2.0] == STANCE)
+    s.set_input("command.throttle", 1.0)
+    s.advance_to(31.0)
+    s.set_input("command.throttle", 0.0)
+    s.advance_to(36.0)
+    r = s.result()
+    t, v = np.asarray(r.t), np.asarray(r["body.c_dot"])
+    late = t >= 34.0
+    assert np.asarray(r["command.speed"])[late] == pytest.approx(0.6, abs=1e-9)
+    assert np.hypot(v[late, 0], v[late, 1]) == pytest.approx(0.6, abs=0.03)
+    assert np.asarray(r["gait.jams"])[-1] == 0 and np.any(np.asarray(r["gait.leg_state"])[late] != STANCE)
+    # off, the walk steps in place: the body drifts and legs jam
+    _, r = stand_30_s(**{"gait.stand_speed": 0.0})
+    c = np.asarray(r["body.c"])
+    assert np.hypot(*(c[-1, :2] - c[0, :2])) > 0.5 and np.asarray(r["gait.jams"])[-1] > 0
