@@ -89,10 +89,11 @@ class GaitController(Block):
     ``k_body_speed_integral`` x it (the three-legged dog, whose lines of support slow it).
 
     ``stand_speed`` (off by default): while both the command and the body's speed along its
-    heading (not its sway) are below it, no stance foot lifts, the swing feet go on to their set-down points, and once every
-    foot is down the phase clock waits: the animal stands (a walk at zero speed would step
-    in place, its long stances carrying the body out of the hips' reach). When either is
-    faster the clock goes on from where it stopped: the leg that was due lifts first.
+    heading (not its sway) are below it, no stance foot lifts, the swing feet go on to
+    their set-down points, and once every foot is down the phase clock waits: the animal
+    stands (a walk at zero speed would step in place, its long stances carrying the body
+    out of the hips' reach). When either is faster the clock goes on from where it
+    stopped: the leg that was due lifts first.
     """
 
     params = (_CREATURE, TERRAIN,
@@ -362,7 +363,7 @@ class GaitController(Block):
 
         denom = max(1.0 - duty, 1e-6)
         lift = self.creature.swing_height
-        queries = []   # feet to put on the ground: (leg, x, y, None) or, in the air, (leg, x, y, base, lift)
+        queries = []   # feet to ground: (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
         reaches = self._reach_list
         for i in range(n):
             st = state[i]
