@@ -40,10 +40,12 @@ derivative or the integrator renormalises. A plant may apply :func:`normalize_qu
 the stages of a Runge-Kutta step. The derivative is written to be correct for a non-unit q anyway: the
 rotation matrix uses the 2/|q|^2 form, so the torque transform stays a pure rotation.
 
-Speed: the derivative is evaluated several times per step at 1 kHz, so it is written with plain Python
-floats (numpy's per-call overhead is about 1 us per operation on 3-vectors). :class:`RigidBodyDynamics`
-precomputes the inverse inertia; :func:`state_derivative` takes the inertia per call and inverts it
-with scalar cofactors. Both return a numpy array (the integrator needs one).
+Speed: the derivative is evaluated several times per step at 1 kHz. Its arithmetic has one
+home, :func:`derivative_into`, written with plain indexing: on Python floats here (numpy's
+per-call overhead is about 1 us per operation on 3-vectors), compiled on arrays for the body
+plant (kernels.plant). :class:`RigidBodyDynamics` precomputes the inverse inertia;
+:func:`state_derivative` takes the inertia per call and inverts it with scalar cofactors. Both
+return a numpy array (the integrator needs one).
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ import numpy as np
 
 __all__ = [
     "GRAVITY",
+    "GIMBAL_LOCK",
     "STATE_SIZE",
     "IDX_C",
     "IDX_Q",
@@ -62,8 +65,10 @@ __all__ = [
     "IDX_W",
     "make_state",
     "state_derivative",
+    "derivative_into",
     "RigidBodyDynamics",
     "wrench_from_feet",
+    "feet_wrench_into",
     "normalize_quaternion_in_state",
     "quat_multiply",
     "quat_conjugate",
@@ -96,6 +101,8 @@ IDX_W = slice(10, 13)
 
 _TWO_PI = 2.0 * math.pi
 _PI = math.pi
+#: |sin(pitch)| = |R[2, 0]| from which the pitch is +-pi/2 (gimbal lock, :func:`rotmat_to_rpy`).
+GIMBAL_LOCK = 1.0 - 1e-12
 
 
 # ----------------------------------------------------------------------------------------------
@@ -152,14 +159,24 @@ def _check_inertia(inertia_B) -> np.ndarray:
 # the derivative
 # ----------------------------------------------------------------------------------------------
 
-def _derivative_list(x, f, t, inv_m, I, Ii, g) -> list:
-    """The 13 derivative components as a list of floats.
+def derivative_into(x, wrench, k, out) -> None:
+    """The rigid body's x_dot into ``out`` (13): the one home of the Newton-Euler arithmetic.
 
-    x: 13 floats; f, t: world force (no gravity) and world torque about the c.o.g., 3 floats each;
-    inv_m: 1/m; I, Ii: inertia and its inverse, row-major 9 floats (body frame); g: gravity 3 floats.
+    x: the state (13); wrench: 12 numbers, world axes: the feet's force F and moment M about
+    the world origin (:func:`feet_wrench_into` at c = 0), an external force f_e at the c.o.g.
+    and an external torque t_e: the body feels F + f_e (gravity added here) and the torque
+    T = M - c x F + t_e about its c.o.g. (so a force and a torque about the c.o.g. are f_e
+    and t_e with F = M = 0); k: :attr:`RigidBodyDynamics.constants` (1/m, I and I^-1
+    row-major, g). Plain indexing only, so it runs on lists in Python and compiled on arrays
+    (kernels.plant).
     """
-    _cx, _cy, _cz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz = x
-    t0, t1, t2 = t
+    c0, c1, c2 = x[0], x[1], x[2]
+    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+    wx, wy, wz = x[10], x[11], x[12]
+    F0, F1, F2 = wrench[0], wrench[1], wrench[2]
+    t0 = wrench[3] - (c1 * F2 - c2 * F1) + wrench[9]
+    t1 = wrench[4] - (c2 * F0 - c0 * F2) + wrench[10]
+    t2 = wrench[5] - (c0 * F1 - c1 * F0) + wrench[11]
     # R(q), valid for non-unit q (s = 2/|q|^2)
     s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     xx = qx * qx * s
@@ -176,26 +193,43 @@ def _derivative_list(x, f, t, inv_m, I, Ii, g) -> list:
     b1 = (xy - wzs) * t0 + (1.0 - xx - zz) * t1 + (yz + wxs) * t2
     b2 = (xz + wys) * t0 + (yz - wxs) * t1 + (1.0 - xx - yy) * t2
     # L_B = I omega_B
-    I00, I01, I02, I10, I11, I12, I20, I21, I22 = I
-    L0 = I00 * wx + I01 * wy + I02 * wz
-    L1 = I10 * wx + I11 * wy + I12 * wz
-    L2 = I20 * wx + I21 * wy + I22 * wz
+    L0 = k[1] * wx + k[2] * wy + k[3] * wz
+    L1 = k[4] * wx + k[5] * wy + k[6] * wz
+    L2 = k[7] * wx + k[8] * wy + k[9] * wz
     # rhs = tau_B - omega x L
     r0 = b0 - (wy * L2 - wz * L1)
     r1 = b1 - (wz * L0 - wx * L2)
     r2 = b2 - (wx * L1 - wy * L0)
-    J00, J01, J02, J10, J11, J12, J20, J21, J22 = Ii
-    return [
-        vx, vy, vz,
-        -0.5 * (qx * wx + qy * wy + qz * wz),
-        0.5 * (qw * wx + qy * wz - qz * wy),
-        0.5 * (qw * wy + qz * wx - qx * wz),
-        0.5 * (qw * wz + qx * wy - qy * wx),
-        f[0] * inv_m + g[0], f[1] * inv_m + g[1], f[2] * inv_m + g[2],
-        J00 * r0 + J01 * r1 + J02 * r2,
-        J10 * r0 + J11 * r1 + J12 * r2,
-        J20 * r0 + J21 * r1 + J22 * r2,
-    ]
+    inv_m = k[0]
+    out[0] = x[7]
+    out[1] = x[8]
+    out[2] = x[9]
+    out[3] = -0.5 * (qx * wx + qy * wy + qz * wz)
+    out[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    out[5] = 0.5 * (qw * wy + qz * wx - qx * wz)
+    out[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    out[7] = (F0 + wrench[6]) * inv_m + k[19]
+    out[8] = (F1 + wrench[7]) * inv_m + k[20]
+    out[9] = (F2 + wrench[8]) * inv_m + k[21]
+    out[10] = k[10] * r0 + k[11] * r1 + k[12] * r2
+    out[11] = k[13] * r0 + k[14] * r1 + k[15] * r2
+    out[12] = k[16] * r0 + k[17] * r1 + k[18] * r2
+
+
+def _constants(mass: float, I9: list, gravity) -> list:
+    """1/m, I (9), I^-1 (9), g (3): the constants of :func:`derivative_into`."""
+    return [1.0 / float(mass), *I9, *_inv9(I9), *float_list(gravity)]
+
+
+def _derivative(x, force_W, torque_W_about_cog, k: list, out) -> np.ndarray:
+    """:func:`derivative_into` for a force and a torque about the c.o.g. (in ``out`` if given)."""
+    d = [0.0] * STATE_SIZE
+    derivative_into(float_list(x), [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *float_list(force_W),
+                                    *float_list(torque_W_about_cog)], k, d)
+    if out is None:
+        return np.array(d)
+    out[:] = d
+    return out
 
 
 def state_derivative(x, force_W, torque_W_about_cog, mass, inertia_B, gravity=GRAVITY,
@@ -213,23 +247,17 @@ def state_derivative(x, force_W, torque_W_about_cog, mass, inertia_B, gravity=GR
     gravity : (3,) gravitational acceleration in world axes [m/s^2], default (0, 0, -9.81).
     out : optional (13,) float array to write into (avoids an allocation).
     """
-    I = _mat9(inertia_B)
-    d = _derivative_list(float_list(x), float_list(force_W), float_list(torque_W_about_cog),
-                         1.0 / float(mass), I, _inv9(I), float_list(gravity))
-    if out is None:
-        return np.array(d)
-    out[:] = d
-    return out
+    return _derivative(x, force_W, torque_W_about_cog, _constants(mass, _mat9(inertia_B), gravity), out)
 
 
 class RigidBodyDynamics:
     """A rigid body with fixed mass and body-frame inertia (validated once, inverse precomputed).
 
-    ``derivative(x, force_W, torque_W)`` is :func:`state_derivative` for this body, about twice as fast
-    because nothing is converted or inverted per call.
+    ``derivative(x, force_W, torque_W)`` is :func:`state_derivative` for this body, faster because
+    nothing is converted or inverted per call.
     """
 
-    __slots__ = ("mass", "inertia_B", "gravity", "_inv_m", "_I", "_Ii", "_g")
+    __slots__ = ("mass", "inertia_B", "gravity", "constants", "_k")
 
     def __init__(self, mass: float, inertia_B, gravity=GRAVITY):
         mass = float(mass)
@@ -239,28 +267,18 @@ class RigidBodyDynamics:
         self.mass = mass
         self.inertia_B = I.copy()
         self.gravity = np.asarray(gravity, dtype=float).reshape(3).copy()
-        self._inv_m = 1.0 / mass
-        self._I = I.reshape(9).tolist()
-        self._Ii = np.linalg.inv(I).reshape(9).tolist()
-        self._g = self.gravity.tolist()
+        self._k = [1.0 / mass, *I.reshape(9).tolist(), *np.linalg.inv(I).reshape(9).tolist(), *self.gravity.tolist()]
+        #: 1/m, I (9), I^-1 (9), g (3), read-only: the constants of :func:`derivative_into`.
+        self.constants = np.array(self._k)
+        self.constants.setflags(write=False)
 
     def derivative(self, x, force_W, torque_W_about_cog, out: np.ndarray | None = None) -> np.ndarray:
         """x_dot (13,) for state x under the world force (no gravity) and world torque about the c.o.g."""
-        d = _derivative_list(float_list(x), float_list(force_W), float_list(torque_W_about_cog),
-                             self._inv_m, self._I, self._Ii, self._g)
-        if out is None:
-            return np.array(d)
-        out[:] = d
-        return out
+        return _derivative(x, force_W, torque_W_about_cog, self._k, out)
 
     def derivative_list(self, x, force_W, torque_W_about_cog) -> list:
         """The derivative as a list of 13 floats (for callers that assemble their own arrays)."""
-        return _derivative_list(float_list(x), float_list(force_W), float_list(torque_W_about_cog),
-                                self._inv_m, self._I, self._Ii, self._g)
-
-    def derivative_of_floats(self, x, force_W, torque_W_about_cog) -> list:
-        """:meth:`derivative_list` for arguments that are sequences of Python floats already."""
-        return _derivative_list(x, force_W, torque_W_about_cog, self._inv_m, self._I, self._Ii, self._g)
+        return _derivative(x, force_W, torque_W_about_cog, self._k, None).tolist()
 
 
 def make_state(c=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0),
@@ -307,21 +325,34 @@ def wrench_from_feet(f_feet_W, p_feet_W, c_W):
     """
     fs = np.asarray(f_feet_W, dtype=float).reshape(-1, 3).tolist()
     ps = np.asarray(p_feet_W, dtype=float).reshape(-1, 3).tolist()
-    if len(fs) != len(ps):
+    out = [0.0] * 6
+    if not feet_wrench_into(fs, ps, float_list(c_W), out):
         raise ValueError(f"{len(fs)} forces but {len(ps)} foot positions")
-    cx, cy, cz = float_list(c_W)
+    return np.array(out[0:3]), np.array(out[3:6])
+
+
+def feet_wrench_into(f, p, c, out) -> bool:
+    """:func:`wrench_from_feet` into ``out``: F into out[0:3], T about c into out[3:6]; False
+    (nothing written) unless f and p have as many rows. The one home of the sum; plain
+    indexing only, so it runs on lists in Python and compiled on arrays (kernels.plant)."""
+    n = len(f)
+    if len(p) != n:
+        return False
+    cx, cy, cz = c[0], c[1], c[2]
     F0 = F1 = F2 = T0 = T1 = T2 = 0.0
-    for (f0, f1, f2), (p0, p1, p2) in zip(fs, ps):
-        d0 = p0 - cx
-        d1 = p1 - cy
-        d2 = p2 - cz
+    for k in range(n):
+        f0, f1, f2 = f[k][0], f[k][1], f[k][2]
+        d0 = p[k][0] - cx
+        d1 = p[k][1] - cy
+        d2 = p[k][2] - cz
         F0 += f0
         F1 += f1
         F2 += f2
         T0 += d1 * f2 - d2 * f1
         T1 += d2 * f0 - d0 * f2
         T2 += d0 * f1 - d1 * f0
-    return np.array((F0, F1, F2)), np.array((T0, T1, T2))
+    out[0], out[1], out[2], out[3], out[4], out[5] = F0, F1, F2, T0, T1, T2
+    return True
 
 
 # ----------------------------------------------------------------------------------------------
@@ -402,7 +433,7 @@ def rotmat_to_rpy(R) -> tuple[float, float, float]:
     """
     (r00, r01, _r02), (r10, r11, _r12), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
     sp = -r20
-    if sp >= 1.0 - 1e-12 or sp <= -1.0 + 1e-12:
+    if sp >= GIMBAL_LOCK or sp <= -GIMBAL_LOCK:
         pitch = math.copysign(_PI / 2.0, sp)
         roll = 0.0
         yaw = math.atan2(-r01, r11)

@@ -40,6 +40,7 @@ __all__ = [
     "rough_grid_size",
     "ground_reaction",
     "ground_reaction_legs",
+    "ground_reaction_into",
 ]
 
 
@@ -559,21 +560,43 @@ def ground_reaction(f_leg_W, normal_W, mu) -> tuple[np.ndarray, np.ndarray]:
 def ground_reaction_legs(f_legs, normals, mus) -> tuple[list, list]:
     """:func:`ground_reaction` leg by leg on plain floats: ``f_legs`` and ``normals`` are
     lists of (x, y, z), ``mus`` a list of mu. Returns (delivered forces as lists, slipping
-    flags). The same arithmetic as the array form; a block with four legs calls this at
-    every control step, where numpy's per-call cost would dominate."""
-    delivered, slipping = [], []
-    for (fx, fy, fz), (nx, ny, nz), mu in zip(f_legs, normals, mus):
-        inv = 1.0 / math.sqrt(nx * nx + ny * ny + nz * nz)
-        nx, ny, nz = nx * inv, ny * inv, nz * inv
-        f_normal = fx * nx + fy * ny + fz * nz
-        tx, ty, tz = fx - f_normal * nx, fy - f_normal * ny, fz - f_normal * nz
-        tangential_norm = math.sqrt(tx * tx + ty * ty + tz * tz)
-        pushing = max(f_normal, 0.0)
-        cone = mu * pushing
-        slipping.append(tangential_norm > cone)
-        scale = cone / max(tangential_norm, cone, _TINY_FLOAT)
-        delivered.append([pushing * nx + scale * tx, pushing * ny + scale * ty, pushing * nz + scale * tz])
+    flags): :func:`ground_reaction_into` with every leg down."""
+    n = len(f_legs)
+    delivered, slipping = [[0.0, 0.0, 0.0] for _ in range(n)], [False] * n
+    if not ground_reaction_into(f_legs, normals, mus, [True] * n, delivered, slipping):
+        raise ValueError(f"{n} forces, {len(normals)} normals and {len(mus)} mu: one of each per leg")
     return delivered, slipping
+
+
+def ground_reaction_into(f_cmd, normal, mu, down, f_out, slip_out) -> bool:
+    """Eq. 9 leg by leg, the same arithmetic as :func:`ground_reaction`, for the legs that
+    are ``down``; a leg in the air gets no force and does not slip. Writes ``f_out`` (n, 3)
+    and ``slip_out`` (n); False (nothing written) unless every argument has n rows. Plain
+    indexing only, so it runs on lists in Python and compiled on arrays (kernels.plant, for
+    ground.Contact), where numpy's per-call cost would dominate."""
+    n = len(f_cmd)
+    if len(normal) != n or len(mu) != n or len(down) != n or len(f_out) != n or len(slip_out) != n:
+        return False
+    for k in range(n):
+        gx = gy = gz = 0.0
+        slip = False
+        if down[k]:
+            fx, fy, fz = f_cmd[k][0], f_cmd[k][1], f_cmd[k][2]
+            nx, ny, nz = normal[k][0], normal[k][1], normal[k][2]
+            inv = 1.0 / math.sqrt(nx * nx + ny * ny + nz * nz)
+            nx, ny, nz = nx * inv, ny * inv, nz * inv
+            f_normal = fx * nx + fy * ny + fz * nz
+            tx, ty, tz = fx - f_normal * nx, fy - f_normal * ny, fz - f_normal * nz
+            tangential_norm = math.sqrt(tx * tx + ty * ty + tz * tz)
+            pushing = 0.0 if 0.0 > f_normal else f_normal                        # max(f_normal, 0)
+            cone = mu[k] * pushing
+            largest = cone if cone > tangential_norm else tangential_norm
+            scale = cone / (_TINY_FLOAT if _TINY_FLOAT > largest else largest)   # max(|f_t|, cone, tiny)
+            gx, gy, gz = pushing * nx + scale * tx, pushing * ny + scale * ty, pushing * nz + scale * tz
+            slip = tangential_norm > cone
+        f_out[k][0], f_out[k][1], f_out[k][2] = gx, gy, gz
+        slip_out[k] = slip
+    return True
 
 
 @dataclass(frozen=True)

@@ -7,26 +7,20 @@ gimbal lock (docs/design.md §2).
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from gaitflow.blocks.framework.block import Block, Port
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.kernels.rigid_body import (
-    RigidBodyDynamics,
-    rotmat_floats,
-    rotmat_to_rpy,
-    rpy_to_quat,
-    wrench_from_feet,
-)
+from gaitflow.blocks.kernels.plant import body_derivative, body_readout, feet_wrench
+from gaitflow.blocks.kernels.rigid_body import RigidBodyDynamics, rotmat_to_rpy, rpy_to_quat
 
 _ZERO3 = (0.0, 0.0, 0.0)
 #: No bounds but finite (a bounded parameter is finite): a start state or inertia of inf
 #: would reach math.cos or the integrator.
 _FINITE = (None, None)
 _ORIGIN = np.zeros(3)
+_ORIGIN.setflags(write=False)
 
 
 @register("body.RigidBody")
@@ -80,46 +74,47 @@ class RigidBody(Block):
         return np.arange(13) < 7        # c and q are positions; v and omega velocities
 
     def output(self, t, u, x, s):
-        _, _, _, qw, qx, qy, qz = x[0:7].tolist()
-        rot = rotmat_floats(qw, qx, qy, qz)
-        r00, _, _, r10, _, _, r20, r21, r22 = rot
-        R = np.array(rot).reshape(3, 3)
-        if abs(r20) < 1.0 - 1e-12:
-            rpy = np.array((math.atan2(r21, r22), math.asin(-r20), math.atan2(r10, r00)))
-        else:
-            rpy = np.array(rotmat_to_rpy(R))   # gimbal lock: the kernel's convention
-        return x[0:3], x[7:10], rpy, x[10:13], R
+        rpy_R = np.empty((4, 3))                  # row 0: roll, pitch, yaw; rows 1-3: R
+        if not body_readout(x, rpy_R):
+            rpy_R[0] = rotmat_to_rpy(rpy_R[1:])   # gimbal lock: the kernel's convention
+        return x[0:3], x[7:10], rpy_R[0], x[10:13], rpy_R[1:]
 
     def make_cache(self):
         return _WrenchMemo()
 
     def derivative(self, t, u, x, s):
-        F, M, F_total, t_ext = s.cache.wrench(u.f_feet, u.p_feet, u.f_ext, u.t_ext)
-        xs = x.tolist()
-        c0, c1, c2 = xs[0], xs[1], xs[2]
-        T = (M[0] - (c1 * F[2] - c2 * F[1]) + t_ext[0], M[1] - (c2 * F[0] - c0 * F[2]) + t_ext[1],
-             M[2] - (c0 * F[1] - c1 * F[0]) + t_ext[2])
-        return np.array(self._kernel.derivative_of_floats(xs, F_total, T))
+        f, p, f_ext, t_ext = u.f_feet, u.p_feet, u.f_ext, u.t_ext
+        last = s.cache.last
+        if f is not last[0] or p is not last[1] or f_ext is not last[2] or t_ext is not last[3]:
+            last = s.cache.remember(f, p, f_ext, t_ext)
+        dx = np.empty(13)
+        body_derivative(x, last[4], self._kernel.constants, dx)
+        return dx
 
 
 class _WrenchMemo:
-    """The feet's F = sum f_l and M = sum p_l x f_l (about the world origin), F plus the
-    external force, and the external torque, as floats, remembered for the arrays last
+    """The wrench of kernels.plant.body_derivative: the feet's F = sum f_l and M = sum p_l x f_l
+    (about the world origin), the external force and torque, remembered for the arrays last
     given: between force-distributor samples they are held, so the torque about the moving
-    c.o.g. is T = M - c x F + t_ext, cheap per stage. A memo of a pure function, not
-    simulation state."""
+    c.o.g., T = M - c x F + t_ext, is cheap per stage. A memo of a pure function, not
+    simulation state: it trusts the executor's contract that a held input is the same,
+    unmutated object until its source's next hit."""
 
-    __slots__ = ("inputs", "value")
+    __slots__ = ("last",)
 
     def __init__(self):
-        self.inputs = (None,) * 4
+        self.last = (None,) * 5
 
-    def wrench(self, f, p, f_ext, t_ext):
-        last = self.inputs
-        if f is not last[0] or p is not last[1] or f_ext is not last[2] or t_ext is not last[3]:
-            F, M = wrench_from_feet(f, p, _ORIGIN)
-            F, M = F.tolist(), M.tolist()
-            fe, te = np.asarray(f_ext, dtype=float).tolist(), np.asarray(t_ext, dtype=float).tolist()
-            self.value = (F, M, (F[0] + fe[0], F[1] + fe[1], F[2] + fe[2]), te)
-            self.inputs = (f, p, f_ext, t_ext)
-        return self.value
+    def remember(self, f, p, f_ext, t_ext) -> tuple:
+        """(f, p, f_ext, t_ext, wrench), remembered (one assignment: never half of it)."""
+        wrench = np.empty(12)
+        try:
+            summed = feet_wrench(f, p, _ORIGIN, wrench)
+        except TypeError:       # other dtypes than float
+            summed = feet_wrench(np.asarray(f, dtype=float), np.asarray(p, dtype=float), _ORIGIN, wrench)
+        if not summed:
+            raise ValueError(f"body: {len(f)} feet's forces but {len(p)} positions")
+        wrench[6:9] = f_ext
+        wrench[9:12] = t_ext
+        self.last = (f, p, f_ext, t_ext, wrench)
+        return self.last

@@ -26,6 +26,7 @@ from gaitflow.blocks.framework.errors import SimulationError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.kernels import terrain as _t
+from gaitflow.blocks.kernels.plant import ground_reaction_into
 
 _TERRAIN_KEYS = {
     "flat": ("z0",),
@@ -309,20 +310,28 @@ class Contact(Block):
         n = _legs_shape(in_shapes[0], "f_cmd")
         return [(n, 3), (n,)]
 
+    def bind_shapes(self, in_shapes, out_shapes):
+        n = in_shapes[0][0]
+        normal, mu, contact = in_shapes[1:]
+        if normal != (n, 3) or contact != (n,) or mu not in ((), (1,), (n,)):
+            raise ParamError(f"f_cmd {in_shapes[0]}: normal must be ({n}, 3), contact ({n},) and mu one or "
+                             f"({n},), got {normal}, {contact} and {mu}")
+        super().bind_shapes(in_shapes, out_shapes)
+
     def output(self, t, u, x, s):
-        mu, down = u.mu, u.contact.tolist()
-        n = len(down)
-        mus = mu.tolist() if isinstance(mu, np.ndarray) and mu.shape == (n,) else np.broadcast_to(mu, (n,)).tolist()
-        legs = [k for k in range(n) if down[k]]      # only the legs in contact get a reaction
-        f_cmd, normal = u.f_cmd.tolist(), u.normal.tolist()
-        f, slip = _t.ground_reaction_legs([f_cmd[k] for k in legs], [normal[k] for k in legs], [mus[k] for k in legs])
-        f_feet, slips = [_NO_FORCE] * n, [False] * n
-        for k, f_k, slip_k in zip(legs, f, slip):
-            f_feet[k], slips[k] = f_k, slip_k
-        return np.array(f_feet), np.array(slips)
-
-
-_NO_FORCE = (0.0, 0.0, 0.0)
+        f_cmd, mu = u.f_cmd, u.mu
+        n = len(f_cmd)
+        if mu.__class__ is not np.ndarray or mu.shape != (n,):
+            mu = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, dtype=float), (n,)))  # one mu for all
+        f_feet, slip = np.empty((n, 3)), np.empty(n, bool)
+        try:
+            done = ground_reaction_into(f_cmd, u.normal, mu, u.contact, f_feet, slip)
+        except TypeError:            # other dtypes than the kernel's float and bool
+            done = ground_reaction_into(np.asarray(f_cmd, dtype=float), np.asarray(u.normal, dtype=float),
+                                        np.asarray(mu, dtype=float), np.asarray(u.contact, dtype=bool), f_feet, slip)
+        if not done:
+            raise ValueError(f"ground.Contact: {n} legs' f_cmd, but normal, mu or contact of another length")
+        return f_feet, slip
 
 
 @register("ground.PlantedFeet")
