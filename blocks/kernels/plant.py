@@ -38,15 +38,18 @@ _rotmat = njit(rigid_body.rotmat_floats)
 
 @njit(signature_or_function=types.boolean(_IN1, _OUT2))
 def body_readout(x, out):
-    """The body plant's attitude read-out of state x: out[1:4] = R (body -> world) of the
-    quaternion x[3:7], out[0] = its (roll, pitch, yaw) (Z-Y-X). False at gimbal lock
-    (|pitch| = pi/2: out[0] not written; the caller takes rigid_body.rotmat_to_rpy's
-    convention)."""
+    """The body plant's outputs from its state x into out (7, 3): c, c_dot, (roll, pitch,
+    yaw) (Z-Y-X), omega, then R (body -> world) of the quaternion x[3:7] in rows 4-6. False
+    at gimbal lock (|pitch| = pi/2: row 2 not written; the caller takes
+    rigid_body.rotmat_to_rpy's convention)."""
+    out[0, 0], out[0, 1], out[0, 2] = x[0], x[1], x[2]
+    out[1, 0], out[1, 1], out[1, 2] = x[7], x[8], x[9]
+    out[3, 0], out[3, 1], out[3, 2] = x[10], x[11], x[12]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotmat(x[3], x[4], x[5], x[6])
-    out[1, 0], out[1, 1], out[1, 2] = r00, r01, r02
-    out[2, 0], out[2, 1], out[2, 2] = r10, r11, r12
-    out[3, 0], out[3, 1], out[3, 2] = r20, r21, r22
+    out[4, 0], out[4, 1], out[4, 2] = r00, r01, r02
+    out[5, 0], out[5, 1], out[5, 2] = r10, r11, r12
+    out[6, 0], out[6, 1], out[6, 2] = r20, r21, r22
     if abs(r20) >= rigid_body.GIMBAL_LOCK:
         return False
-    out[0, 0], out[0, 1], out[0, 2] = math.atan2(r21, r22), math.asin(-r20), math.atan2(r10, r00)
+    out[2, 0], out[2, 1], out[2, 2] = math.atan2(r21, r22), math.asin(-r20), math.atan2(r10, r00)
     return True

@@ -52,7 +52,7 @@ class RigidBody(Block):
 
     def __init__(self, name, p):
         try:
-            self._kernel = RigidBodyDynamics(p.mass, p.inertia, p.gravity)
+            self._constants = RigidBodyDynamics(p.mass, p.inertia, p.gravity).constants
         except ValueError as exc:
             raise ParamError(str(exc)) from None
         super().__init__(name, p)
@@ -74,21 +74,20 @@ class RigidBody(Block):
         return np.arange(13) < 7        # c and q are positions; v and omega velocities
 
     def output(self, t, u, x, s):
-        rpy_R = np.empty((4, 3))                  # row 0: roll, pitch, yaw; rows 1-3: R
-        if not body_readout(x, rpy_R):
-            rpy_R[0] = rotmat_to_rpy(rpy_R[1:])   # gimbal lock: the kernel's convention
-        return x[0:3], x[7:10], rpy_R[0], x[10:13], rpy_R[1:]
+        out = np.empty((7, 3))          # c, c_dot, (roll, pitch, yaw), omega, R
+        if not body_readout(x, out):
+            out[2] = rotmat_to_rpy(out[4:7])   # gimbal lock: the kernel's convention
+        return out[0], out[1], out[2], out[3], out[4:7]
 
     def make_cache(self):
         return _WrenchMemo()
 
     def derivative(self, t, u, x, s):
-        f, p, f_ext, t_ext = u.f_feet, u.p_feet, u.f_ext, u.t_ext
         last = s.cache.last
-        if f is not last[0] or p is not last[1] or f_ext is not last[2] or t_ext is not last[3]:
-            last = s.cache.remember(f, p, f_ext, t_ext)
+        if u.f_feet is not last[0] or u.p_feet is not last[1] or u.f_ext is not last[2] or u.t_ext is not last[3]:
+            last = s.cache.remember(u.f_feet, u.p_feet, u.f_ext, u.t_ext)
         dx = np.empty(13)
-        body_derivative(x, last[4], self._kernel.constants, dx)
+        body_derivative(x, last[4], self._constants, dx)
         return dx
 
 

@@ -250,16 +250,30 @@ class BodyClearance(Block):
         hx, hy, hz = (float(v) for v in p.body_half_size)
         self._corners_list = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
         self._half_length = hx
-        self._half_size = (hx, hy, hz)
-        self._flat = isinstance(self._terrain, _t.Flat)
+        self._stop_on_fall = bool(p.stop_on_fall)
+        #: On flat ground, G = z0: (z0, the half sizes, the ground's pitch), floats.
+        z0 = float(self._terrain.z0) if isinstance(self._terrain, _t.Flat) else None
+        self._flat = None if z0 is None else (z0, hx, hy, hz, -math.atan2(z0 - z0, 2 * hx))
         super().__init__(name, p)
 
     def sample_time(self):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        if self._flat:
-            return self._output_flat(t, u)
+        if self._flat is None:
+            return self._output_terrain(t, u)
+        # Flat ground: the lowest corner is the one each of whose offsets r_2j b_j is
+        # -|r_2j| h_j, summed in the same order (the same floats as the eight corners' minimum).
+        z0, hx, hy, hz, pitch = self._flat
+        r20, r21, r22 = u.R[2].tolist()
+        clearance = u.c.item(2) - abs(r20) * hx - abs(r21) * hy - abs(r22) * hz - z0
+        if clearance < 0.0 and self._stop_on_fall:
+            self._fell(t, u.c, clearance)
+        return z0, clearance, pitch
+
+    def _output_terrain(self, t, u):
+        """:meth:`output` on any terrain: the eight corners of the body box, the front and
+        hind ends and the c.o.g. in one terrain query."""
         cx, cy, cz = u.c.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = u.R.tolist()
         corners = [(cx + r00 * bx + r01 * by + r02 * bz, cy + r10 * bx + r11 * by + r12 * bz,
@@ -267,29 +281,17 @@ class BodyClearance(Block):
         hx = self._half_length
         norm = math.hypot(r00, r10) or 1.0
         ax, ay = hx * r00 / norm, hx * r10 / norm
-        # One terrain query: the eight corners, the front and hind ends, the c.o.g.
         ground = self._terrain.heights_at([q[0] for q in corners] + [cx + ax, cx - ax, cx],
                                           [q[1] for q in corners] + [cy + ay, cy - ay, cy])
         clearance = min(q[2] - g for q, g in zip(corners, ground))
-        if clearance < 0.0 and self.p.stop_on_fall:
-            raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
-                                  f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)
+        if clearance < 0.0 and self._stop_on_fall:
+            self._fell(t, u.c, clearance)
         return ground[10], clearance, -math.atan2(ground[8] - ground[9], 2 * hx)
 
-    def _output_flat(self, t, u):
-        """:meth:`output` on flat ground, G = z0 everywhere: the lowest corner is the one
-        each of whose offsets r_2j b_j is -|r_2j| h_j, summed in the same order (the same
-        floats as the eight corners' minimum)."""
-        cz = float(u.c[2])
-        r20, r21, r22 = u.R[2].tolist()
-        hx, hy, hz = self._half_size
-        z0 = float(self._terrain.z0)
-        clearance = cz - abs(r20) * hx - abs(r21) * hy - abs(r22) * hz - z0
-        if clearance < 0.0 and self.p.stop_on_fall:
-            cx, cy = u.c[:2].tolist()
-            raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
-                                  f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)
-        return z0, clearance, -math.atan2(z0 - z0, 2 * hx)
+    def _fell(self, t, c, clearance):
+        cx, cy = c[:2].tolist()
+        raise SimulationError(f"fell: the body touched the ground (clearance {clearance:.3f} m at "
+                              f"x = {cx:.2f}, y = {cy:.2f})", block=self.name, time=t)
 
 
 @register("ground.Contact")
@@ -319,18 +321,17 @@ class Contact(Block):
         super().bind_shapes(in_shapes, out_shapes)
 
     def output(self, t, u, x, s):
-        f_cmd, mu = u.f_cmd, u.mu
-        n = len(f_cmd)
-        if mu.__class__ is not np.ndarray or mu.shape != (n,):
-            mu = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, dtype=float), (n,)))  # one mu for all
+        n = len(u.f_cmd)
         f_feet, slip = np.empty((n, 3)), np.empty(n, bool)
         try:
-            done = ground_reaction_into(f_cmd, u.normal, mu, u.contact, f_feet, slip)
-        except TypeError:            # other dtypes than the kernel's float and bool
-            done = ground_reaction_into(np.asarray(f_cmd, dtype=float), np.asarray(u.normal, dtype=float),
-                                        np.asarray(mu, dtype=float), np.asarray(u.contact, dtype=bool), f_feet, slip)
-        if not done:
-            raise ValueError(f"ground.Contact: {n} legs' f_cmd, but normal, mu or contact of another length")
+            if ground_reaction_into(u.f_cmd, u.normal, u.mu, u.contact, f_feet, slip):
+                return f_feet, slip
+        except TypeError:       # not float (bool) arrays, or one mu for every leg
+            pass
+        mu = np.ascontiguousarray(np.broadcast_to(np.asarray(u.mu, dtype=float), (n,)))
+        if not ground_reaction_into(np.asarray(u.f_cmd, dtype=float), np.asarray(u.normal, dtype=float), mu,
+                                    np.asarray(u.contact, dtype=bool), f_feet, slip):
+            raise ValueError(f"ground.Contact: f_cmd of {n} legs, but normal or contact of another length")
         return f_feet, slip
 
 

@@ -1,11 +1,15 @@
-"""body.RigidBody's parameters: the start state, inertia and gravity are finite."""
+"""body.RigidBody: its parameters (the start state, inertia and gravity are finite), and
+its compiled outputs and derivative on the arrays a diagram may wire in."""
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
-from gaitflow.blocks.framework.params import ParamError
+from gaitflow.blocks.framework.block import BlockState
+from gaitflow.blocks.framework.params import ParamError, bind_params
+from gaitflow.blocks.kernels.rigid_body import quat_to_rotmat, rotmat_to_rpy, rpy_to_quat
 from gaitflow.blocks.locomotion.body import RigidBody
 
 PARAMS = {p.name: p for p in RigidBody.params}
@@ -26,3 +30,47 @@ def test_a_start_state_inertia_or_gravity_that_is_not_finite_is_a_param_error(na
 
 def test_finite_values_pass_unchanged():
     assert PARAMS["rpy_start"].coerce([0.1, -0.2, 3.0]).tolist() == [0.1, -0.2, 3.0]
+
+
+# ---- the compiled plant (kernels.plant) -------------------------------------------------
+def _body():
+    pset, errors = bind_params(RigidBody.params, {"inertia": [[0.8, 0.05, 0.02], [0.05, 1.2, -0.03],
+                                                              [0.02, -0.03, 1.9]]})
+    assert not errors
+    blk = RigidBody("body", pset)
+    blk.bind_shapes([(4, 3), (4, 3), (3,), (3,)], blk.output_shapes([]))
+    return blk, BlockState(None, blk.make_cache(), np.random.default_rng(0))
+
+
+def test_the_outputs_are_the_state_read_out_and_do_not_alias_it():
+    blk, s = _body()
+    x = np.r_[0.1, 0.2, 0.5, rpy_to_quat(0.1, -0.2, 2.0), 1.0, 0.5, 0.0, 0.3, -0.1, 0.2]
+    c, c_dot, rpy, omega, R = blk.output(0.0, None, x, s)
+    np.testing.assert_array_equal(R, quat_to_rotmat(x[3:7]))
+    np.testing.assert_allclose(rpy, [0.1, -0.2, 2.0], atol=1e-15)
+    np.testing.assert_allclose(rpy, rotmat_to_rpy(R), atol=1e-15)
+    x[:] = 0.0                                                   # the integrator's next state
+    np.testing.assert_array_equal(np.r_[c, c_dot, omega], [0.1, 0.2, 0.5, 1.0, 0.5, 0.0, 0.3, -0.1, 0.2])
+
+
+def test_at_gimbal_lock_the_output_takes_the_kernels_convention():
+    blk, s = _body()
+    x = np.r_[0.0, 0.0, 0.5, rpy_to_quat(0.3, math.pi / 2, 0.2), np.zeros(6)]
+    _, _, rpy, _, R = blk.output(0.0, None, x, s)
+    assert rpy.tolist() == list(rotmat_to_rpy(R))
+    assert rpy[0] == 0.0 and rpy[1] == pytest.approx(math.pi / 2)   # roll 0, the rotation in yaw
+
+
+def test_the_derivative_takes_integer_and_strided_feet_arrays():
+    blk, s = _body()
+    x = blk.initial_continuous_state()
+    f = np.array([[10.0, 0.0, 80.0], [0.0, -5.0, 70.0], [3.0, 0.0, 60.0], [0.0, 0.0, 75.0]])
+    p = np.array([[0.3, 0.15, 0.0], [0.3, -0.15, 0.0], [-0.3, 0.15, 0.0], [-0.3, -0.15, 0.0]])
+    zero = np.zeros(3)
+    want = blk.derivative(0.0, blk.Inputs(f, p, zero, zero), x, s)
+    assert want[7] == pytest.approx(13.0 / 30.0) and want[11] != 0.0    # pushed forward, pitched
+    wide = np.zeros((4, 6))
+    wide[:, ::2] = p
+    for f_in, p_in in ((f.astype(int), p), (f, wide[:, ::2]), (np.asfortranarray(f), p)):
+        fresh = BlockState(None, blk.make_cache(), None)
+        np.testing.assert_array_equal(blk.derivative(0.0, blk.Inputs(f_in, p_in, zero, zero), x, fresh), want)

@@ -112,3 +112,42 @@ def test_a_friction_number_given_as_a_list_is_a_param_error():
     from gaitflow.blocks.locomotion.ground import make_friction
     with pytest.raises(ParamError, match=r"friction patch: x_min must be one number, got \[3\]"):
         make_friction({"kind": "patch", "mu_inside": 0.1, "mu_outside": 0.8, "x_min": [3], "x_max": 5})
+
+
+# ---- the compiled Contact's inputs (kernels.plant) ---------------------------------------
+def test_contact_takes_integer_forces_and_a_list_of_mu_as_floats(blocks):
+    f_cmd, normal = np.array([[3.0, 4.0, 10.0], [1.0, 0.0, 5.0]]), np.array([UP, UP])
+    down = np.array([True, True])
+    blk = blocks.build("ground.Contact", dict(f_cmd=f_cmd, normal=normal, mu=[0.25, 0.8], contact=down))
+    want = blk.output(0.0, blocks.inputs(blk, f_cmd=f_cmd, normal=normal, mu=np.array([0.25, 0.8]), contact=down),
+                      None, None)
+    got = blk.output(0.0, blocks.inputs(blk, f_cmd=f_cmd.astype(int), normal=normal.astype(int), mu=[0.25, 0.8],
+                                        contact=down.astype(int)), None, None)
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], want[1])
+    np.testing.assert_allclose(want[0], [[1.5, 2.0, 10.0], [1.0, 0.0, 5.0]], rtol=1e-15)
+    assert got[1].dtype == bool and got[1].tolist() == [True, False]
+
+
+def test_contact_refuses_normals_or_flags_of_another_number_of_legs(blocks):
+    from gaitflow.blocks.framework.errors import GaitflowError
+    with pytest.raises(GaitflowError, match=r"normal must be \(2, 3\)"):
+        blocks.build("ground.Contact", dict(f_cmd=np.zeros((2, 3)), normal=[UP] * 3, mu=0.8, contact=[True, True]))
+    blk = blocks.build("ground.Contact", dict(f_cmd=np.zeros((2, 3)), normal=[UP] * 2, mu=0.8, contact=[True, True]))
+    with pytest.raises(ValueError, match="normal or contact of another length"):
+        blk.output(0.0, blocks.inputs(blk, f_cmd=np.zeros((2, 3)), normal=np.array([UP] * 3), mu=np.full(2, 0.8),
+                                      contact=np.ones(2, bool)), None, None)
+
+
+@pytest.mark.parametrize("terrain, height", [({"kind": "flat", "z0": 0.1}, 0.15),       # the fast path
+                                             ({"kind": "bump", "height": 0.1, "width": 0.8, "center_x": 9.0}, 0.05)])
+def test_a_body_below_the_ground_stops_the_run_with_where_it_fell(blocks, terrain, height):
+    from gaitflow.blocks.framework.errors import SimulationError
+    c, R = np.array([0.25, -0.5, height]), np.eye(3)          # the box's underside (0.12 m down) below G
+    blk = blocks.build("ground.BodyClearance", dict(c=c, R=R), terrain=terrain)
+    with pytest.raises(SimulationError, match=r"fell: the body touched the ground \(clearance -0\.\d+ m at "
+                                              r"x = 0\.25, y = -0\.50\)"):
+        blk.output(1.5, blocks.inputs(blk, c=c, R=R), None, None)
+    kept = blocks.build("ground.BodyClearance", dict(c=c, R=R), terrain=terrain, stop_on_fall=False)
+    _, clearance, _ = kept.output(1.5, blocks.inputs(kept, c=c, R=R), None, None)
+    assert clearance < -0.02
