@@ -36,6 +36,8 @@ import numpy as np
 
 from gaitflow.blocks.kernels.rigid_body import GRAVITY, float_list, wrap_angle
 
+_PI = math.pi
+
 __all__ = [
     "U_DEFAULT",
     "W_DEFAULT",
@@ -207,18 +209,28 @@ class BodyControlLaw:
         self.velocity_frame = velocity_frame
         self.compensate_gyroscopic = bool(compensate_gyroscopic)
         self._I = I.reshape(9).tolist()
+        self._diagonal = not np.any(I - np.diag(np.diag(I)))
         self._g = self.gravity.tolist()
+        gu, gw = self.gains.u, self.gains.w
+        # z_dot = -2 u w z + w^2 (v^d - v) and a = w^2 e - 2 u w s_dot per axis, the products as
+        # the expressions round them ((-2.0 * u) * w, w * w, (2.0 * u) * w)
+        self._kz = (-2.0 * gu[0] * gw[0], gw[0] * gw[0], -2.0 * gu[1] * gw[1], gw[1] * gw[1])
+        self._kd = tuple((gw[k] * gw[k], 2.0 * gu[k] * gw[k]) for k in (2, 3, 4, 5))
 
     def velocity_integrator_rate(self, v_d_xy, c_dot, yaw, z_xy):
         """dz/dt of the two single-integral controllers (eq. 1's C(s) = w^2 / (s + 2 u w)
         on v_x, v_y, world axes): the ``z_dot`` of :meth:`compute`, without the rest."""
-        gu, gw = self.gains.u, self.gains.w
-        vdx, vdy = float(v_d_xy[0]), float(v_d_xy[1])
+        vdx, vdy = float_list(v_d_xy)
+        vx, vy = float(c_dot[0]), float(c_dot[1])
+        return self.z_rate(vdx, vdy, vx, vy, float(yaw), float(z_xy[0]), float(z_xy[1]))
+
+    def z_rate(self, vdx, vdy, vx, vy, yaw, zx, zy):
+        """:meth:`velocity_integrator_rate` on floats (yaw is read in the heading frame only)."""
         if self.velocity_frame == "heading":
             cy, sy = math.cos(yaw), math.sin(yaw)
             vdx, vdy = cy * vdx - sy * vdy, sy * vdx + cy * vdy
-        return (-2.0 * gu[0] * gw[0] * float(z_xy[0]) + gw[0] * gw[0] * (vdx - float(c_dot[0])),
-                -2.0 * gu[1] * gw[1] * float(z_xy[1]) + gw[1] * gw[1] * (vdy - float(c_dot[1])))
+        kz0, kv0, kz1, kv1 = self._kz
+        return kz0 * zx + kv0 * (vdx - vx), kz1 * zy + kv1 * (vdy - vy)
 
     def compute(self, **inputs) -> BodyControlOutput:
         """Required force and torque for the current body state, and the intermediate
@@ -229,7 +241,7 @@ class BodyControlLaw:
 
     def wrench(self, **inputs) -> tuple[tuple, tuple]:
         """(F^r, T^r) as tuples of floats: :meth:`compute`'s force_W and torque_W without
-        the arrays (the block samples it at every control step)."""
+        the arrays."""
         return self.evaluate(**inputs)[:2]
 
     def evaluate(self, *, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_height, z_xy,
@@ -248,40 +260,48 @@ class BodyControlLaw:
         rpy_rate_d, rpy_acc_d : optional (3,) desired Euler rates / accelerations (feed-forward; None =
             0, which keeps eq. 3 exact for a step).
         """
-        gu, gw = self.gains.u, self.gains.w
-        m = self.mass
-        cz = float(c[2])
+        vdx, vdy = float_list(v_d_xy)
         vx, vy, vz = float_list(c_dot)
-        r, p, y = float_list(rpy)
-        w0, w1, w2 = float_list(omega_B)
-        zx, zy = float(z_xy[0]), float(z_xy[1])
+        zx, zy = float_list(z_xy)
+        fr, fp, fy = (0.0, 0.0, 0.0) if rpy_rate_d is None else float_list(rpy_rate_d)
+        ar, ap, ay = (0.0, 0.0, 0.0) if rpy_acc_d is None else float_list(rpy_acc_d)
+        return self.on_floats(vdx, vdy, float(yaw_d), float(height_d), float(c[2]), vx, vy, vz, *float_list(rpy),
+                              *float_list(omega_B), float(ground_height), zx, zy, float(roll_d), float(pitch_d),
+                              float(ground_rate), fr, fp, fy, ar, ap, ay)
 
+    def on_floats(self, vdx, vdy, yaw_d, height_d, cz, vx, vy, vz, r, p, y, w0, w1, w2, ground_height, zx, zy,
+                  roll_d, pitch_d, ground_rate, fr, fp, fy, ar, ap, ay_):
+        """:meth:`evaluate` on its inputs as Python floats, one argument each (the block's
+        path: no conversions), in the order of evaluate's arguments; rpy_rate_d is (fr, fp,
+        fy), rpy_acc_d (ar, ap, ay_)."""
         cr, sr = math.cos(r), math.sin(r)
         cp, sp = math.cos(p), math.sin(p)
         cy, sy = math.cos(y), math.sin(y)
 
         # --- horizontal velocities: single-integral controllers (world axes)
-        zdx, zdy = self.velocity_integrator_rate(v_d_xy, c_dot, y, z_xy)
+        zdx, zdy = self.z_rate(vdx, vdy, vx, vy, y, zx, zy)
         ax, ay = zx, zy
 
-        # --- height: double-integral controller
-        az = (gw[2] * gw[2] * (float(height_d) - (cz - float(ground_height)))
-              - 2.0 * gu[2] * gw[2] * (vz - float(ground_rate)))
+        # --- height, roll, pitch, yaw: double-integral controllers, a = w^2 e - 2 u w s_dot (gains
+        # precomputed as (w * w, 2 u w): the same rounding as w * w * e - 2.0 * u * w * s_dot)
+        (kh, dh), (k3, d3), (k4, d4), (k5, d5) = self._kd
+        az = kh * (height_d - (cz - ground_height)) - dh * (vz - ground_rate)
 
         # --- attitude: Euler rates from omega_B, then double-integral controllers
         cpg = cp if abs(cp) >= _COS_MIN else math.copysign(_COS_MIN, cp if cp != 0.0 else 1.0)
         yd = (sr * w1 + cr * w2) / cpg
         pd = cr * w1 - sr * w2
         rd = w0 + sp * yd
-        fr = fp = fy = 0.0
-        if rpy_rate_d is not None:
-            fr, fp, fy = (float(a) for a in rpy_rate_d)
-        ar = ap = ay_ = 0.0
-        if rpy_acc_d is not None:
-            ar, ap, ay_ = (float(a) for a in rpy_acc_d)
-        rdd = gw[3] * gw[3] * wrap_angle(float(roll_d) - r) - 2.0 * gu[3] * gw[3] * (rd - fr) + ar
-        pdd = gw[4] * gw[4] * wrap_angle(float(pitch_d) - p) - 2.0 * gu[4] * gw[4] * (pd - fp) + ap
-        ydd = gw[5] * gw[5] * wrap_angle(float(yaw_d) - y) - 2.0 * gu[5] * gw[5] * (yd - fy) + ay_
+        er, ep, ey = roll_d - r, pitch_d - p, yaw_d - y
+        if not (-_PI < er <= _PI):
+            er = wrap_angle(er)
+        if not (-_PI < ep <= _PI):
+            ep = wrap_angle(ep)
+        if not (-_PI < ey <= _PI):
+            ey = wrap_angle(ey)
+        rdd = k3 * er - d3 * (rd - fr) + ar
+        pdd = k4 * ep - d4 * (pd - fp) + ap
+        ydd = k5 * ey - d5 * (yd - fy) + ay_
 
         # --- alpha_B = E_B theta_ddot + E_B_dot theta_dot
         a0 = rdd - sp * ydd - cp * pd * yd
@@ -290,21 +310,30 @@ class BodyControlLaw:
 
         # --- tau_B = I_B alpha_B (+ omega x I_B omega), T_W = R tau_B
         I00, I01, I02, I10, I11, I12, I20, I21, I22 = self._I
-        t0 = I00 * a0 + I01 * a1 + I02 * a2
-        t1 = I10 * a0 + I11 * a1 + I12 * a2
-        t2 = I20 * a0 + I21 * a1 + I22 * a2
-        if self.compensate_gyroscopic:
-            L0 = I00 * w0 + I01 * w1 + I02 * w2
-            L1 = I10 * w0 + I11 * w1 + I12 * w2
-            L2 = I20 * w0 + I21 * w1 + I22 * w2
-            t0 += w1 * L2 - w2 * L1
-            t1 += w2 * L0 - w0 * L2
-            t2 += w0 * L1 - w1 * L0
+        if self._diagonal:      # the products with the zeros left out (the same sums: x + 0.0 = x)
+            t0, t1, t2 = I00 * a0, I11 * a1, I22 * a2
+            if self.compensate_gyroscopic:
+                L0, L1, L2 = I00 * w0, I11 * w1, I22 * w2
+                t0 += w1 * L2 - w2 * L1
+                t1 += w2 * L0 - w0 * L2
+                t2 += w0 * L1 - w1 * L0
+        else:
+            t0 = I00 * a0 + I01 * a1 + I02 * a2
+            t1 = I10 * a0 + I11 * a1 + I12 * a2
+            t2 = I20 * a0 + I21 * a1 + I22 * a2
+            if self.compensate_gyroscopic:
+                L0 = I00 * w0 + I01 * w1 + I02 * w2
+                L1 = I10 * w0 + I11 * w1 + I12 * w2
+                L2 = I20 * w0 + I21 * w1 + I22 * w2
+                t0 += w1 * L2 - w2 * L1
+                t1 += w2 * L0 - w0 * L2
+                t2 += w0 * L1 - w1 * L0
         # R = Rz(y) Ry(p) Rx(r)
         T0 = cy * cp * t0 + (cy * sp * sr - sy * cr) * t1 + (cy * sp * cr + sy * sr) * t2
         T1 = sy * cp * t0 + (sy * sp * sr + cy * cr) * t1 + (sy * sp * cr - cy * sr) * t2
         T2 = -sp * t0 + cp * sr * t1 + cp * cr * t2
 
+        m = self.mass
         g0, g1, g2 = self._g
         return ((m * (ax - g0), m * (ay - g1), m * (az - g2)), (T0, T1, T2), (zdx, zdy),
                 (ax, ay, az, rdd, pdd, ydd), (a0, a1, a2))

@@ -12,7 +12,7 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.kernels.controllers import BodyControlLaw, ControllerGains
-from gaitflow.blocks.kernels.rigid_body import wrap_angle
+from gaitflow.blocks.kernels.rigid_body import float_list, wrap_angle
 
 _U = Param("u", "float", 0.707, "damping ratio of the closed loop (eq. 3)", bounds=(0.0, None))
 _W = Param("w", "float", 3.14, "undamped natural frequency of the closed loop (eq. 3)", "rad/s", bounds=(1e-9, None))
@@ -143,24 +143,31 @@ class BodyController(Block):
         return {"z": np.zeros(2)} if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        yaw_rate_d = u.yaw_rate_d
-        force, torque = self._kernel.wrench(
-            v_d_xy=u.v_d, yaw_d=u.yaw_d, height_d=u.height_d, c=u.c, c_dot=u.c_dot, rpy=u.rpy, omega_B=u.omega,
-            ground_height=u.ground_height, z_xy=s.d["z"] if x is None else x, roll_d=u.roll_d, pitch_d=u.pitch_d,
-            rpy_rate_d=None if yaw_rate_d == 0.0 else (0.0, 0.0, yaw_rate_d))
-        a_d = u.a_d
-        m = self._kernel.mass
-        return np.array((force[0] + m * a_d[0], force[1] + m * a_d[1], force[2])), np.array(torque)
+        (vdx, vdy), (_, _, cz), (vx, vy, vz) = float_list(u.v_d), float_list(u.c), float_list(u.c_dot)
+        (r, p, y), (w0, w1, w2) = float_list(u.rpy), float_list(u.omega)
+        zx, zy = (s.d["z"] if x is None else x).tolist()
+        law = self._kernel
+        (fx, fy, fz), torque = law.on_floats(
+            vdx, vdy, u.yaw_d, u.height_d, cz, vx, vy, vz, r, p, y, w0, w1, w2, u.ground_height, zx, zy,
+            u.roll_d, u.pitch_d, 0.0, 0.0, 0.0, u.yaw_rate_d, 0.0, 0.0, 0.0)[:2]
+        a_x, a_y = float_list(u.a_d)
+        m = law.mass
+        return np.array((fx + m * a_x, fy + m * a_y, fz)), np.array(torque)
 
     def _z_dot(self, u, z):
-        return np.array(self._kernel.velocity_integrator_rate(u.v_d, u.c_dot, float(u.rpy[2]), z))
+        (vdx, vdy), (vx, vy, _) = float_list(u.v_d), float_list(u.c_dot)
+        zx, zy = z.tolist()
+        law = self._kernel
+        yaw = float(u.rpy[2]) if law.velocity_frame == "heading" else 0.0
+        return zx, zy, law.z_rate(vdx, vdy, vx, vy, yaw, zx, zy)
 
     def derivative(self, t, u, x, s):
-        return self._z_dot(u, x)
+        return np.array(self._z_dot(u, x)[2])
 
     def update(self, t, u, x, s):
-        z = s.d["z"]
-        return {"z": z + self.p.period * self._z_dot(u, z)}
+        zx, zy, (dx, dy) = self._z_dot(u, s.d["z"])
+        h = self.p.period
+        return {"z": np.array((zx + h * dx, zy + h * dy))}
 
 
 def _as_gain(value: np.ndarray):
