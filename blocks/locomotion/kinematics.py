@@ -440,11 +440,14 @@ class HeadNeckTail(Block):
         geo = _geometry(self.creature)
         self._geo = geo
         npitch = geo["neck_pitch"]
-        self._neck_base = geo["neck_base"]
         self._pivot = geo["neck_base"] + geo["neck_length"] * np.array([math.cos(npitch), 0.0, math.sin(npitch)])
-        self._tail_base = geo["tail_base"]
-        self._neck_list, self._pivot_list = self._neck_base.tolist(), self._pivot.tolist()
-        self._tail_list = self._tail_base.tolist()
+        tp, head_l = geo["tail_pitch"], geo["head_length"]
+        #: what output() reads, from the parameters: the neck base, head joint and tail base
+        #: (body frame), the head's length and the eyes' distance along it, the tail's length,
+        #: cos and sin of its pitch, the tail's angular frequency and amplitude, the head's yaw limit
+        self._shape = (*geo["neck_base"].tolist(), *self._pivot.tolist(), *geo["tail_base"].tolist(),
+                       head_l, p.eye_fraction * head_l, geo["tail_length"], math.cos(tp), math.sin(tp),
+                       2.0 * math.pi * p.tail_frequency, p.tail_amplitude, p.head_yaw_limit)
         self._a_noise = math.exp(-p.period / p.head_noise_time)
         self._s_noise = p.head_noise * math.sqrt(max(0.0, 1.0 - self._a_noise ** 2))
         self._b_look = 1.0 if p.look_time == 0 else 1.0 - math.exp(-p.period / p.look_time)
@@ -466,47 +469,41 @@ class HeadNeckTail(Block):
                          min(max(pitch, -p.head_pitch_limit), p.head_pitch_limit)])
 
     def update(self, t, u, x, s):
-        noise = self._a_noise * float(s.d["noise"]) + self._s_noise * s.rng.standard_normal()
-        want = self.look_angles(np.asarray(u.c, float), np.asarray(u.R, float), u.target) if u.look else (0.0, 0.0)
-        (p0, p1), (w0, w1), b = s.d["look_angles"].tolist(), tuple(want), self._b_look
+        d = s.d
+        noise = self._a_noise * float(d["noise"]) + self._s_noise * s.rng.standard_normal()
+        w0, w1 = self.look_angles(np.asarray(u.c, float), np.asarray(u.R, float), u.target) if u.look else (0.0, 0.0)
+        (p0, p1), b = d["look_angles"].tolist(), self._b_look
         return {"noise": np.array(noise), "look_angles": np.array((p0 + b * (w0 - p0), p1 + b * (w1 - p1)))}
 
     def output(self, t, u, x, s):
-        """Angles, eyes, gaze and points on plain floats (a few 3-vectors: numpy's
-        per-call cost would dominate)."""
-        c = np.asarray(u.c, float).tolist()
-        R = np.asarray(u.R, float).tolist()
-        p, geo = self.p, self._geo
-        look = s.d["look_angles"]
-        hy = min(max(float(look[0]) + float(s.d["noise"]), -p.head_yaw_limit), p.head_yaw_limit)
-        hp = float(look[1])
-        ty = p.tail_amplitude * math.sin(2.0 * math.pi * p.tail_frequency * t)
-        tp = geo["tail_pitch"]
+        """Angles, eyes, gaze and points on plain floats, written out (a few 3-vectors:
+        numpy's per-call cost would dominate): a point q of the body is c + R q."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(u.R, float).tolist()
+        cx, cy, cz = np.asarray(u.c, float).tolist()
+        (n0, n1, n2, p0, p1, p2, b0, b1, b2, head_l, eye_l, tail_l, ctp, stp, w_tail, amp,
+         lim) = self._shape
+        d = s.d
+        look0, hp = d["look_angles"].tolist()
+        hy = look0 + float(d["noise"])
+        hy = -lim if hy < -lim else (lim if hy > lim else hy)
+        ty = amp * math.sin(w_tail * t)
         chp = math.cos(hp)
-        g_B = (chp * math.cos(hy), chp * math.sin(hy), math.sin(hp))
-        ctp = math.cos(tp)
-        t_B = (-ctp * math.cos(ty), -ctp * math.sin(ty), math.sin(tp))
-        pivot, tail, head_l = self._pivot_list, self._tail_list, geo["head_length"]
-        pts_B = (self._neck_list, pivot, _along(pivot, head_l, g_B), tail, _along(tail, geo["tail_length"], t_B))
-        points = []                                   # flat: one np.array of floats, then reshaped
-        for q in pts_B:
-            points += _to_world(R, c, q)
-        eyes = _to_world(R, c, _along(pivot, p.eye_fraction * head_l, g_B))
-        gaze = _to_world(R, (0.0, 0.0, 0.0), g_B)
-        return (np.array([geo["neck_pitch"], hy, hp, ty, tp]), np.array(eyes), np.array(gaze),
-                np.array(points).reshape(5, 3))
-
-
-def _along(a, length, direction):
-    return (a[0] + length * direction[0], a[1] + length * direction[1], a[2] + length * direction[2])
-
-
-def _to_world(R, c, q):
-    """c + R q on 3-tuples (R as nested lists)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
-    x, y, z = q
-    return (c[0] + r00 * x + r01 * y + r02 * z, c[1] + r10 * x + r11 * y + r12 * z,
-            c[2] + r20 * x + r21 * y + r22 * z)
+        g0, g1, g2 = chp * math.cos(hy), chp * math.sin(hy), math.sin(hp)       # the gaze, body frame
+        t0, t1, t2 = -ctp * math.cos(ty), -ctp * math.sin(ty), stp            # the tail, body frame
+        x0, x1, x2 = p0 + head_l * g0, p1 + head_l * g1, p2 + head_l * g2     # the nose
+        e0, e1, e2 = p0 + eye_l * g0, p1 + eye_l * g1, p2 + eye_l * g2        # the eyes
+        q0, q1, q2 = b0 + tail_l * t0, b1 + tail_l * t1, b2 + tail_l * t2     # the tail's tip
+        points = np.array((
+            cx + r00 * n0 + r01 * n1 + r02 * n2, cy + r10 * n0 + r11 * n1 + r12 * n2, cz + r20 * n0 + r21 * n1 + r22 * n2,
+            cx + r00 * p0 + r01 * p1 + r02 * p2, cy + r10 * p0 + r11 * p1 + r12 * p2, cz + r20 * p0 + r21 * p1 + r22 * p2,
+            cx + r00 * x0 + r01 * x1 + r02 * x2, cy + r10 * x0 + r11 * x1 + r12 * x2, cz + r20 * x0 + r21 * x1 + r22 * x2,
+            cx + r00 * b0 + r01 * b1 + r02 * b2, cy + r10 * b0 + r11 * b1 + r12 * b2, cz + r20 * b0 + r21 * b1 + r22 * b2,
+            cx + r00 * q0 + r01 * q1 + r02 * q2, cy + r10 * q0 + r11 * q1 + r12 * q2, cz + r20 * q0 + r21 * q1 + r22 * q2))
+        eyes = (cx + r00 * e0 + r01 * e1 + r02 * e2, cy + r10 * e0 + r11 * e1 + r12 * e2,
+                cz + r20 * e0 + r21 * e1 + r22 * e2)
+        gaze = (r00 * g0 + r01 * g1 + r02 * g2, r10 * g0 + r11 * g1 + r12 * g2, r20 * g0 + r21 * g1 + r22 * g2)
+        return (np.array((self._geo["neck_pitch"], hy, hp, ty, self._geo["tail_pitch"])), np.array(eyes),
+                np.array(gaze), points.reshape(5, 3))
 
 
 __all__ = ["LegKinematics", "HeadNeckTail", "load_creature"]

@@ -686,3 +686,26 @@ def test_head_block_declarations():
     assert np.isfinite(points).all()
     with pytest.raises(ParamError, match="neck_length"):
         head_block(dict(DOG, head={"neck_length": "long"}))
+
+
+def test_head_points_eyes_and_gaze_are_its_angles_placed_on_the_body():
+    """Every output from the documented geometry, by numpy here: g_B and t_B from the
+    angles it reports, the points c + R q."""
+    blk = head_block(head_noise=0.05, eye_fraction=0.3)
+    h, tl = DOG["head"], DOG["tail"]
+    rng = np.random.default_rng(4)
+    s = new_state(blk, 3)
+    for k in range(50):
+        c, R = random_pose(rng)
+        target = c + rng.uniform(-3, 3, 3)
+        angles, eyes, gaze, points = step(blk, s, 0.01 * k, (c, R, bool(k % 2), target))
+        neck_pitch, hy, hp, ty, tp = angles
+        assert neck_pitch == h["neck_pitch"] and tp == tl["pitch"]
+        g_B = np.array([math.cos(hp) * math.cos(hy), math.cos(hp) * math.sin(hy), math.sin(hp)])
+        t_B = np.array([-math.cos(tp) * math.cos(ty), -math.cos(tp) * math.sin(ty), math.sin(tp)])
+        pivot = np.array(h["neck_base"]) + h["neck_length"] * np.array([math.cos(neck_pitch), 0.0, math.sin(neck_pitch)])
+        want = [h["neck_base"], pivot, pivot + h["head_length"] * g_B, tl["base"], np.array(tl["base"]) + tl["length"] * t_B]
+        np.testing.assert_allclose(points, [c + R @ np.asarray(q, float) for q in want], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(eyes, c + R @ (pivot + 0.3 * h["head_length"] * g_B), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(gaze, R @ g_B, rtol=0, atol=1e-15)
+
