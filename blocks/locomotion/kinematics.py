@@ -51,12 +51,10 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels.leg_kinematics import N_CONSTANTS, solve_legs
 from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 
 _CREATURE = Param("creature", "any", doc="the creature: the plain mapping of a creature file (see blocks.creature)")
-_TINY = 1e-12
-#: Below this distance [m] from the foot, the tip counts as on it (reach_error 0).
-REACH_TOLERANCE = 1e-9
 
 
 def load_creature(value) -> Creature:
@@ -67,14 +65,6 @@ def load_creature(value) -> Creature:
         raise ParamError(f"parameter 'creature': {exc.message}", exc.hint) from None
     except (ValueError, TypeError, KeyError, AttributeError) as exc:
         raise ParamError(f"parameter 'creature': {exc}") from None
-
-
-_MATH = (math.sin, math.cos, math.atan2, math.acos, math.hypot, math.copysign, math.sqrt)
-
-
-def _unit(x: float) -> float:
-    """x clamped to [-1, 1] (an acos argument)."""
-    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
 @register("kinematics.LegKinematics", aliases=("gait.LegKinematics",))
@@ -145,16 +135,19 @@ class LegKinematics(Block):
         self.n = n
         #: S: the most segments of a leg (at least 3, the dog's (n, 4) joints and points)
         self.n_segments = max(3, *(len(leg.segments) for leg in legs))
-        self._leg_constants = [self._constants(leg, float(p.paw_tilt)) for leg in legs]
+        self._leg_constants = np.array([self._constants(leg, float(p.paw_tilt)) for leg in legs])
         super().__init__(name, p)
 
     @staticmethod
-    def _constants(leg, tilt: float) -> tuple:
-        """Per leg, as floats: hip (3), side, bend sign, segment count, sprawled (1/0), the
-        last segment's tilt - 1, the lengths (L1, L2, L3 as the upper chain and Ll the last
-        segment: 0 on a 2-segment leg), the joint limits lo, hi (hip_pitch, hip_roll or
-        hip_yaw, then the joints from the knee down, (0, 0) where there is none), and the
-        constants of the upper chain's reach: DP^2 between ``near`` + Ll^2 and ``far`` + Ll^2."""
+    def _constants(leg, tilt: float) -> list:
+        """Per leg, the row of floats the solver reads (columns: leg_kinematics.HIP ...): hip
+        (3), side, bend sign, segment count, sprawled (1/0), the last segment's tilt - 1,
+        the lengths (L1, L2, L3 as the upper chain and Ll the last segment: 0 on a
+        2-segment leg), the joint limits lo, hi (hip_pitch, hip_roll or hip_yaw, then the
+        joints from the knee down, (0, 0) where there is none), the constants of the upper
+        chain's reach (DP^2 between ``near`` + Ll^2 and ``far`` + Ll^2), on a 4-segment
+        leg the arc's A, B, C and c_min (0 otherwise), and the segments' lengths from the hip
+        down (4, padded with 0)."""
         segs = [float(v) for v in leg.segments]
         nseg = len(segs)
         sprawled = leg.sprawled
@@ -169,15 +162,17 @@ class LegKinematics(Block):
             A, B, C = 4.0 * L1 * L3, 2.0 * L2 * (L1 + L3), L1 ** 2 + L2 ** 2 + L3 ** 2 - 2.0 * L1 * L3
             c_min = max(-1.0, -B / (2.0 * A))
             far, near = (L1 + L2 + L3) ** 2 - Ll ** 2, A * c_min ** 2 + B * c_min + C - Ll ** 2
-            arc = (A, B, C, c_min)
+            arc = [A, B, C, c_min]
         else:
-            far, near, arc = (L1 + L2) ** 2 - Ll ** 2, (L1 - L2) ** 2 - Ll ** 2, None
+            far, near, arc = (L1 + L2) ** 2 - Ll ** 2, (L1 - L2) ** 2 - Ll ** 2, [0.0] * 4
         bend = 1.0 if leg.bend in ("back", "inward") else -1.0
-        return ((*(float(v) for v in leg.hip_B), 1.0 if leg.hip_B[1] >= 0.0 else -1.0, bend, nseg,
-                 1.0 if sprawled else 0.0, -1.0 if sprawled else tilt - 1.0, L1, L2, L3, Ll,
-                 tuple(lo for lo, _ in limits), tuple(hi for _, hi in limits),
-                 far, near, 2.0 * (Ll if nseg >= 3 else 1.0), L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2,
-                 2.0 * L1, 2.0 * L2, arc))
+        row = [*(float(v) for v in leg.hip_B), 1.0 if leg.hip_B[1] >= 0.0 else -1.0, bend, float(nseg),
+               1.0 if sprawled else 0.0, -1.0 if sprawled else tilt - 1.0, L1, L2, L3, Ll,
+               *(lo for lo, _ in limits), *(hi for _, hi in limits),
+               far, near, 2.0 * (Ll if nseg >= 3 else 1.0), L1 ** 2 - L2 ** 2, L2 ** 2 - L1 ** 2,
+               2.0 * L1, 2.0 * L2, *arc, *(segs if nseg == 4 else segs + [0.0] * (4 - nseg))]
+        assert len(row) == N_CONSTANTS
+        return row
 
     def output_shapes(self, in_shapes):
         n, m = self.n, self.n_segments + 1
@@ -195,143 +190,24 @@ class LegKinematics(Block):
         return SampleTime(self.p.period) if self.p.period > 0 else None
 
     def output(self, t, u, x, s):
-        return self.solve(np.asarray(u.p_feet, float), np.asarray(u.c, float), np.asarray(u.R, float))
+        return self.solve(u.p_feet, u.c, u.R)
 
     def solve(self, p_W: np.ndarray, c: np.ndarray, R: np.ndarray):
-        """joints (n, S + 1), points (n, S + 1, 3), reach_error (n) for feet p_W (see the class).
-
-        Leg by leg on plain floats: for four to eight legs that is several times faster
-        than numpy, each of whose calls costs about a microsecond whatever its size."""
-        sin, cos, atan2, acos, hypot, copysign, sqrt = _MATH   # locals: looked up once a call
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-        cx, cy, cz = c.tolist()
-        width = self.n_segments + 1
-        joints, points, errors = [], [], []      # flat: one np.array of floats, then reshaped
-        for (px, py, pz), leg in zip(p_W.tolist(), self._leg_constants):
-            (hx, hy, hz, side, bend, nseg, sprawled, k1, L1, L2, L3, Ll, lo, hi, far, near, two_Ll, c12, c21,
-             two_L1, two_L2, arc) = leg
-            ex, ey, ez = px - cx, py - cy, pz - cz           # body frame, from the hip
-            dx = ex * r00 + ey * r10 + ez * r20 - hx
-            dy = ex * r01 + ey * r11 + ez * r21 - hy
-            dz = ex * r02 + ey * r12 + ez * r22 - hz
-            if sprawled:      # the vertical plane through the hip and the foot
-                rot = atan2(dx, side * dy)
-                rot = lo[1] if rot < lo[1] else (hi[1] if rot > hi[1] else rot)
-                sy, cyw = sin(rot), cos(rot)
-                e1, e2 = (sy, side * cyw, 0.0), (0.0, 0.0, -1.0)
-                X, Z = sy * dx + side * cyw * dy, 0.0 - dz
-                a_down = atan2(-(r20 * sy + r21 * side * cyw), r22)
-            else:             # the fore-aft plane, rolled sideways
-                rot = side * atan2(dy, 0.0 - dz)                         # (0.0 - dz: no -0.0)
-                rot = lo[1] if rot < lo[1] else (hi[1] if rot > hi[1] else rot)
-                phi = side * rot
-                sp, cp = sin(phi), cos(phi)
-                e1, e2 = (1.0, 0.0, 0.0), (0.0, sp, -cp)
-                X, Z = dx, sp * dy - cp * dz                 # Z along the leg plane's down axis
-                a_down = atan2(-r20, cp * r22 - sp * r21)   # the world's down in the leg plane
-            D = hypot(X, Z)
-            beta = atan2(X, Z)
-
-            # last segment (3 and 4 segments): the rule, then turned toward beta if out of reach
-            dev = k1 * (beta - a_down)
-            Dt = max(D, _TINY) * two_Ll
-            dev_max = acos(_unit((D * D - far) / Dt))
-            dev_min = min(acos(_unit((D * D - near) / Dt)), dev_max)
-            a_last = beta + copysign(min(max(abs(dev), dev_min), dev_max), dev)
-            PX = X - Ll * sin(a_last)                   # Ll = 0 on 2-segment legs
-            PZ = Z - Ll * cos(a_last)
-
-            # the upper segments, hip -> P
-            DP = max(hypot(PX, PZ), _TINY)
-            bP = atan2(PX, PZ)
-            if nseg == 4:
-                j = self._arc(bP, DP, X, Z, a_last, leg)
-                j[1] = rot
-            else:
-                gam = acos(_unit((DP * DP + c12) / (two_L1 * DP)))
-                dlt = acos(_unit((DP * DP + c21) / (two_L2 * DP)))
-                j0 = bP - bend * gam
-                j2 = bend * (gam + dlt)
-                j3 = (a_last - j0 - j2) * (nseg == 3)
-                if j0 < lo[0] or j0 > hi[0]:
-                    j0, j2, j3 = self._hip_at_limit(j0, X, Z, leg)
-                j = [j0, rot, j2, j3, 0.0]
-            # clamped to the limits (as min(max(v, a), b), lo <= hi, without two calls per angle)
-            j = [a if v < a else (b if v > b else v) for v, a, b in zip(j, lo, hi)]
-            joints += j[:width]
-
-            # forward kinematics of the clamped angles (body frame, then world)
-            (u0, u1, u2), (w0, w1, w2) = e1, e2
-            x, y, z = hx, hy, hz
-            world = (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy, r20 * x + r21 * y + r22 * z + cz)
-            points += world
-            a = 0.0
-            lengths = (L1, L2, L3, Ll)[:nseg] if nseg == 4 else (L1, L2, Ll)[:nseg]
-            for L, turn in zip(lengths, (j[0], j[2], j[3], j[4])):   # a segment's angle: the joints' sum
-                a += turn
-                sa, ca = sin(a) * L, cos(a) * L
-                x, y, z = x + sa * u0 + ca * w0, y + sa * u1 + ca * w1, z + sa * u2 + ca * w2
-                world = (r00 * x + r01 * y + r02 * z + cx, r10 * x + r11 * y + r12 * z + cy,
-                         r20 * x + r21 * y + r22 * z + cz)
-                points += world
-            points += world * (width - 1 - len(lengths))      # padded with the tip
-            tx, ty, tz = world
-            err = sqrt((tx - px) ** 2 + (ty - py) ** 2 + (tz - pz) ** 2)
-            errors.append(0.0 if err < REACH_TOLERANCE else err)
-        n = len(errors)
-        return (np.array(joints).reshape(n, width), np.array(points).reshape(n, width, 3), np.array(errors))
-
-    @staticmethod
-    def _arc(bP, DP, X, Z, a_last, leg) -> list:
-        """A 4-segment leg's upper three segments to the tarsus joint P (at distance DP and
-        angle bP from the hip): knee = ankle = theta, cos theta the larger root of
-        A c^2 + B c + C = DP^2 (straight beyond reach, folded to the least distance short of
-        it). Returns [hip_pitch, 0 (the hip's yaw or roll: the caller's), knee, ankle, paw]
-        before the clamping."""
-        (_, _, _, _, bend, _, _, _, L1, L2, L3, Ll, lo, hi, _, _, _, _, _, _, _, (A, B, C, c_min)) = leg
-        q = C - DP * DP
-        disc = B * B - 4.0 * A * q
-        c = (-B + math.sqrt(disc)) / (2.0 * A) if disc > 0.0 else c_min
-        c = min(max(c, c_min), 1.0)
-        theta = bend * math.acos(c)
-        alpha = math.atan2(L2 * math.sin(theta) + L3 * math.sin(2.0 * theta),
-                           L1 + L2 * c + L3 * math.cos(2.0 * theta))
-        a1 = bP - alpha
-        if lo[0] <= a1 <= hi[0]:
-            return [a1, 0.0, theta, theta, a_last - a1 - 2.0 * theta]
-        # the hip at its limit: the second and third segments reach P from the knee
-        a1 = min(max(a1, lo[0]), hi[0])
-        PX, PZ = X - Ll * math.sin(a_last) - L1 * math.sin(a1), Z - Ll * math.cos(a_last) - L1 * math.cos(a1)
-        DK = max(math.hypot(PX, PZ), _TINY)
-        g2 = math.acos(_unit((DK * DK + L2 * L2 - L3 * L3) / (2.0 * L2 * DK)))
-        d2 = math.acos(_unit((DK * DK + L3 * L3 - L2 * L2) / (2.0 * L3 * DK)))
-        a2 = math.atan2(PX, PZ) - bend * g2
-        a3 = a2 + bend * (g2 + d2)
-        return [a1, 0.0, _wrap(a2 - a1), a3 - a2, _wrap(a_last - a3)]
-
-    @staticmethod
-    def _hip_at_limit(j0, X, Z, leg):
-        """A 2- or 3-segment leg whose hip would leave its range: the hip stays at its limit
-        and the segments below it reach for the foot on their own. On a 3-segment leg the
-        paw joint bends against the middle joint (the zig-zag of a hind leg) and the foot
-        is often still reached; a 2-segment leg aims its lower segment at the foot.
-        Returns (hip_pitch, knee, paw) before the clamping to the limits."""
-        (_, _, _, _, bend, nseg, _, _, L1, L2, _, L3, lo, hi, _, _, two_L3, _, _, _, _, _) = leg
-        a1 = min(max(j0, lo[0]), hi[0])
-        KX = X - L1 * math.sin(a1)                  # knee -> foot, in the leg plane
-        KZ = Z - L1 * math.cos(a1)
-        DK = max(math.hypot(KX, KZ), _TINY)
-        bK = math.atan2(KX, KZ)
-        g2 = math.acos(_unit((L2 * L2 + DK * DK - L3 * L3) / (2.0 * L2 * DK)))
-        d2 = math.acos(_unit((L3 * L3 + DK * DK - L2 * L2) / (two_L3 * DK)))
-        s = -bend
-        a2 = bK - s * g2
-        return a1, _wrap(a2 - a1), s * (g2 + d2) * (nseg == 3)
+        """joints (n, S + 1), points (n, S + 1, 3), reach_error (n) for feet p_W (see the class),
+        by the compiled solver (blocks/kernels/leg_kinematics.py)."""
+        n, width = self.n, self.n_segments + 1
+        p_W, c, R = _c_floats(p_W), _c_floats(c), _c_floats(R)
+        if p_W.shape != (n, 3) or c.shape != (3,) or R.shape != (3, 3):   # (the kernel reads unchecked)
+            raise ValueError(f"expected feet ({n}, 3), c (3,) and R (3, 3), got {p_W.shape}, {c.shape}, {R.shape}")
+        joints, points, errors = np.empty((n, width)), np.empty((n, width, 3)), np.empty(n)
+        solve_legs(self._leg_constants, p_W, c, R, joints, points, errors)
+        return joints, points, errors
 
 
-def _wrap(a: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+def _c_floats(a) -> np.ndarray:
+    """a as a C-ordered float64 array (itself when it is one): the one layout the compiled
+    solver is compiled for."""
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 # ---- head, neck and tail ---------------------------------------------------------------

@@ -709,3 +709,26 @@ def test_head_points_eyes_and_gaze_are_its_angles_placed_on_the_body():
         np.testing.assert_allclose(eyes, c + R @ (pivot + 0.3 * h["head_length"] * g_B), rtol=0, atol=1e-12)
         np.testing.assert_allclose(gaze, R @ g_B, rtol=0, atol=1e-15)
 
+
+def test_the_solvers_hypot_is_pythons_to_the_last_bit():
+    """The compiled leg solver's hypot is CPython's math.hypot (not the C library's, which
+    differs in the last bit now and then): the same joints as the plain-Python solver had."""
+    from gaitflow.blocks.kernels.leg_kinematics import py_hypot
+    rng = np.random.default_rng(8)
+    xs = (rng.normal(size=20000) * 10.0 ** rng.uniform(-6, 6, 20000)).tolist()
+    ys = (rng.normal(size=20000) * 10.0 ** rng.uniform(-3, 3, 20000)).tolist()
+    special = [(0.0, 0.0), (-0.0, 2.0), (3.0, 4.0), (1e-310, 3e-310), (1e300, 1e300), (math.inf, 1.0),
+               (1.0, -math.inf), (math.nan, 1.0), (math.inf, math.nan)]
+    for x, y in list(zip(xs, ys)) + special:
+        want, got = math.hypot(x, y), py_hypot(x, y)
+        assert got == want or (math.isnan(want) and math.isnan(got)), (x, y, want, got)
+
+
+def test_solve_refuses_arrays_of_other_shapes():
+    """The compiled solver reads its arrays unchecked: solve checks their shapes first."""
+    blk = legs_block(DOG)
+    feet, c, R = np.zeros((4, 3)), np.array([0.0, 0.0, 0.5]), np.eye(3)
+    assert blk.solve(feet, c, R)[0].shape == (4, 4)
+    for args in ((np.zeros((6, 3)), c, R), (feet, c[:2], R), (feet, c, np.eye(2)), (feet.T, c, R)):
+        with pytest.raises(ValueError, match="expected feet"):
+            blk.solve(*args)
