@@ -686,3 +686,49 @@ def test_head_block_declarations():
     assert np.isfinite(points).all()
     with pytest.raises(ParamError, match="neck_length"):
         head_block(dict(DOG, head={"neck_length": "long"}))
+
+
+def test_head_points_eyes_and_gaze_are_its_angles_placed_on_the_body():
+    """Every output from the documented geometry, by numpy here: g_B and t_B from the
+    angles it reports, the points c + R q."""
+    blk = head_block(head_noise=0.05, eye_fraction=0.3)
+    h, tl = DOG["head"], DOG["tail"]
+    rng = np.random.default_rng(4)
+    s = new_state(blk, 3)
+    for k in range(50):
+        c, R = random_pose(rng)
+        target = c + rng.uniform(-3, 3, 3)
+        angles, eyes, gaze, points = step(blk, s, 0.01 * k, (c, R, bool(k % 2), target))
+        neck_pitch, hy, hp, ty, tp = angles
+        assert neck_pitch == h["neck_pitch"] and tp == tl["pitch"]
+        g_B = np.array([math.cos(hp) * math.cos(hy), math.cos(hp) * math.sin(hy), math.sin(hp)])
+        t_B = np.array([-math.cos(tp) * math.cos(ty), -math.cos(tp) * math.sin(ty), math.sin(tp)])
+        pivot = np.array(h["neck_base"]) + h["neck_length"] * np.array([math.cos(neck_pitch), 0.0, math.sin(neck_pitch)])
+        want = [h["neck_base"], pivot, pivot + h["head_length"] * g_B, tl["base"], np.array(tl["base"]) + tl["length"] * t_B]
+        np.testing.assert_allclose(points, [c + R @ np.asarray(q, float) for q in want], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(eyes, c + R @ (pivot + 0.3 * h["head_length"] * g_B), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(gaze, R @ g_B, rtol=0, atol=1e-15)
+
+
+def test_the_solvers_hypot_is_pythons_to_the_last_bit():
+    """The compiled leg solver's hypot is CPython's math.hypot (not the C library's, which
+    differs in the last bit now and then): the same joints as the plain-Python solver had."""
+    from gaitflow.blocks.kernels.leg_kinematics import py_hypot
+    rng = np.random.default_rng(8)
+    xs = (rng.normal(size=20000) * 10.0 ** rng.uniform(-6, 6, 20000)).tolist()
+    ys = (rng.normal(size=20000) * 10.0 ** rng.uniform(-3, 3, 20000)).tolist()
+    special = [(0.0, 0.0), (-0.0, 2.0), (3.0, 4.0), (1e-310, 3e-310), (1e300, 1e300), (math.inf, 1.0),
+               (1.0, -math.inf), (math.nan, 1.0), (math.inf, math.nan)]
+    for x, y in list(zip(xs, ys)) + special:
+        want, got = math.hypot(x, y), py_hypot(x, y)
+        assert got == want or (math.isnan(want) and math.isnan(got)), (x, y, want, got)
+
+
+def test_solve_refuses_arrays_of_other_shapes():
+    """The compiled solver reads its arrays unchecked: solve checks their shapes first."""
+    blk = legs_block(DOG)
+    feet, c, R = np.zeros((4, 3)), np.array([0.0, 0.0, 0.5]), np.eye(3)
+    assert blk.solve(feet, c, R)[0].shape == (4, 4)
+    for args in ((np.zeros((6, 3)), c, R), (feet, c[:2], R), (feet, c, np.eye(2)), (feet.T, c, R)):
+        with pytest.raises(ValueError, match="expected feet"):
+            blk.solve(*args)
