@@ -49,10 +49,28 @@ class NonFinite(Exception):
 
 
 def _finite(v) -> bool:
+    """Whether v (a number or an array) holds no NaN or infinity. A small float array is
+    summed as Python floats first: a finite sum means every element is finite (a NaN or
+    an infinity makes the sum one); only a sum that is not (or overflowed) is looked at
+    element by element. 0.8 against 4 us for a 4 x 3 array."""
+    if v.__class__ is np.ndarray:
+        kind = v.dtype.kind
+        if kind in "biu":
+            return True
+        if kind == "f" and v.size <= 1024 and math.isfinite(sum(v.ravel().tolist())):
+            return True
+        return bool(np.isfinite(v).all())
     try:
         return math.isfinite(v)
     except TypeError:
         return bool(np.isfinite(v).all())
+
+
+def _state_vector(dx, n: int) -> np.ndarray:
+    """What a derivative returned, as dX/dt's float vector of n (converted, broadcast)."""
+    DX = np.empty(n)
+    DX[0:n] = dx
+    return DX
 
 
 class _Emitter:
@@ -286,41 +304,69 @@ class CompiledSystem:
         blk = self.blocks[i]
         return [self.var[Endpoint(blk.name, port.name)] for port in blk.output_ports]
 
-    def _emit_outputs(self, i: int, e: _Emitter, inline: bool) -> list[str]:
+    def _emit_outputs(self, i: int, e: _Emitter, name_inputs: bool = False) -> list[str]:
+        """Block i's outputs. ``name_inputs``: a called block that reads all its inputs gets
+        them as ``_u{i}``, for its update to reuse (one Inputs made a step, not two)."""
         blk = self.blocks[i]
         ys = self._outs(i)
         direct = {k for j in range(len(blk.output_ports)) for k in blk.feeds_through(j)}
         # inputs no output depends on directly may not be computed yet: pass None
         us = [v if k in direct else "None" for k, v in enumerate(self.inputs_of[i])]
-        if inline and blk.emit_output is not None:
+        if blk.emit_output is not None:
             xe = self._state_expr(i)
             lines = blk.emit_output(e, "t", us, xe, ys)
             if lines is not None:
                 return list(lines)
         xe = self._state_arg(i)
+        pre = []
         if all(v == "None" for v in us):   # nothing read yet: one shared instance, made once
             e.ns[f"_Nothing{i}"] = blk.Inputs(*[None] * len(us))
             call = f"_O{i}(t, _Nothing{i}, {xe}, S[{i}])"
+        elif name_inputs and "None" not in us:
+            pre = [f"_u{i} = {_inputs(i, us)}"]
+            call = f"_O{i}(t, _u{i}, {xe}, S[{i}])"
         else:
             call = f"_O{i}(t, {_inputs(i, us)}, {xe}, S[{i}])"
         if not ys:
-            return [call]
-        return [f"{', '.join(ys)}, = {call}"]
+            return pre + [call]
+        return pre + [f"{', '.join(ys)}, = {call}"]
 
-    def _emit_derivative(self, i: int, e: _Emitter, inline: bool) -> list[str]:
+    def _stage_slot(self, i: int) -> int | None:
+        """Where in H the Inputs of block i's derivative are kept between the stages of a
+        step: when every input is held (sampled or constant sources, defaults), the major
+        step makes them once and every stage reuses them."""
+        if any(self.group_of[self.index[src.block]] is None for src in self.sources_of[i]):
+            return None
+        return self.stage_slots.setdefault(i, len(self.held_slot) + len(self.stage_slots))
+
+    def _emit_derivative(self, i: int, e: _Emitter, stage: bool) -> tuple[list[str], bool]:
+        """Block i's part of dX/dt (``stage``: in ``deriv``, else in a major step), and
+        whether it is all of DX (the one block with state, called: its array is DX)."""
         blk = self.blocks[i]
         a, b = self.state_slices[i]
         us = self.inputs_of[i]
-        if inline and blk.emit_derivative is not None:
+        if blk.emit_derivative is not None:
             target = f"DX[{a}]" if self._state_expr(i).startswith("xs") else f"DX[{a}:{b}]"
             lines = blk.emit_derivative(e, "t", us, self._state_expr(i), target)
             if lines is not None:
-                return list(lines)
-        return [f"DX[{a}:{b}] = _D{i}(t, {_inputs(i, us)}, {self._state_arg(i)}, S[{i}])"]
+                return list(lines), False
+        slot, pre, u = self._stage_slot(i), [], _inputs(i, us)
+        if slot is not None and stage:
+            u = f"H[{slot}]"
+        elif slot is not None:
+            pre, u = [f"H[{slot}] = _d{i} = {u}"], f"_d{i}"
+        call = f"_D{i}(t, {u}, {self._state_arg(i)}, S[{i}])"
+        if sum(sl is not None for sl in self.state_slices) > 1:
+            return pre + [f"DX[{a}:{b}] = {call}"], False
+        # the block's own array is DX when it is one (the integrator changes no k in place)
+        return pre + [f"DX = {call}",
+                      f"if DX.__class__ is not _nd or DX.dtype is not _f8 or DX.shape != ({b},): "
+                      f"DX = _state_vector(DX, {b})"], True
 
     def _generate(self) -> None:
         ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite, "_new": tuple.__new__,
-              **self.defaults}
+              "_nd": np.ndarray, "_f8": np.dtype(float), "_state_vector": _state_vector, **self.defaults}
+        self.stage_slots: dict[int, int] = {}   # block -> slot in H of its derivative's Inputs
         e = _Emitter(ns)
         for i, blk in enumerate(self.blocks):
             ns[f"_In{i}"] = blk.Inputs
@@ -358,10 +404,13 @@ class CompiledSystem:
     def _major_source(self, e: _Emitter, variant: str, checked: bool) -> list[str]:
         lines = [f"def {variant}(t, X, S, H, oh, uh, R, r):"]
         lines.append("    xs = X.tolist()")
+        named = set()   # blocks whose outputs were given their inputs as _u{i}
         for i, blk in enumerate(self.blocks):
             g = self.group_of[i]
             outs = self._outs(i)
-            body = self._emit_outputs(i, e, inline=True)
+            body = self._emit_outputs(i, e, name_inputs=g is not None and blk.update is not None)
+            if body and body[0].startswith(f"_u{i} = "):
+                named.add(i)
             if checked:
                 body += [f"if not _fin({v}): raise _NonFinite({blk.name!r}, {p.name!r}, {v})"
                          for v, p in zip(outs, blk.output_ports)]
@@ -379,45 +428,58 @@ class CompiledSystem:
             for k, expr in enumerate(self.log_exprs):
                 lines.append(f"        R[{k}][r] = {expr}")
         for i, blk in enumerate(self.blocks):
-            if blk.update is not None and self.group_of[i] is not None:
-                us = self.inputs_of[i]
-                self._track(variant, lines, [
-                    f"if uh[{self.group_of[i]}]:",
-                    f"    S[{i}].d = _U{i}(t, {_inputs(i, us)}, None, S[{i}])"],
-                    blk.name)
-        lines.extend(self._deriv_lines(e, variant, checked))
+            g = self.group_of[i]
+            if blk.update is not None and g is not None:
+                u = _inputs(i, self.inputs_of[i])
+                if i in named:   # the same signals as its outputs read, when they ran at this step
+                    u = f"_u{i} if oh[{g}] else {u}"
+                self._track(variant, lines, [f"if uh[{g}]:", f"    S[{i}].d = _U{i}(t, {u}, None, S[{i}])"],
+                            blk.name)
+        self._deriv_lines(e, variant, checked, lines)
         return lines
 
-    def _deriv_lines(self, e: _Emitter, variant: str, checked: bool) -> list[str]:
-        lines = [f"    DX = _np.empty({self.n_x})"]
+    def _deriv_lines(self, e: _Emitter, variant: str, checked: bool, lines: list[str]) -> None:
+        """dX/dt into ``DX`` and its return, appended to ``lines`` (of a major step, or of
+        ``deriv``: ``variant``)."""
+        start = len(lines)
+        lines.append("    # DX: dX/dt")
+        whole = False
         for i, sl in enumerate(self.state_slices):
             if sl is not None:
-                body = self._emit_derivative(i, e, inline=True)
+                body, whole = self._emit_derivative(i, e, stage=variant == "deriv")
                 if checked:
                     body.append(f"if not _fin(DX[{sl[0]}:{sl[1]}]): raise _NonFinite({self.blocks[i].name!r}, "
                                 f"'derivative', DX[{sl[0]}:{sl[1]}])")
-                start = len(lines)
-                lines.extend("    " + b for b in body)
-                for k in range(start, len(lines)):
-                    self.line_block[(variant, k + 1)] = self.blocks[i].name
+                self._track(variant, lines, body, self.blocks[i].name)
+        if not whole:
+            lines[start] = f"    DX = _np.empty({self.n_x})"
         lines.append("    return DX")
-        return lines
 
     def _deriv_source(self, e: _Emitter) -> list[str]:
+        """``deriv``: the held outputs the stages read, then the continuous-rate blocks
+        that feed state, then dX/dt. The body is made first: what it reads of H is known
+        then, and loaded above it (error locations are shifted by those lines)."""
         variant = "deriv"
-        lines = ["def deriv(t, X, S, H):", "    xs = X.tolist()"]
-        read = {v for k in self.minor_blocks for v in self.inputs_of[k]}
-        for i in sorted({self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}):
-            if self.group_of[i] is not None:   # discrete blocks: their held outputs read by the stages
-                outs = [v for v in self._outs(i) if v in read]
-                lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+        body = ["def deriv(t, X, S, H):", "    xs = X.tolist()"]
         feeding = {self.index[s.block] for k in self.minor_blocks for s in self.sources_of[k]}
         for i in self.minor_blocks:
             if self.state_slices[i] is not None and i not in feeding:
                 continue   # a state nobody reads during the stages: no need for its outputs
-            self._track(variant, lines, self._emit_outputs(i, e, inline=True), self.blocks[i].name)
-        lines.extend(self._deriv_lines(e, variant, False))
-        return lines
+            self._track(variant, body, self._emit_outputs(i, e), self.blocks[i].name)
+        self._deriv_lines(e, variant, False, body)
+        text = "\n".join(body)
+        loads = []
+        for i in sorted(feeding):
+            if self.group_of[i] is not None:   # discrete blocks: their held outputs, read by the stages
+                outs = [v for v in self._outs(i) if re.search(rf"\b{v}\b", text)]
+                if outs:
+                    loads.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+        if loads:   # the lines below them move down
+            moved = {key: block for key, block in self.line_block.items() if key[0] == variant}
+            for key in moved:
+                del self.line_block[key]
+            self.line_block.update({(name, k + len(loads)): block for (name, k), block in moved.items()})
+        return body[:2] + loads + body[2:]
 
     def _events_source(self, e: _Emitter) -> list[str]:
         """``events(t, X, S, H)``: the zero-crossing values of every event block and the
@@ -434,7 +496,7 @@ class CompiledSystem:
                 if outs:
                     lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
             else:
-                self._track(variant, lines, self._emit_outputs(i, e, inline=True), self.blocks[i].name)
+                self._track(variant, lines, self._emit_outputs(i, e), self.blocks[i].name)
         items = []
         for k, i in enumerate(self.event_blocks):
             xe = self._state_arg(i)
@@ -452,7 +514,7 @@ class CompiledSystem:
             d = blk.initial_discrete_state()
             states.append(BlockState(None if d is None else copy.deepcopy(d),
                                      blk.make_cache(), rng, blk.name, events))
-        return Context(0.0, self.x0.copy(), states, [None] * len(self.held_slot), events)
+        return Context(0.0, self.x0.copy(), states, [None] * (len(self.held_slot) + len(self.stage_slots)), events)
 
     def block_at(self, filename: str, lineno: int) -> str | None:
         """Which block a line of the generated code belongs to (for error messages)."""

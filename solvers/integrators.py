@@ -64,17 +64,47 @@ class SemiImplicitEuler(FixedStep):
 
 
 class RK4(FixedStep):
-    """The classical fourth-order Runge–Kutta method."""
+    """The classical fourth-order Runge–Kutta method.
+
+    ``x + (h/6) (k1 + 2 (k2 + k3) + k4)``, every operation in the order written (the same
+    bits), on few temporaries: each stage's state is a fresh array (a block may keep the
+    one it was handed), the sums are made in place. The weights h/2, h, h/6 are arrays of
+    the state's size for the step length first seen (the run's step: numpy multiplies two
+    small arrays faster than an array by a Python float, 1.5 against 2.5 us for 13
+    states), Python floats for any other (an event's partial step)."""
 
     name, order = "rk4", 4
 
+    def __init__(self, position_mask=None):
+        super().__init__(position_mask)
+        self._step: tuple | None = None   # (h, size, the weights as arrays)
+
+    def _weights(self, h: float, n: int) -> tuple:
+        if self._step is None:
+            self._step = (h, n, tuple(np.full(n, w) for w in (0.5 * h, h, h / 6.0)))
+        step_h, step_n, arrays = self._step
+        return arrays if h == step_h and n == step_n else (0.5 * h, h, h / 6.0)
+
     def step(self, f, t, x, h, k1):
         h2 = 0.5 * h
-        k2 = f(t + h2, x + h2 * k1)
-        k3 = f(t + h2, x + h2 * k2)
-        k4 = f(t + h, x + h * k3)
+        w2, w1, w6 = self._weights(h, x.size)
+        y = k1 * w2
+        y += x
+        k2 = f(t + h2, y)
+        y = k2 * w2
+        y += x
+        k3 = f(t + h2, y)
+        y = k3 * w1
+        y += x
+        k4 = f(t + h, y)
         self.nfev += 3
-        return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        s = k2 + k3
+        s += s          # 2 (k2 + k3), exactly
+        s += k1
+        s += k4
+        s *= w6
+        s += x
+        return s
 
 
 FIXED_STEP: dict[str, type[FixedStep]] = {cls.name: cls for cls in (Euler, SemiImplicitEuler, RK4)}

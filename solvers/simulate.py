@@ -278,20 +278,22 @@ class Stepper:
         system, ctx, integ, events, h = self.system, self.ctx, self.integ, self.events, self.system.step
         log_every, check_every, rec = self.log_every, self.check_every, self.rec
         cap = len(rec[0]) if rec else 1 << 62
-        f = lambda t, x: system.deriv(t, x, ctx.states, ctx.held)  # noqa: E731
-        major, major_checked = system.major, system.major_checked
-        n, rows, k1, x, hits = self.n, self.rows, self.k1, ctx.x, self.hits
+        deriv, S, H = system.deriv, ctx.states, ctx.held
+        f = lambda t, x: deriv(t, x, S, H)  # noqa: E731
+        major, major_checked, step = system.major, system.major_checked, integ.step
+        table, start, period = self.hits.table, self.hits.start, self.hits.period
+        n, rows, k1, x = self.n, self.rows, self.k1, ctx.x
         limit = system.diagram.settings.diverge_limit
         try:
             if k1 is None:   # the first step, t = 0: every group's outputs
-                k1 = major_checked(0.0, x, ctx.states, ctx.held, [True] * len(system.groups), sample_hits(system, 0), rec, 0)
+                k1 = major_checked(0.0, x, S, H, [True] * len(system.groups), sample_hits(system, 0), rec, 0)
                 rows = 1
                 if events is not None:
                     events.start(0.0, x)
             while n < n_end:
                 t = n * h
                 if events is None:
-                    x_next = integ.step(f, t, x, h, k1)
+                    x_next = step(f, t, x, h, k1)
                 else:
                     x_next = events.step(f, integ, t, x, h, k1)
                 if not math.isfinite(sum(x_next.tolist())):
@@ -299,15 +301,17 @@ class Stepper:
                 x = x_next
                 n += 1
                 ctx.x, ctx.t = x, n * h
-                uh = hits(n)
+                uh = table[(n - start) % period] if table is not None and n >= start else sample_hits(system, n)
                 r = rows if n % log_every == 0 else -1
                 if r >= cap:
                     rec[:] = [np.concatenate([a, np.zeros_like(a)]) for a in rec]
                     cap = len(rec[0])
-                fn = major_checked if n % check_every == 0 else major
-                if fn is major_checked and x.size and float(np.max(np.abs(x))) > limit:
-                    raise Diverged(system, x, limit, n * h)
-                k1 = fn(n * h, x, ctx.states, ctx.held, uh, uh, rec, r)
+                if n % check_every:
+                    k1 = major(n * h, x, S, H, uh, uh, rec, r)
+                else:
+                    if x.size and float(np.max(np.abs(x))) > limit:
+                        raise Diverged(system, x, limit, n * h)
+                    k1 = major_checked(n * h, x, S, H, uh, uh, rec, r)
                 if r >= 0:
                     rows += 1
         except Diverged as exc:
