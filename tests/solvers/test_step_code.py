@@ -161,3 +161,60 @@ def test_an_exception_in_a_derivative_names_the_block():
     r = simulate(b.build())
     assert r.status == "failed"
     assert r.message.startswith("block 'p', t = 0.0") and "ZeroDivisionError: no" in r.message
+
+
+class Emits(Block):
+    """Test-only: a 3-vector output of a different kind at every step (uses the time)."""
+
+    inputs = ()
+    outputs = (Port("y", (3,)), Port("k", (2,), "int"))
+    uses_time = True
+    kinds = [lambda n: np.array([n, 1.0, 2.0]),             # a float vector: the fast path
+             lambda n: [n, 1.0, 2.0],                        # a list
+             lambda n: np.array([n, 1, 2]),                  # ints
+             lambda n: np.array([[n, 1.0, 2.0]]),            # a (1, 3) row: broadcast
+             lambda n: np.float32(n),                        # a scalar: broadcast
+             lambda n: np.array([n, 1.0, 2.0], np.float32),  # another dtype
+             lambda n: np.array([[n, 9.0], [1.0, 9.0], [2.0, 9.0]])[:, 0]]   # a strided view
+
+    def output(self, t, u, x, s):
+        n = int(round(t / 0.01))
+        return Emits.kinds[n % len(Emits.kinds)](float(n)), np.array([n, 2 * n])
+
+
+if "test.Emits" not in all_blocks():
+    register("test.Emits")(Emits)
+
+
+def test_a_logged_vector_is_what_a_row_write_gives_whatever_its_kind():
+    """Vectors go into the log through a memoryview when they are float vectors of the
+    row's length; lists, ints, rows to broadcast, scalars and other dtypes as before."""
+    b = DiagramBuilder("emits")
+    b.add("e", "test.Emits")
+    b.log("e.y")
+    b.log("e.k")
+    b.settings = b.settings.replace(duration=0.5, step=0.01, solver="rk4")
+    r = simulate(b.build())
+    assert r.status == "ok", r.message
+    n = np.arange(51)
+    expected = np.column_stack([n, np.ones(51), 2.0 * np.ones(51)])
+    expected[4::7] = n[4::7, None]     # the scalar, broadcast
+    np.testing.assert_array_equal(r["e.y"], expected)
+    np.testing.assert_array_equal(r["e.k"], np.column_stack([n, 2 * n]))
+    assert r["e.k"].dtype == np.int64
+
+
+def test_a_logged_vector_of_the_wrong_length_is_an_error():
+    """As a row write of numpy: a length-2 array into a 3-vector's row raises."""
+    b = DiagramBuilder("short")
+    b.add("e", "test.Emits")
+    b.log("e.y")
+    b.settings = b.settings.replace(duration=0.1, step=0.01, solver="rk4")
+    d = b.build()
+    kinds = Emits.kinds
+    Emits.kinds = [lambda n: np.array([n, 1.0])]
+    try:
+        with pytest.raises(ValueError, match="could not broadcast"):
+            simulate(d)
+    finally:
+        Emits.kinds = kinds
