@@ -71,7 +71,9 @@ class RK4(FixedStep):
     one it was handed), the sums are made in place. The weights h/2, h, h/6 are arrays of
     the state's size for the step length first seen (the run's step: numpy multiplies two
     small arrays faster than an array by a Python float, 1.5 against 2.5 us for 13
-    states), Python floats for any other (an event's partial step)."""
+    states), Python floats for any other (an event's partial step). A single state keeps
+    the plain expressions (in place is slower there: 73-90 against 49-60 us a step, timeit
+    on the machine at load 19)."""
 
     name, order = "rk4", 4
 
@@ -87,6 +89,12 @@ class RK4(FixedStep):
 
     def step(self, f, t, x, h, k1):
         h2 = 0.5 * h
+        if x.size < 2:   # one state: numpy's in-place sums cost more than they save on one element
+            k2 = f(t + h2, x + h2 * k1)
+            k3 = f(t + h2, x + h2 * k2)
+            k4 = f(t + h, x + h * k3)
+            self.nfev += 3
+            return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         w2, w1, w6 = self._weights(h, x.size)
         y = k1 * w2
         y += x
