@@ -423,7 +423,10 @@ class CompiledSystem:
             if outs:
                 self._track(variant, lines, ["else:"], blk.name)
                 self._track(variant, lines, [f"{v} = H[{self.held_slot[v]}]" for v in outs], blk.name, "        ")
-        lines.extend(self._log_lines())
+        if self.log_points:
+            lines.append("    if r >= 0:")
+            for k, expr in enumerate(self.log_exprs):
+                lines.append(f"        R[{k}][r] = {expr}")
         for i, blk in enumerate(self.blocks):
             g = self.group_of[i]
             if blk.update is not None and g is not None:
@@ -434,24 +437,6 @@ class CompiledSystem:
                             blk.name)
         self._deriv_lines(e, variant, checked, lines)
         return lines
-
-    def _log_lines(self) -> list[str]:
-        """The logged signals into row r of R: ``R[k][r] = value``; when R has ``flat``
-        memoryviews of its arrays (solvers.simulate.LogArrays), a vector signal as one
-        memoryview slice (0.6 against 1.6-2.5 us for a 3-vector on a busy machine; an
-        array of more dimensions would need a flattened view first, which costs what it
-        saves). A memoryview takes only an array of the row's dtype and length; anything
-        else fails there, and the row is written again the plain way, which casts,
-        broadcasts or raises as numpy does."""
-        if not self.log_points:
-            return []
-        plain = [f"            R[{k}][r] = {expr}" for k, expr in enumerate(self.log_exprs)]
-        fast = [f"            _F[{k}][{shape[0]} * r:{shape[0]} * r + {shape[0]}] = {expr}" if len(shape) == 1
-                else plain[k] for k, ((_, _, shape), expr) in enumerate(zip(self.log_points, self.log_exprs))]
-        if fast == plain:
-            return ["    if r >= 0:"] + [line[4:] for line in plain]
-        return (["    if r >= 0:", "        try:", "            _F = R.flat"] + fast
-                + ["        except (AttributeError, TypeError, ValueError, BufferError):"] + plain)
 
     def _deriv_lines(self, e: _Emitter, variant: str, checked: bool, lines: list[str]) -> None:
         """dX/dt into ``DX`` and its return, appended to ``lines`` (of a major step, or of

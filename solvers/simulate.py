@@ -238,21 +238,6 @@ def _run_fixed(system: CompiledSystem, duration: float, solver: str, seed: int, 
     return stepper.result(settings)
 
 
-class LogArrays(list):
-    """The log's arrays, one per signal (``rows x shape``), with ``flat``: a flat
-    memoryview of each, into which the generated code writes an array signal's row as
-    one slice (CompiledSystem._log_lines)."""
-
-    def __init__(self, arrays: list[np.ndarray]):
-        super().__init__(arrays)
-        self.flat = [memoryview(a.reshape(-1)) for a in arrays]
-
-    def grow(self) -> None:
-        """Twice the rows, the rows so far kept."""
-        self[:] = [np.concatenate([a, np.zeros_like(a)]) for a in self]
-        self.flat = [memoryview(a.reshape(-1)) for a in self]
-
-
 class Stepper:
     """The fixed-step loop, holding its place between calls: a run advances it once to
     the end, a stepping session (solvers/session.py) in slices, with changes between.
@@ -273,8 +258,8 @@ class Stepper:
         self.hits = HitTable(system)
         self.ctx = system.new_context(self.seed)
         self.events = EventTracker(system, self.ctx) if system.event_blocks else None
-        self.rec = LogArrays([np.zeros((max(rows, 1),) + shape, dtype=dt)
-                              for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)])
+        self.rec = [np.zeros((max(rows, 1),) + shape, dtype=dt)
+                    for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
         self.rows, self.n, self.k1 = 0, 0, None
         self.status, self.message = "ok", ""
         self.nonfinite: NonFinite | None = None   # what ended the run, when a NaN did
@@ -319,7 +304,7 @@ class Stepper:
                 uh = table[(n - start) % period] if table is not None and n >= start else sample_hits(system, n)
                 r = rows if n % log_every == 0 else -1
                 if r >= cap:
-                    rec.grow()
+                    rec[:] = [np.concatenate([a, np.zeros_like(a)]) for a in rec]
                     cap = len(rec[0])
                 if n % check_every:
                     k1 = major(n * h, x, S, H, uh, uh, rec, r)
@@ -552,8 +537,7 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     if big.size and status == "ok":   # the first point past the limit: the run ends there
         status, message = "diverged", str(Diverged(system, xs[big[0]], limit, float(t_eval[big[0]])))
         t_eval, xs = t_eval[:big[0] + 1], xs[:big[0] + 1]
-    rec = LogArrays([np.zeros((max(len(t_eval), 1),) + shape, dtype=dt)
-                     for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)])
+    rec = [np.zeros((len(t_eval),) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
     rows = len(t_eval)
     try:
         for r, (t, x) in enumerate(zip(t_eval, xs)):

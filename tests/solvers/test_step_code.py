@@ -1,7 +1,7 @@
 """The executor's cheap paths give what the plain ones gave: RK4's in-place sums bit for
 bit, a derivative's array used as dX/dt (converted when it is not a float vector), the
 Inputs of a derivative made once a step when all of them are held, the finiteness check,
-and an exception in a derivative located at the block."""
+an exception in a derivative located at the block, and logged vectors of every kind."""
 from __future__ import annotations
 
 import math
@@ -187,8 +187,8 @@ if "test.Emits" not in all_blocks():
 
 
 def test_a_logged_vector_is_what_a_row_write_gives_whatever_its_kind():
-    """Vectors go into the log through a memoryview when they are float vectors of the
-    row's length; lists, ints, rows to broadcast, scalars and other dtypes as before."""
+    """A logged vector is what numpy's row write makes of it: float vectors, lists, ints,
+    rows and scalars to broadcast, other dtypes, strided views."""
     b = DiagramBuilder("emits")
     b.add("e", "test.Emits")
     b.log("e.y")
@@ -205,7 +205,7 @@ def test_a_logged_vector_is_what_a_row_write_gives_whatever_its_kind():
 
 
 def test_a_logged_vector_of_the_wrong_length_is_an_error():
-    """As a row write of numpy: a length-2 array into a 3-vector's row raises."""
+    """As numpy's row write: a length-2 array into a 3-vector's row raises."""
     b = DiagramBuilder("short")
     b.add("e", "test.Emits")
     b.log("e.y")
