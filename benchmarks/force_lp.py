@@ -97,11 +97,12 @@ def record_calls(diagram_name, steps):
     calls = []
 
     class Recording(ForceLP):
-        def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None):
-            calls.append((np.array(F_req, float), np.array(T_req, float), np.array(d_W, float),
+        def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None, cog=None):
+            lever_arms = np.array(d_W, float) - (0.0 if cog is None else np.asarray(cog, float))
+            calls.append((np.array(F_req, float), np.array(T_req, float), lever_arms,
                           np.array(contact, bool), np.array(normals, float),
                           np.broadcast_to(np.asarray(mu, float), (len(contact),)).copy()))
-            return super().solve(F_req, T_req, d_W, contact, mu, normals)
+            return super().solve(F_req, T_req, d_W, contact, mu, normals, cog)
 
     kernel, forces.ForceLP = forces.ForceLP, Recording
     try:

@@ -28,40 +28,43 @@ import numpy as np
 from gaitflow.blocks.kernels.jit import njit
 
 BASIC, AT_LOWER, AT_UPPER = 0, 1, 2
+NO_BASIS = -1      # status[0] after Basis.reset: start from the slack basis
 OPTIMAL, SINGULAR, ITERATION_LIMIT, PRIMAL_INFEASIBLE, NOT_CERTIFIED = 0, 1, 2, 3, 4
 PIVOT_TOL = 1e-7    # smallest |pivot row entry| a column may enter on
 MAX_RESTARTS = 2
 
 
 class Basis:
-    """The solver's arrays for an (n_rows x n_cols + n_rows) kernel-form program."""
+    """The solver's arrays for an (n_rows x n_cols + n_rows) kernel-form program, packed
+    in four arrays so that a compiled call takes few arguments: ``basic`` (n_rows),
+    ``status`` (n), ``vectors`` (6, n): x, d, then the solver's scratch rows (right-hand
+    side, y, pivot row, column), ``square`` (2, n_rows, n_rows): the basis inverse and
+    the basis matrix being eliminated."""
 
     def __init__(self, n_cols, n_rows):
         n = n_cols + n_rows
         self.basic = np.empty(n_rows, dtype=np.int64)
         self.status = np.empty(n, dtype=np.int8)
-        self.x = np.zeros(n)
-        self.d = np.zeros(n)
-        self.inverse = np.zeros((n_rows, n_rows))
-        self.work = np.zeros((n_rows, n_rows))   # the basis matrix, eliminated
-        self.scratch = np.zeros((4, n))            # right-hand side, y, pivot row, column
+        self.vectors = np.zeros((6, n))
+        self.square = np.zeros((2, n_rows, n_rows))
+        self.x = self.vectors[0]
         self.reset()
 
     def reset(self):
-        """The slack basis: every row activity basic, every column at its lower bound."""
-        n_rows = len(self.basic)
-        slack_basis(self.basic, self.status, len(self.status) - n_rows)
+        """Back to the slack basis (made by the next :func:`dual_simplex`)."""
+        self.status[:] = NO_BASIS
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def slack_basis(basic, status, n_cols):
+    """Every row activity basic, every column at its lower bound."""
     for i in range(basic.shape[0]):
         basic[i] = n_cols + i
     for j in range(status.shape[0]):
         status[j] = BASIC if j >= n_cols else AT_LOWER
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def invert(K, basic, B, inverse):
     """inverse = K[:, basic]^-1 by Gauss-Jordan with partial pivoting; False if singular."""
     m = basic.shape[0]
@@ -95,7 +98,7 @@ def invert(K, basic, B, inverse):
     return True
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _primal_values(K, basic, status, x, inverse, rhs):
     """x of the basic variables from the nonbasic ones: x_B = -B^-1 K_N x_N."""
     m = basic.shape[0]
@@ -112,7 +115,7 @@ def _primal_values(K, basic, status, x, inverse, rhs):
         x[basic[i]] = -total
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _reduced_costs(K, cost, basic, inverse, d, y):
     """y = B^-T c_B and d = c - K^T y."""
     m = basic.shape[0]
@@ -128,15 +131,20 @@ def _reduced_costs(K, cost, basic, inverse, d, y):
         d[j] = total
 
 
-@njit
-def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work, scratch,
-                 max_iter, primal_tol, dual_tol):
-    """Solve from the given basis (from the slack basis if it is singular); returns
-    (code, pivots). On OPTIMAL, x is a certified optimal vertex (see :func:`certified`);
-    basic and status describe its basis. Each helper is called at one place only: numba
-    compiles a compiled callee once on its own and again inside each caller."""
+@njit(no_cpython_wrapper=True)
+def dual_simplex(K, cost, lo, hi, artificial, basic, status, vectors, square, max_iter,
+                 primal_tol, dual_tol):
+    """Solve from the given basis (from the slack basis if it is singular or NO_BASIS);
+    returns (code, pivots). vectors and square are those of :class:`Basis`. On OPTIMAL,
+    x = vectors[0] is a certified optimal vertex (see :func:`certified`); basic and status
+    describe its basis. Each helper is called at one place only: numba compiles a
+    compiled callee once on its own and again inside each caller."""
+    x, d = vectors[0], vectors[1]
+    rhs, y, alpha, column = vectors[2], vectors[3], vectors[4], vectors[5]
+    inverse, work = square[0], square[1]
     n = x.shape[0]
-    rhs, y, alpha, column = scratch[0], scratch[1], scratch[2], scratch[3]
+    if status[0] == NO_BASIS:
+        slack_basis(basic, status, n - basic.shape[0])
     pivots = 0
     restarts = 0      # from the slack basis, after a singular basis or a failed certificate
     refreshed = 0     # refactorings after a ratio test found no entering column
@@ -183,7 +191,7 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, x, d, inverse, work
         slack_basis(basic, status, n - basic.shape[0])
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column, max_iter, primal_tol, dual_tol):
     """Dual simplex pivots until the basic variables are within their bounds; returns
     (OPTIMAL, ITERATION_LIMIT or PRIMAL_INFEASIBLE, pivots)."""
@@ -282,7 +290,7 @@ def _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column, max_iter, pri
         pivots += 1
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def certified(K, lo, hi, artificial, basic, status, x, d, primal_tol, dual_tol):
     """Whether x, with reduced costs d (both freshly computed from the basis), is optimal
     for the program without its artificial bounds: K x = 0 to rounding, every bound kept

@@ -127,7 +127,7 @@ class ForceLP:
         self._program_args = (f_max, float(mu), float(tangential_weight), float(balance_weight))
         self._f_max_axes = force_limit_axes(f_max)
         self._highs_options = dict(highs_options or {})
-        self._max_pivots = int(self._highs_options.get("simplex_iteration_limit", MAX_PIVOTS))
+        max_pivots = int(self._highs_options.get("simplex_iteration_limit", MAX_PIVOTS))
         self._leg_cols = leg_columns(n, self._friction).astype(np.int32)
         self._stance_lo, self._stance_hi = stance_bounds(mode, f_max)
         self._wrench_rows = np.arange(N_WRENCH, dtype=np.int32)
@@ -136,41 +136,34 @@ class ForceLP:
         self._e_plus = 3 * n + (LOCAL_COLS_PER_LEG * n + 1 if self._friction else 0)
         if self._friction:
             self.ground_entries = ground_entries(n)
-        # the request, staged: the compiled kernel gets arrays of one type whatever it is given
-        self._required = np.zeros(N_WRENCH)
-        self._d_W = np.zeros((n, 3))
+        # The compiled step's arrays, packed so that a call takes few arguments (each costs
+        # ~0.1 us); the request is staged into them: the kernel gets arrays of one type
+        # whatever it is given.
+        request = self._request = np.zeros((n + 3, 3))   # F, T, c.o.g., feet
+        self._required = request[:2].reshape(N_WRENCH)
+        self._feet = request[3:]
         self._contact_in = np.zeros(n, dtype=bool)
-        self._mu_in = np.zeros(n)
-        self._normals_in = np.zeros((n, 3))
+        # ground: normals given, normals in use, mu given (column 0), mu in use (column 0)
+        ground = self._ground = np.zeros((4, n, 3))
+        self._normals_in, self._normals = ground[0], ground[1]
+        self._mu_in, self._mu = ground[2, :, 0], ground[3, :, 0]
+        out = self._out = np.zeros((2 * n + 1, 3))   # forces, lever arms, (objective, C)
+        self._forces, self._d_W = out[:n], out[n:2 * n]
         n_cols, n_rows = kernel_shape(mode, n)
-        self._K = np.zeros((n_rows, n_cols + n_rows))
-        self._cost, self._lo, self._hi = (np.zeros(n_cols + n_rows) for _ in range(3))
-        self._artificial = np.zeros(n_cols + n_rows, dtype=np.int8)
-        self._basis = Basis(n_cols, n_rows)
-        self._forces = np.zeros((n, 3))
-        self._info = np.zeros(2)   # objective, residual
-        self._e_plus_kernel = LOCAL_COLS_PER_LEG * n + 1 if self._friction else 3 * n
-        self._ground_given = np.zeros(2, dtype=bool)   # mu, normals
-        self._mu = np.zeros(n)
-        self._normals = np.zeros((n, 3))
-        basis = self._basis
-        program = (self._K, self._cost, self._lo, self._hi, self._artificial)
+        K = np.zeros((n_rows, n_cols + n_rows))
+        program = np.zeros((3, n_cols + n_rows))   # cost, lo, hi
+        artificial = np.zeros(n_cols + n_rows, dtype=np.int8)
+        basis = self._basis = Basis(n_cols, n_rows)
         if self._friction:
-            self._prepare = _prepare_friction
-            self._prepare_args = (self._required, self._d_W, self._contact_in, self._mu_in,
-                                  self._normals_in, self._ground_given, self._mu, self._normals,
-                                  float(f_max), self.weights, float(tangential_weight),
-                                  float(balance_weight), *program)
+            self._step = friction_step
+            params = np.array([float(f_max), float(tangential_weight), float(balance_weight),
+                               *self.weights])
         else:
-            self._prepare = _prepare_paper
-            self._prepare_args = (self._required, self._d_W, self._contact_in, self._f_max_axes,
-                                  self.weights, *program)
-        self._simplex_args = (*program, basis.basic, basis.status, basis.x, basis.d,
-                              basis.inverse, basis.work, basis.scratch, self._max_pivots,
-                              PRIMAL_TOL, DUAL_TOL)
-        self._result_args = (self._friction, basis.x, self._normals, self._contact_in,
-                             self._forces, self._cost, self.weights, self._e_plus_kernel,
-                             n_cols, self._info)
+            self._step = paper_step
+            params = np.array([*self._f_max_axes, *self.weights])
+        self._step_args = (K, program, artificial, basis.basic, basis.status, basis.vectors,
+                           basis.square, request, ground, params, out, self._contact_in,
+                           max_pivots)
         self.reset()
 
     def reset(self):
@@ -192,10 +185,12 @@ class ForceLP:
         self.basis_reuses = 0  # solves answered by the last basis, no pivot, no HiGHS
         self.highs_runs = 0    # solves handed to HiGHS
 
-    def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None) -> LPResult:
+    def solve(self, F_req, T_req, d_W, contact, mu=None, normals=None, cog=None) -> LPResult:
         """Distribute F_req (N) and T_req (N m, about the c.o.g.) to the legs in contact.
 
-        d_W: (n_legs, 3) c.o.g.-to-foot vectors, world frame, m. contact: (n_legs,) bool.
+        d_W: (n_legs, 3) c.o.g.-to-foot vectors, world frame, m; or, with ``cog`` (3,)
+        given, the feet's positions (the lever arms are then d_W - cog, taken in the
+        compiled step). contact: (n_legs,) bool.
         Friction mode only: mu, the friction coefficient per foot (scalar or (n_legs,)),
         and normals, (n_legs, 3) ground normals at the feet (any length); None keeps
         the previous values (initially the constructor's mu and +z).
@@ -203,48 +198,48 @@ class ForceLP:
         returns status "invalid_input" and leaves the model untouched.
         """
         start = time.perf_counter()
-        required = self._required
+        request = self._request
         try:
-            required[:3] = F_req
-            required[3:] = T_req
+            request[0] = F_req
+            request[1] = T_req
         except ValueError:
             raise ValueError("F_req and T_req must have 3 components each") from None
-        _stage(self._d_W, d_W)
+        request[2] = 0.0 if cog is None else cog
+        _stage(self._feet, d_W)
         _stage(self._contact_in, contact)
-        given = self._ground_given
+        given = 0
         if self._friction:
             # The same read-only arrays as last time (a simulation on flat ground) are
             # not read again: they cannot have changed.
-            given[0] = mu is not None and not (mu is self._mu_object and _read_only(mu))
-            given[1] = normals is not None and not (normals is self._normals_object
-                                                    and _read_only(normals))
-            if given[0]:
+            if mu is not None and not (mu is self._mu_object and _read_only(mu)):
                 _stage(self._mu_in, mu)
-            if given[1]:
+                given = GIVEN_MU
+            if normals is not None and not (normals is self._normals_object
+                                            and _read_only(normals)):
                 _stage(self._normals_in, normals)
-            valid = _prepare_friction(*self._prepare_args)
-            if valid:
-                if mu is not None:
-                    self._mu_object = mu
-                if normals is not None:
-                    self._normals_object = normals
-        else:
-            valid = _prepare_paper(*self._prepare_args)
-        if not valid:
-            return self._fallback("invalid_input", required, self._d_W, self._contact_in.copy(), 0,
-                                  start)
-        code, pivots = dual_simplex(*self._simplex_args)
+                given |= GIVEN_NORMALS
+        code, pivots = self._step(*self._step_args, given)
         if code == basis_reuse.OPTIMAL:
-            info = self._info
-            _result(*self._result_args)
+            if mu is not None:
+                self._mu_object = mu
+            if normals is not None:
+                self._normals_object = normals
             if not pivots:
                 self.basis_reuses += 1
             forces = self._forces.copy()
             self._last_good_forces = forces
+            info = self._out[-1]
             return LPResult(forces, float(info[1]), "optimal", float(info[0]),
                             time.perf_counter() - start, pivots)
+        if code == INVALID_INPUT:
+            return self._fallback("invalid_input", self._required, self._d_W,
+                                  self._contact_in.copy(), 0, start)
+        if mu is not None:
+            self._mu_object = mu
+        if normals is not None:
+            self._normals_object = normals
         self._basis.reset()   # the next solve starts from the slack basis, not this one
-        return self._solve_highs(required, self._d_W, self._contact_in.copy(), start)
+        return self._solve_highs(self._required, self._d_W, self._contact_in.copy(), start)
 
     def _solve_highs(self, required, d_W, contact, start) -> LPResult:
         """The request on the HiGHS model of the program as written (dense_program)."""
@@ -299,31 +294,34 @@ def _stage(staged, given):
         staged[...] = np.asarray(given, dtype=staged.dtype).reshape(staged.shape)
 
 
-@njit
-def _all_finite(required, d_W):
-    for value in required:
-        if not math.isfinite(value):
-            return False
+GIVEN_MU, GIVEN_NORMALS = 1, 2   # the step's ``given`` bits: new ground data staged
+INVALID_INPUT = -1                # the step's code for a request it refused
+
+
+@njit(no_cpython_wrapper=True)
+def _lever_arms(request, d_W):
+    """d_W = feet - c.o.g. (rows 3.. and 2 of the request); False if the request or
+    the lever arms are not all finite."""
+    finite = True
+    for row in range(2):
+        for axis in range(3):
+            finite = finite and math.isfinite(request[row, axis])
     for leg in range(d_W.shape[0]):
         for axis in range(3):
-            if not math.isfinite(d_W[leg, axis]):
-                return False
-    return True
+            d_W[leg, axis] = request[3 + leg, axis] - request[2, axis]
+            finite = finite and math.isfinite(d_W[leg, axis])
+    return finite
 
 
-@njit
-def _prepare_friction(required, d_W, contact, mu_in, normals_in, given, mu, normals, f_max,
-                      weights, tangential_weight, balance_weight, K, cost, lo, hi, artificial):
-    """Check a friction-mode request (False: invalid, nothing changed), take the new
-    ground, write the program. The solve is three compiled calls (this, the dual
-    simplex, :func:`_result`): nesting them would compile the solver twice over."""
-    if not _all_finite(required, d_W):
-        return False
-    if given[0]:
+@njit(no_cpython_wrapper=True)
+def _take_ground(ground, given):
+    """Check newly given mu and normals (False: invalid, nothing changed), then use them."""
+    mu_in, normals_in = ground[2, :, 0], ground[0]
+    if given & GIVEN_MU:
         for value in mu_in:
             if not (math.isfinite(value) and value >= 0.0):
                 return False
-    if given[1]:
+    if given & GIVEN_NORMALS:
         for leg in range(normals_in.shape[0]):
             length2 = 0.0
             for axis in range(3):
@@ -332,33 +330,17 @@ def _prepare_friction(required, d_W, contact, mu_in, normals_in, given, mu, norm
                 return False
         for leg in range(normals_in.shape[0]):
             for axis in range(3):
-                normals[leg, axis] = normals_in[leg, axis]
-    if given[0]:
+                ground[1, leg, axis] = normals_in[leg, axis]
+    if given & GIVEN_MU:
         for leg in range(mu_in.shape[0]):
-            mu[leg] = mu_in[leg]
-    fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals, f_max,
-                  weights, tangential_weight, balance_weight)
+            ground[3, leg, 0] = mu_in[leg]
     return True
 
 
-@njit
-def _prepare_paper(required, d_W, contact, f_max_axes, weights, K, cost, lo, hi, artificial):
-    """Check a paper-mode request (False: invalid), write the program."""
-    if not _all_finite(required, d_W):
-        return False
-    fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights)
-    return True
-
-
-@njit
-def _result(friction, x, normals, contact, forces, cost, weights, e_plus, n_cols, info):
-    """The forces of an optimal x, and info[:2] = (objective, C of eq. 6)."""
-    if friction:
-        friction_forces(x, normals, contact, forces)
-    else:
-        for leg in range(forces.shape[0]):
-            for axis in range(3):
-                forces[leg, axis] = x[3 * leg + axis] if contact[leg] else 0.0
+@njit(no_cpython_wrapper=True)
+def _report(program, x, weights, e_plus, n_cols, info):
+    """info[:2] = (objective, C of eq. 6) of an optimal x."""
+    cost = program[0]
     objective = 0.0
     for j in range(n_cols):
         objective += cost[j] * x[j]
@@ -367,6 +349,54 @@ def _result(friction, x, normals, contact, forces, cost, weights, e_plus, n_cols
         residual += weights[k] * abs(x[e_plus + k] - x[e_plus + N_WRENCH + k])
     info[0] = objective
     info[1] = residual
+
+
+@njit
+def friction_step(K, program, artificial, basic, status, vectors, square, request, ground,
+                  params, out, contact, max_pivots, given):
+    """One friction-mode solve (arrays of :class:`ForceLP`): check the request and the
+    newly given ground, write the program, run the dual simplex from the last basis,
+    write the forces. Returns (code, pivots): INVALID_INPUT (nothing changed) or the
+    dual simplex's code. One compiled call per solve: few arguments, one dispatch."""
+    n = contact.shape[0]
+    d_W = out[n:2 * n]
+    if not (_lever_arms(request, d_W) and _take_ground(ground, given)):
+        return INVALID_INPUT, 0
+    f_max, weights = params[0], params[3:]
+    mu, normals = ground[3, :, 0], ground[1]
+    fill_friction(K, program[0], program[1], program[2], artificial, request[:2].reshape(N_WRENCH),
+                  d_W, contact, mu, normals, f_max, weights, params[1], params[2])
+    code, pivots = dual_simplex(K, program[0], program[1], program[2], artificial, basic,
+                                status, vectors, square, max_pivots, PRIMAL_TOL, DUAL_TOL)
+    if code == basis_reuse.OPTIMAL:
+        x = vectors[0]
+        friction_forces(x, normals, contact, out[:n])
+        _report(program, x, weights, LOCAL_COLS_PER_LEG * n + 1, K.shape[1] - K.shape[0],
+                out[2 * n])
+    return code, pivots
+
+
+@njit
+def paper_step(K, program, artificial, basic, status, vectors, square, request, ground,
+               params, out, contact, max_pivots, given):
+    """One paper-mode solve, as :func:`friction_step` (no ground: ``ground`` and ``given``
+    are not read)."""
+    n = contact.shape[0]
+    d_W = out[n:2 * n]
+    if not _lever_arms(request, d_W):
+        return INVALID_INPUT, 0
+    weights = params[3:]
+    fill_paper(K, program[0], program[1], program[2], artificial, request[:2].reshape(N_WRENCH),
+               d_W, contact, params[:3], weights)
+    code, pivots = dual_simplex(K, program[0], program[1], program[2], artificial, basic,
+                                status, vectors, square, max_pivots, PRIMAL_TOL, DUAL_TOL)
+    if code == basis_reuse.OPTIMAL:
+        x = vectors[0]
+        for leg in range(n):
+            for axis in range(3):
+                out[leg, axis] = x[3 * leg + axis] if contact[leg] else 0.0
+        _report(program, x, weights, 3 * n, K.shape[1] - K.shape[0], out[2 * n])
+    return code, pivots
 
 
 def _build_highs(cost, A, row_lo, row_hi, col_lo, col_hi, highs_options):

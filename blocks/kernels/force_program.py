@@ -79,11 +79,11 @@ def tangent_basis(normals_W):
     return tuple(np.array(axis, dtype=float).reshape(-1, 3) for axis in zip(*frames))
 
 
-@njit
 def ground_frame(normal):
     """(n, t1, t2) of :func:`tangent_basis` for one foot, as tuples of floats.
 
-    Compiled: the distributor's kernel calls it at every solve.
+    Plain Python where Python calls it; the compiled kernels call its compiled twin,
+    :func:`compiled_ground_frame` (the same source, hence the same numbers).
     """
     x, y, z = normal[0], normal[1], normal[2]
     length = math.sqrt(x * x + y * y + z * z)
@@ -95,6 +95,9 @@ def ground_frame(normal):
     ax, ay, az = ax / length, ay / length, az / length
     return ((nx, ny, nz), (ax, ay, az),
             (ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax))
+
+
+compiled_ground_frame = njit(no_cpython_wrapper=True)(ground_frame)
 
 
 def leg_ground_coefficients(mu, normal):
@@ -266,7 +269,7 @@ def kernel_shape(mode, n_legs):
     return LOCAL_COLS_PER_LEG * n_legs + 1 + 2 * N_WRENCH, N_WRENCH + 3 * n_legs
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _max_abs(a):
     largest = 0.0
     for i in range(a.shape[0]):
@@ -275,7 +278,7 @@ def _max_abs(a):
     return largest
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _clear(K, cost, artificial):
     for r in range(K.shape[0]):
         for j in range(K.shape[1]):
@@ -285,7 +288,7 @@ def _clear(K, cost, artificial):
         artificial[j] = 0
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _force_column(K, col, axis, sign, dx, dy, dz):
     """A column whose unit of value is the force sign * axis at the lever arm d."""
     vx, vy, vz = sign * axis[0], sign * axis[1], sign * axis[2]
@@ -293,7 +296,7 @@ def _force_column(K, col, axis, sign, dx, dy, dz):
     K[3, col], K[4, col], K[5, col] = dy * vz - dz * vy, dz * vx - dx * vz, dx * vy - dy * vx
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_cols, e_bound):
     """e+ and e- of the six wrench rows, and those rows' activities fixed to R."""
     for k in range(N_WRENCH):
@@ -357,7 +360,7 @@ def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, norma
     peak_bound = 2.0 * f_max + 1.0                  # z = max fn <= f_max at an optimum
     for leg in range(n):
         c = LOCAL_COLS_PER_LEG * leg
-        n_W, t1_W, t2_W = ground_frame(normals_W[leg])
+        n_W, t1_W, t2_W = compiled_ground_frame(normals_W[leg])
         dx, dy, dz = d_W[leg, 0], d_W[leg, 1], d_W[leg, 2]
         # the columns' force directions n, t1, -t1, t2, -t2 and their torques d x (.)
         _force_column(K, c, n_W, 1.0, dx, dy, dz)
@@ -389,7 +392,7 @@ def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, norma
     _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_cols, e_bound)
 
 
-@njit
+@njit(no_cpython_wrapper=True)
 def friction_forces(x, normals_W, contact, forces):
     """World forces f_l = n fn + t1 (p1 - m1) + t2 (p2 - m2) of a kernel-form solution;
     exactly zero for swing legs."""
@@ -397,7 +400,7 @@ def friction_forces(x, normals_W, contact, forces):
         if not contact[leg]:
             forces[leg, 0] = forces[leg, 1] = forces[leg, 2] = 0.0
             continue
-        n_W, t1_W, t2_W = ground_frame(normals_W[leg])
+        n_W, t1_W, t2_W = compiled_ground_frame(normals_W[leg])
         c = LOCAL_COLS_PER_LEG * leg
         # A force on an octagon vertex lies on the cone itself: shrink the tangential part
         # by 1e-9 so that rounding never puts it outside (the ground would clip it).

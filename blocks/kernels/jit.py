@@ -1,15 +1,20 @@
 """The one home of numba set-up: compiled kernels import ``njit`` from here.
 
 numba writes its compile cache beside the source by default, i.e. into the repo or
-site-packages. Before numba is first imported this sets ``NUMBA_CACHE_DIR`` (unless the
-user set it) to ``$XDG_CACHE_HOME/gaitflow/numba/<fingerprint>`` (default
-``~/.cache/gaitflow/numba/...``), so a kernel compiles once, then loads from that cache.
+site-packages. Before numba is first imported this sets ``NUMBA_CACHE_DIR`` to
+``<root>/<fingerprint>``, where root is ``$XDG_CACHE_HOME/gaitflow/numba`` (default
+``~/.cache/gaitflow/numba``), or the user's own ``NUMBA_CACHE_DIR`` if they set one, so a
+kernel compiles once, then loads from that cache.
 
-numba checks a cached function against its own source file only, not against the
-compiled functions it calls: after an edit of a callee in another file it would load the
-stale caller. The fingerprint (of this folder's Python files: names, sizes, mtimes) gives
-every version of the kernels a cache of its own; compiled functions that call each
-other therefore live in this folder.
+numba checks a cached function against its own source file only (its size and mtime),
+not against the compiled functions it calls: after an edit of a callee in another file
+it would load the stale caller. The fingerprint (a hash of the contents of this
+folder's Python files) gives every version of the kernels a cache of its own; compiled
+functions that call each other therefore live in this folder. A child process inherits
+``NUMBA_CACHE_DIR`` as set here (e.g. another checkout's interpreter run by a
+benchmark's ``--versus``): a value this module set (``GAITFLOW_NUMBA_CACHE_DIR``
+says so) is not taken for the user's; the child keeps the root and uses its own
+fingerprint.
 """
 from __future__ import annotations
 
@@ -17,26 +22,39 @@ import hashlib
 import os
 from pathlib import Path
 
+# What this module set, for a child process to recognise: the cache dir and its root
+_SET_DIR, _SET_ROOT = "GAITFLOW_NUMBA_CACHE_DIR", "GAITFLOW_NUMBA_CACHE_ROOT"
+
 
 def kernels_fingerprint() -> str:
-    """A short hash of the compiled kernels' sources (this folder's .py files)."""
+    """A short hash of the compiled kernels' sources (this folder's .py files, by content)."""
     digest = hashlib.sha1()
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        stat = path.stat()
-        digest.update(f"{path.name}:{stat.st_size}:{stat.st_mtime_ns};".encode())
+        digest.update(f"{path.name}\0".encode())
+        digest.update(hashlib.sha1(path.read_bytes()).digest())
     return digest.hexdigest()[:16]
 
 
-def cache_dir() -> Path:
-    """Where compiled kernels are cached: $NUMBA_CACHE_DIR if the user set it, else the
-    user cache dir, one subfolder per version of the kernels."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return Path(os.environ["NUMBA_CACHE_DIR"])
+def cache_root() -> Path:
+    """The folder that holds one cache per version of the kernels: the user's
+    $NUMBA_CACHE_DIR if they set it, else the user cache dir (a NUMBA_CACHE_DIR
+    inherited from this module in a parent process stands for the parent's root)."""
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given and given == os.environ.get(_SET_DIR) and os.environ.get(_SET_ROOT):
+        return Path(os.environ[_SET_ROOT])
+    if given:
+        return Path(given)
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "gaitflow" / "numba" / kernels_fingerprint()
+    return Path(base) / "gaitflow" / "numba"
 
 
-os.environ["NUMBA_CACHE_DIR"] = str(cache_dir())
+def cache_dir() -> Path:
+    """Where this version of the compiled kernels is cached."""
+    return cache_root() / kernels_fingerprint()
+
+
+os.environ[_SET_ROOT] = str(cache_root())
+os.environ["NUMBA_CACHE_DIR"] = os.environ[_SET_DIR] = str(cache_dir())
 
 import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set)
 from numba.core import config as _config  # noqa: E402
@@ -46,9 +64,13 @@ if _config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:  # numba was imported bef
 
 
 def njit(function=None, **options):
-    """``numba.njit`` with the on-disk cache on unless told otherwise: ``@njit`` or
-    ``@njit(option=...)``."""
+    """``numba.njit`` with the on-disk cache on and no C callback wrapper (nothing here
+    takes kernels as first-class functions; it costs compile time), unless told
+    otherwise: ``@njit`` or ``@njit(option=...)``. A kernel only other kernels call
+    should pass ``no_cpython_wrapper=True``: its Python entry would be compiled for
+    nothing."""
     options.setdefault("cache", True)
+    options.setdefault("no_cfunc_wrapper", True)
     if function is None:
         return numba.njit(**options)
     return numba.njit(**options)(function)

@@ -67,7 +67,7 @@ class ForceDistributor(Block):
                        tangential_weight=p.tangential_weight, balance_weight=p.balance_weight)
 
     def output(self, t, u, x, s):
-        res = s.cache.solve(u.F_r, u.T_r, u.p_feet - u.c, u.contact, mu=u.mu, normals=u.normal)
+        res = s.cache.solve(u.F_r, u.T_r, u.p_feet, u.contact, mu=u.mu, normals=u.normal, cog=u.c)
         code = STATUS_CODES.get(res.status, 1)
         if code:
             s.note(t, f"LP {res.status}: holding the last good forces")
