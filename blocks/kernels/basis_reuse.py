@@ -81,19 +81,23 @@ def invert(K, basic, B, inverse):
                 pivot, largest = r, abs(B[r, col])
         if largest < 1e-11:
             return False
+        # B's columns up to col are not read again: only those after it are updated
         if pivot != col:
-            for j in range(m):
+            for j in range(col, m):
                 B[col, j], B[pivot, j] = B[pivot, j], B[col, j]
+            for j in range(m):
                 inverse[col, j], inverse[pivot, j] = inverse[pivot, j], inverse[col, j]
         scale = 1.0 / B[col, col]
-        for j in range(m):
+        for j in range(col + 1, m):
             B[col, j] *= scale
+        for j in range(m):
             inverse[col, j] *= scale
         for r in range(m):
             factor = B[r, col]
             if r != col and factor != 0.0:
-                for j in range(m):
+                for j in range(col + 1, m):
                     B[r, j] -= factor * B[col, j]
+                for j in range(m):
                     inverse[r, j] -= factor * inverse[col, j]
     return True
 
@@ -125,20 +129,22 @@ def _reduced_costs(K, cost, basic, inverse, d, y):
             total += inverse[i, r] * cost[basic[i]]
         y[r] = total
     for j in range(d.shape[0]):
-        total = cost[j]
-        for r in range(m):
-            total -= K[r, j] * y[r]
-        d[j] = total
+        d[j] = cost[j]
+    for r in range(m):   # row by row (contiguous), each d[j] summed in the same order
+        for j in range(d.shape[0]):
+            d[j] -= K[r, j] * y[r]
 
 
-@njit(no_cpython_wrapper=True)
+@njit(inline='always')
 def dual_simplex(K, cost, lo, hi, artificial, basic, status, vectors, square, max_iter,
                  primal_tol, dual_tol):
     """Solve from the given basis (from the slack basis if it is singular or NO_BASIS);
     returns (code, pivots). vectors and square are those of :class:`Basis`. On OPTIMAL,
     x = vectors[0] is a certified optimal vertex (see :func:`certified`); basic and status
     describe its basis. Each helper is called at one place only: numba compiles a
-    compiled callee once on its own and again inside each caller."""
+    compiled callee once on its own and LLVM optimises it again inside each caller.
+    This function is inlined (numba IR) into the distributor's step, which calls it
+    once: a level less of that (~0.8 s less CPU of a first run's compile)."""
     x, d = vectors[0], vectors[1]
     rhs, y, alpha, column = vectors[2], vectors[3], vectors[4], vectors[5]
     inverse, work = square[0], square[1]

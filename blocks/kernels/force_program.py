@@ -309,12 +309,14 @@ def _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_col
         lo[n_cols + k] = hi[n_cols + k] = required[k]
 
 
-@njit
+@njit(inline='always')
 def fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, weights):
     """Write the paper-mode program (eqs. 4-7) for this request into the kernel form.
 
     Columns [f_1 .. f_n | e+ | e-], rows the six wrench components; K, cost, lo, hi and
     ``artificial`` (1: lower bound artificial, 2: upper, 0: none) are written in full.
+    Inlined into the distributor's step, like :func:`fill_friction` (see
+    :func:`.basis_reuse.dual_simplex`).
     """
     n = d_W.shape[0]
     n_cols = 3 * n + 2 * N_WRENCH
@@ -338,7 +340,7 @@ def fill_paper(K, cost, lo, hi, artificial, required, d_W, contact, f_max_axes, 
     _wrench_slacks(K, cost, lo, hi, artificial, required, weights, e_plus, n_cols, e_bound)
 
 
-@njit
+@njit(inline='always')
 def fill_friction(K, cost, lo, hi, artificial, required, d_W, contact, mu, normals_W, f_max,
                   weights, tangential_weight, balance_weight):
     """Write the friction-mode program for this request into the kernel form.
