@@ -26,10 +26,10 @@ from pathlib import Path
 _SET_DIR, _SET_ROOT = "GAITFLOW_NUMBA_CACHE_DIR", "GAITFLOW_NUMBA_CACHE_ROOT"
 
 
-def kernels_fingerprint() -> str:
-    """A short hash of the compiled kernels' sources (this folder's .py files, by content)."""
+def kernels_fingerprint(folder: Path = Path(__file__).parent) -> str:
+    """A short hash of the compiled kernels' sources (the folder's .py files, by content)."""
     digest = hashlib.sha1()
-    for path in sorted(Path(__file__).parent.glob("*.py")):
+    for path in sorted(folder.glob("*.py")):
         digest.update(f"{path.name}\0".encode())
         digest.update(hashlib.sha1(path.read_bytes()).digest())
     return digest.hexdigest()[:16]

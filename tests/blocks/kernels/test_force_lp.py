@@ -486,3 +486,45 @@ def test_the_private_highs_class_the_distributor_uses_is_still_there():
     assert {"run", "addCols", "addRows", "changeRowsBounds", "getSolution"} <= called
     missing = sorted(name for name in called if not callable(getattr(highspy._Highs, name, None)))
     assert not missing, f"highspy._Highs has no {missing}"
+
+
+@pytest.mark.parametrize("mode", ["paper", "friction"])
+def test_feet_and_cog_give_the_lever_arms_answer_bit_for_bit(mode):
+    """solve(..., feet, cog=c) takes d = feet - c in the compiled step: the same numbers
+    as numpy's subtraction before the call."""
+    rng = np.random.default_rng(80)
+    with_cog, lever_arms = make(mode), make(mode)
+    normals, mu = random_ground(rng)
+    for _ in range(30):
+        feet, cog = random_d(rng) + rng.normal(0, 0.3, 3), rng.normal(0, 0.3, 3)
+        contact = random_stance(rng, int(rng.integers(1, 5)))
+        F_req, T_req = rng.normal(0, 80, 3) + [0, 0, 250], rng.normal(0, 15, 3)
+        a = with_cog.solve(F_req, T_req, feet, contact, mu, normals, cog=cog)
+        b = lever_arms.solve(F_req, T_req, feet - cog, contact, mu, normals)
+        assert a.status == b.status == "optimal"
+        np.testing.assert_array_equal(a.forces, b.forces)
+        assert (a.residual, a.objective, a.iterations) == (b.residual, b.objective, b.iterations)
+
+
+def test_a_run_compiles_one_step_of_its_own_mode_whatever_the_inputs_types():
+    """Constructing a distributor compiles nothing; a friction-mode run compiles (or
+    loads) the friction step alone, once: lists, read-only, non-contiguous or integer
+    inputs are staged into the step's own arrays, never a new signature."""
+    script = (
+        "import numpy as np\n"
+        "from gaitflow.blocks.kernels import force_distributor as fd\n"
+        "lp = fd.ForceLP(4, 'friction', f_max=400.0)\n"
+        "assert not fd.friction_step.signatures, 'compiled at construction'\n"
+        "d = np.array([[0.3, 0.1, -0.5], [0.3, -0.1, -0.5], [-0.3, 0.1, -0.5], [-0.3, -0.1, -0.5]])\n"
+        "ro = d.copy(); ro.setflags(write=False)\n"
+        "wide = np.zeros((4, 6)); wide[:, ::2] = d\n"
+        "calls = [(d, np.ones(4, bool)), (ro, [True, True, False, True]), (wide[:, ::2], np.array([1, 1, 1, 0])),\n"
+        "         (d.tolist(), np.ones(4, bool)[::-1])]\n"
+        "for feet, contact in calls:\n"
+        "    r = lp.solve([0, 0, 250], np.zeros(3), feet, contact, mu=0.8, normals=np.tile([0, 0, 1], (4, 1)),\n"
+        "                 cog=np.array([0, 0, 0.01])[::1])\n"
+        "    assert r.status == 'optimal', r.status\n"
+        "print(len(fd.friction_step.signatures), len(fd.paper_step.signatures))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["1", "0"]
