@@ -257,6 +257,8 @@ class GaitController(Block):
     def output(self, t, u, x, s):
         d, cache = s.d, s.cache
         state, v = d["state"], d["v_body"]
+        if type(state) is not list or type(v) is not list:   # set from outside (linearize, a session)
+            cache = None
         if cache is not None and cache[0] == state:
             leg_state, contact = cache[1], cache[2]
         else:
