@@ -19,8 +19,8 @@ session saved:
 * sim/wall: simulated time over wall time across the window (1x: 1.0; goal >= 0.98);
 * frames/s: images the page's 3D view loaded (its <img>'s load events, counted in the
   page), over the window (goal >= 20);
-* CPU a frame: the server's CPU time outside its main thread (the frame thread and the
-  renderer's), per frame rendered; and the main thread's share (simulation, web socket);
+* CPU a frame: the frame process's CPU time (viz/live/frames.py: pose, render, JPEG) per
+  frame it drew; and the server's main thread's share (simulation, web socket);
 * latency: from the key event (or the click's pointerup) in the page, on the page's
   clock, to the wall time of the slice in which the command's output changed: the user
   command's ``yaw_rate_d`` for a steer key, the ball's position for a click (median and
@@ -49,9 +49,17 @@ SLICES = "slices.json"
 
 # ---- the server side: gaitflow live with its slices stamped -----------------------------------
 
+def _cpu_of(pid: int) -> float:
+    """A process's CPU time (user + system, s) from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def serve(diagram: str, out: Path, port: int, fps: float) -> int:
     """``gaitflow live`` with every slice of simulation recorded (wall time, step, CPU
-    time) and the frames rendered counted, written to ``out/../slices.json`` on save."""
+    time) and every frame drawn (wall time, the frame process's CPU time), written to
+    ``out/../slices.json`` on save."""
+    import multiprocessing
     os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
     from gaitflow.diagrams.model.loader import load_diagram
     from gaitflow.viz.live import app
@@ -65,13 +73,15 @@ def serve(diagram: str, out: Path, port: int, fps: float) -> int:
             if self.session.n != n:
                 self.slices.append((time.time(), self.session.n, time.process_time(), time.thread_time()))
 
-        def frame_scene(self, rec=None):
-            self.rendered.append(time.time())
-            return super().frame_scene(rec)
+        def drawn(self, number, shot):
+            super().drawn(number, shot)
+            pids = [p.pid for p in multiprocessing.active_children()]
+            self.rendered.append((time.time(), sum(_cpu_of(pid) for pid in pids)))
 
         def reset(self):
             super().reset()
-            self.slices, self.rendered = [], []
+            self.slices = []
+            self.rendered = getattr(self, "rendered", [])
 
         def save(self):
             path = super().save()
@@ -176,7 +186,9 @@ def one_run(diagram: str, seconds: float, fps: float, tmp: Path) -> dict:
     n0, n1 = np.interp([t0, t1], slices[:, 0], slices[:, 1])
     c0, c1 = np.interp([t0, t1], slices[:, 0], slices[:, 2])
     m0, m1 = np.interp([t0, t1], slices[:, 0], slices[:, 3])      # the main thread's: the simulation, the web
-    rendered = sum(t0 <= r <= t1 for r in stamped["rendered"])
+    drawn = np.array(stamped["rendered"])
+    rendered = int(np.sum((drawn[:, 0] >= t0) & (drawn[:, 0] <= t1)))
+    f0, f1 = np.interp([t0, t1], drawn[:, 0], drawn[:, 1])        # the frame process's CPU
     frames = [f for f in probe["frames"] if t0 * 1000 <= f <= t1 * 1000]
     sig = np.load(out / "signals.npz")
     entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
@@ -190,8 +202,9 @@ def one_run(diagram: str, seconds: float, fps: float, tmp: Path) -> dict:
         lat = effect_latencies(events, entries, "command.steer", sig["command.yaw_rate_d"], slices, log_every)
         n_events = len(events)
     return {"ratio": (n1 - n0) * h / (t1 - t0), "fps": len(frames) / (t1 - t0), "latency": lat, "events": n_events,
-            "cpu": (c1 - c0) / (t1 - t0), "rendered": rendered,
-            "frame_ms": 1000 * ((c1 - c0) - (m1 - m0)) / max(rendered, 1), "main": (m1 - m0) / (t1 - t0),
+            "cpu": ((c1 - c0) + (f1 - f0)) / (t1 - t0), "rendered": rendered,   # the server and its frame process
+            "frame_ms": 1000 * (f1 - f0) / max(rendered, 1), "main": (m1 - m0) / (t1 - t0),
+            "frames_cpu": (f1 - f0) / (t1 - t0),
             "offset_ms": 1000 * statistics.median(offset),
             "load": 0.5 * (load0 + load1)}
 
@@ -230,9 +243,10 @@ def main(argv=None) -> int:
               f"{100 * statistics.median(r['cpu'] for r in runs):9.0f} % {statistics.median(r['load'] for r in runs):5.2f}")
         each = {key: " ".join(fmt.format(r[key]) for r in runs)
                 for key, fmt in (("ratio", "{:.3f}"), ("fps", "{:.1f}"), ("offset_ms", "{:+.1f}"), ("rendered", "{}"),
-                                 ("frame_ms", "{:.0f}"), ("main", "{:.2f}"))}
+                                 ("frame_ms", "{:.0f}"), ("main", "{:.2f}"), ("frames_cpu", "{:.2f}"))}
         print(f"{'':18s} runs: sim/wall {each['ratio']}, frames/s {each['fps']}, frames rendered {each['rendered']}, "
-              f"CPU a frame {each['frame_ms']} ms, main thread (simulation, web) {each['main']} cores, "
+              f"CPU a frame {each['frame_ms']} ms, frame process {each['frames_cpu']} cores, "
+              f"main thread (simulation, web) {each['main']} cores, "
               f"page clock - time.time() {each['offset_ms']} ms")
         ok &= ratio >= GOALS["ratio"] and fps >= GOALS["fps"] and p95 < GOALS["latency_ms"] and len(lat) > 0
     print(f"goals: sim/wall >= {GOALS['ratio']}, frames/s >= {GOALS['fps']:g}, latency median and p95 < "

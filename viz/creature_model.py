@@ -38,23 +38,26 @@ def frame_matrix(R: np.ndarray, origin, scale=(1.0, 1.0, 1.0)) -> np.ndarray:
 
 
 def segment_matrix(a, b, radius: float, up=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, float]:
-    """The matrix that puts the unit segment (z from 0 to 1, radius 1) between a and b."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    d = b - a
-    length = float(np.linalg.norm(d))
+    """The matrix that puts the unit segment (z from 0 to 1, radius 1) between a and b
+    (in floats: a frame poses dozens of these, np.cross on 3-vectors costs ten times more)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    d0, d1, d2 = float(b[0]) - a0, float(b[1]) - a1, float(b[2]) - a2
+    length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     m = np.eye(4)
     if length < 1e-9:
         m[:3, :3] = 0.0
-        m[:3, 3] = a
+        m[:3, 3] = (a0, a1, a2)
         return m, 0.0
-    z = d / length
-    ref = np.asarray(up, float)
-    if abs(float(z @ ref)) > 0.95:
-        ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(ref, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x * radius, y * radius, z * length, a
+    z0, z1, z2 = d0 / length, d1 / length, d2 / length
+    r0, r1, r2 = float(up[0]), float(up[1]), float(up[2])
+    if abs(z0 * r0 + z1 * r1 + z2 * r2) > 0.95:
+        r0, r1, r2 = (1.0, 0.0, 0.0) if abs(z0) < 0.9 else (0.0, 1.0, 0.0)
+    x0, x1, x2 = r1 * z2 - r2 * z1, r2 * z0 - r0 * z2, r0 * z1 - r1 * z0    # ref x z
+    n = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    x0, x1, x2 = x0 / n, x1 / n, x2 / n
+    y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0    # z x x
+    m[:3, :] = ((x0 * radius, y0 * radius, z0 * length, a0), (x1 * radius, y1 * radius, z1 * length, a1),
+                (x2 * radius, y2 * radius, z2 * length, a2))
     return m, length
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -135,21 +136,83 @@ def framing(geometry) -> tuple[np.ndarray, float]:
     return aim, float(max(0.5 * math.hypot(extent[0], extent[1]), 0.75 * extent[2]))
 
 
+def ground_height(rec: Recording, x, y) -> np.ndarray:
+    """G(x, y) of the run's terrain, as floats."""
+    return np.asarray(rec.terrain.height(np.asarray(x, float), np.asarray(y, float)), float)
+
+
+@dataclass(frozen=True)
+class Shot:
+    """The camera of one frame: its composite projection ``matrix`` (world -> normalised
+    device coordinates), the image ``size`` (w, h) and the ``ground`` drawn (x0, x1, y0, y1).
+    Plain numbers, so a frame rendered in another process can be clicked on here."""
+
+    matrix: np.ndarray
+    size: tuple[int, int]
+    ground: tuple[float, float, float, float]
+
+    def project(self, points) -> np.ndarray:
+        """Pixel coordinates (column from the left, row from the top) of world points (m, 3);
+        NaN for points behind the camera."""
+        pts = np.atleast_2d(np.asarray(points, float))
+        w, h = self.size
+        hom = np.column_stack([pts, np.ones(len(pts))]) @ self.matrix.T
+        out = np.full((len(pts), 2), np.nan)
+        ok = hom[:, 3] > 1e-9
+        ndc = hom[ok, :2] / hom[ok, 3:4]
+        out[ok, 0] = (ndc[:, 0] + 1.0) * 0.5 * w - 0.5
+        out[ok, 1] = (1.0 - ndc[:, 1]) * 0.5 * h - 0.5
+        return out
+
+    def ground_point(self, u: float, v: float, ground_z) -> np.ndarray | None:
+        """The terrain point (x, y, G(x, y)) seen at pixel (u, v) (as ``project``), or None
+        where the pixel shows sky: the ray from the camera through the pixel, met with the
+        ground ``ground_z(x, y)`` by bisection on z - G(x, y) (exact on flat ground, within
+        1 mm on any terrain)."""
+        w, h = self.size
+        A = np.linalg.inv(self.matrix)
+        x, y = 2.0 * (u + 0.5) / w - 1.0, 1.0 - 2.0 * (v + 0.5) / h
+        near, far = (A @ np.array([x, y, z, 1.0]) for z in (-1.0, 1.0))
+        a, b = near[:3] / near[3], far[:3] / far[3]
+
+        def above(s):
+            p = a + s * (b - a)
+            return p[2] - float(ground_z(p[0], p[1]))
+
+        ss = np.linspace(0.0, 1.0, 513)
+        pts = a[None] + ss[:, None] * (b - a)[None]
+        gap = pts[:, 2] - ground_z(pts[:, 0], pts[:, 1])
+        below = np.flatnonzero(gap <= 0.0)
+        if not len(below) or below[0] == 0:
+            return None
+        lo, hi = ss[below[0] - 1], ss[below[0]]
+        while (hi - lo) * np.linalg.norm(b - a) > 1e-4:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if above(mid) > 0.0 else (lo, mid)
+        p = a + 0.5 * (lo + hi) * (b - a)
+        x0, x1, y0, y1 = self.ground
+        if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):   # beyond the ground drawn: sky there
+            return None
+        return np.array([p[0], p[1], float(ground_z(p[0], p[1]))])
+
+
 class Track:
     """The recorded motion, ready to pose the animal at any time t (nearest sample)."""
 
-    def __init__(self, rec: Recording):
+    def __init__(self, rec: Recording, geometry: AnimalGeometry | None = None):
         rec.require("body.c", "body.rpy")
         self.rec = rec
         self.t = rec.t
         self.c = rec.get("body.c")
         self.rpy = rec.get("body.rpy")
         self.R = rpy_to_rotmat(*self.rpy.T)
-        creature = rec.creature
-        if creature is None:
-            from gaitflow.blocks.framework.errors import GaitflowError
-            raise GaitflowError(f"{rec.path}: the run has no creature (no gait.GaitController in diagram.yaml)")
-        self.geometry = AnimalGeometry(creature)
+        if geometry is None:   # (a live view passes the one it has: the same creature every frame)
+            if rec.creature is None:
+                from gaitflow.blocks.framework.errors import GaitflowError
+                raise GaitflowError(f"{rec.path}: the run has no creature (no gait.GaitController in diagram.yaml)")
+            geometry = AnimalGeometry(rec.creature)
+        self.geometry = geometry
+        creature = geometry.creature
         n = creature.n_legs
         legs = rec.get("legs.points")
         if legs is None:
@@ -416,11 +479,12 @@ class Scene:
         if self._caption is not None:
             self._caption.set_text("upper_left", self.caption(k))
         pos, focal, up = self.camera_at(t)
-        cam = p.camera
-        cam.position, cam.focal_point, cam.up = pos, focal, up
-        cam.view_angle = self.view_angle
-        far = 4.0 * self.cam_dist[k] + 30.0
-        cam.clipping_range = (0.05, far)
+        cam = p.camera   # (through VTK: pyvista's setters reset the clipping range, set right here)
+        cam.SetPosition(pos)
+        cam.SetFocalPoint(focal)
+        cam.SetViewUp(up)
+        cam.SetViewAngle(self.view_angle)
+        cam.SetClippingRange(0.05, 4.0 * self.cam_dist[k] + 30.0)
 
     def caption(self, k: int) -> str:
         tr = self.track
@@ -453,10 +517,12 @@ class Scene:
             m[:3, 1] *= thick
             actor.user_matrix = m
             slip = tr.slip is not None and bool(tr.slip[k, i])
-            actor.prop.color = "#e02020" if slip else "#ff8c00"
+            if getattr(actor, "_slip", False) != slip:   # (a colour parsed only when it changes)
+                actor.prop.color = "#e02020" if slip else "#ff8c00"
+                actor._slip = slip
 
     def _ground_z(self, x, y) -> np.ndarray:
-        return np.asarray(self.rec.terrain.height(np.asarray(x, float), np.asarray(y, float)), float)
+        return ground_height(self.rec, x, y)
 
     def _update_support(self, k: int) -> None:
         if self._support is None:
@@ -488,7 +554,9 @@ class Scene:
         inside = point_in_support(c[:2], feet[:, :2])
         r = 0.035 * max(tr.geometry.L, 0.3)
         self._cog.user_matrix = sphere_matrix((c[0], c[1], gz + lift), r)
-        self._cog.prop.color = "#18a018" if inside else "#d02020"
+        if getattr(self, "_cog_inside", None) != inside:
+            self._cog.prop.color = "#18a018" if inside else "#d02020"
+            self._cog_inside = inside
         self._cog_line.user_matrix = np.column_stack([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, c[2] - gz, 0],
                                                       [c[0], c[1], gz, 1]])
 
@@ -539,61 +607,27 @@ class Scene:
         img = self.plotter.screenshot(return_img=True)
         return np.ascontiguousarray(img[:, :, :3])
 
-    def project(self, points) -> np.ndarray:
-        """Pixel coordinates (column from the left, row from the top) of world points (m, 3),
-        with the camera of the last frame; NaN for points behind the camera."""
-        pts = np.atleast_2d(np.asarray(points, float))
+    def shot(self) -> Shot:
+        """The camera of the last frame, apart from the plotter (it can be sent elsewhere)."""
         w, h = self.plotter.window_size
-        cam = self.plotter.camera
-        M = cam.GetCompositeProjectionTransformMatrix(w / h, -1, 1)
-        A = np.array([[M.GetElement(i, j) for j in range(4)] for i in range(4)])
-        hom = np.column_stack([pts, np.ones(len(pts))]) @ A.T
-        out = np.full((len(pts), 2), np.nan)
-        ok = hom[:, 3] > 1e-9
-        ndc = hom[ok, :2] / hom[ok, 3:4]
-        out[ok, 0] = (ndc[:, 0] + 1.0) * 0.5 * w - 0.5
-        out[ok, 1] = (1.0 - ndc[:, 1]) * 0.5 * h - 0.5
-        return out
+        M = self.plotter.camera.GetCompositeProjectionTransformMatrix(w / h, -1, 1)
+        x0, x1, y0, y1, _, _ = self.terrain_mesh.bounds
+        return Shot(np.array([[M.GetElement(i, j) for j in range(4)] for i in range(4)]), (w, h), (x0, x1, y0, y1))
+
+    def project(self, points) -> np.ndarray:
+        """Pixel coordinates of world points with the camera of the last frame (``Shot.project``)."""
+        return self.shot().project(points)
 
     def ground_point(self, u: float, v: float) -> np.ndarray | None:
-        """The terrain point (x, y, G(x, y)) seen at pixel (u, v) of the last frame
-        (column from the left, row from the top, as ``project``), or None where the
-        pixel shows sky: the ray from the camera through the pixel, met with the ground
-        by bisection on z - G(x, y) (exact on flat ground, within 1 mm on any terrain)."""
-        w, h = self.plotter.window_size
-        cam = self.plotter.camera
-        M = cam.GetCompositeProjectionTransformMatrix(w / h, -1, 1)
-        A = np.linalg.inv(np.array([[M.GetElement(i, j) for j in range(4)] for i in range(4)]))
-        x, y = 2.0 * (u + 0.5) / w - 1.0, 1.0 - 2.0 * (v + 0.5) / h
-        near, far = (A @ np.array([x, y, z, 1.0]) for z in (-1.0, 1.0))
-        a, b = near[:3] / near[3], far[:3] / far[3]
-
-        def above(s):
-            p = a + s * (b - a)
-            return p[2] - float(self._ground_z(p[0], p[1]))
-
-        ss = np.linspace(0.0, 1.0, 513)
-        pts = a[None] + ss[:, None] * (b - a)[None]
-        gap = pts[:, 2] - self._ground_z(pts[:, 0], pts[:, 1])
-        below = np.flatnonzero(gap <= 0.0)
-        if not len(below) or below[0] == 0:
-            return None
-        lo, hi = ss[below[0] - 1], ss[below[0]]
-        while (hi - lo) * np.linalg.norm(b - a) > 1e-4:
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if above(mid) > 0.0 else (lo, mid)
-        p = a + 0.5 * (lo + hi) * (b - a)
-        x0, x1, y0, y1, _, _ = self.terrain_mesh.bounds
-        if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):   # beyond the ground drawn: sky there
-            return None
-        return np.array([p[0], p[1], float(self._ground_z(p[0], p[1]))])
+        """The terrain point seen at pixel (u, v) of the last frame (``Shot.ground_point``)."""
+        return self.shot().ground_point(u, v, self._ground_z)
 
     def follow(self, rec: Recording, target, yaw: float, dist: float | None = None) -> None:
         """Show ``rec`` (the latest seconds of the same run: a live session's window) with
         the camera aimed at ``target`` from ``yaw`` (and ``dist``, or the distance it had),
         held there instead of the recorded path; then ``set_time`` poses it."""
         self.rec = rec
-        self.track = Track(rec)
+        self.track = Track(rec, self.track.geometry)
         n = len(self.track.t)
         dist = float(self.cam_dist[-1]) if dist is None else float(dist)
         self.cam_target = np.repeat(np.asarray(target, float)[None], n, 0)

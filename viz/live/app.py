@@ -3,8 +3,9 @@
     gaitflow live dog_live [--host 127.0.0.1] [--port 8080]
 
 The page shows the 3D animal with the camera following (the same viz.scene.Scene the
-videos use, rendered off-screen in a thread of its own and streamed as JPEGs), in a
-pursuit the ball put where the ground is clicked; the simulation paced to the
+videos use, rendered off-screen in a process of its own, viz/live/frames.py, and pulled
+by the page as JPEGs, one as soon as the last is shown), in a pursuit the ball put where
+the ground is clicked; the simulation paced to the
 wall clock (speed 0.25x..4x), pause, single step and reset; the arrow keys or W/A/S/D
 hold the user command's throttle and steer (gait.UserCommand: a held key ramps the
 desired speed and turns the heading); the commanded and actual speed and heading;
@@ -26,13 +27,16 @@ from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.diagrams.model.loader import diagram_to_dict
 from gaitflow.solvers.session import Session
 from gaitflow.viz.live.charts import footfall, panel
+from gaitflow.viz.live.frames import FRAME_WINDOW_S, JPEG_QUALITY, LiveView
 from gaitflow.viz.recording import Recording
-from gaitflow.viz.scene import VIEWS, Scene, framing
+from gaitflow.viz.scene import Scene, Shot, ground_height
 
-FPS = 24.0            # frames the page is sent at most, per second
-SLICE_S = 0.01        # the simulation is advanced at least this often (s of wall time)
-JPEG_QUALITY = 70     # of the frames streamed to the page (about 20 kB at 720x480)
+FPS = 24.0            # frames rendered at most, per second
+SLICE_S = 0.005       # the simulation is advanced at least this often (s of wall time)
+TICK_BUDGET_S = 0.02  # and for at most this long at a time (the web socket's keys wait meanwhile)
+FRAME_URL = "/gaitflow-frame"
 CHART_HZ = 5.0        # strip chart updates per second
+READOUT_HZ = 10.0     # updates of the numbers below the view per second
 WINDOW_S = 6.0        # seconds the charts show
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: key -> (external input key, value while held)
@@ -66,27 +70,53 @@ KEY_SCRIPT = """
       const r = el.getBoundingClientRect();
       if (type === "pointerdown") down = [e.clientX, e.clientY];
       if (type === "pointerup" && down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) < 6) {
-        window.trame.trigger("live_click", [e.clientX - r.left, e.clientY - r.top, r.width, r.height]);
+        const img = el.querySelector("img");
+        window.trame.trigger("live_click", [e.clientX - r.left, e.clientY - r.top, r.width, r.height,
+                                            img ? +(img.dataset.frame || 0) : 0]);
         down = null;
       }
     }, true);
   }
+  // the frames: the newest JPEG fetched as soon as the last one is shown (the server
+  // answers when one newer than ours is ready)
+  (async function frames() {
+    let number = 0, url = null;
+    const pause = (ms) => new Promise((done) => setTimeout(done, ms));
+    for (;;) {
+      const img = document.querySelector("#view3d img");
+      if (!img) { await pause(50); continue; }
+      try {
+        const r = await fetch("%s?after=" + number, {cache: "no-store"});
+        if (r.status !== 200) { await pause(r.status === 204 ? 0 : 200); continue; }
+        const next = URL.createObjectURL(await r.blob());
+        await new Promise((done) => { img.onload = img.onerror = done; img.src = next; });
+        number = +r.headers.get("X-Frame");
+        img.dataset.frame = number;
+        if (url) URL.revokeObjectURL(url);
+        url = next;
+      } catch (err) { await pause(200); }
+    }
+  })();
 })();
 """
 
 
 class LiveLab:
-    """The session, its 3D scene and what the page shows, independent of the web layer
-    (the tests and benchmarks/live.py drive it directly too)."""
+    """The session and what the page shows, independent of the web layer (the tests and
+    benchmarks/live.py drive it directly too). Its frames are a FrameProcess's in the
+    server; ``frame_scene`` and ``image`` draw them here (a LiveView of its own)."""
 
     def __init__(self, diagram, out_dir: str | Path, size=(720, 480)):
         self.diagram = diagram
-        self._diagram_dict = diagram_to_dict(diagram)   # what a Recording carries (creature, ground)
+        self.diagram_dict = diagram_to_dict(diagram)   # what a Recording carries (creature, ground)
+        self._ground = Recording(Path(diagram.name), np.zeros(0), {}, {}, self.diagram_dict)
         self.out_dir = Path(out_dir)
         self.size = size
         self.knobs = {k.path: k for k in diagram.live}
         self.speed = 1.0
         self.paused = False
+        self.view: LiveView | None = None   # frames drawn here (frame_scene)
+        self.shots: dict[int, Shot] = {}    # the cameras of the frames the frame process drew, by number
         self.reset()
         blocks = self.session.system.blocks
         self.command = next((b.name for b in blocks if b.type_name == "gait.UserCommand"), None)
@@ -97,8 +127,9 @@ class LiveLab:
         self._wall = time.perf_counter()
         self._sim_at_wall = self.session.t
         self.lag_s = 0.0
-        self.scene = getattr(self, "scene", None)
-        self._fresh = True    # the next frame builds the scene anew (where the animal starts)
+        self.fresh = True    # the next frame builds the scene anew (where the animal starts)
+        if self.view is not None:
+            self.view.fresh()
 
     # ---- driving ------------------------------------------------------------------
     def key(self, key: str, down: bool) -> None:
@@ -108,17 +139,37 @@ class LiveLab:
         what, value = KEYS[key]
         self.session.set_input(f"{self.command}.{what}", value if down else 0.0)
 
-    def click(self, x: float, y: float, width: float, height: float):
-        """A click at (x, y) on the page's 3D view of ``width`` x ``height`` (CSS pixels):
-        in a pursuit the ball is put on the ground seen there (Scene.ground_point with the
-        camera of the frame shown); the point, or None (no ball, the sky, the run over)."""
-        if self.ball is None or self.scene is None or self.session.status != "ok" or width <= 0 or height <= 0:
+    def click(self, x: float, y: float, width: float, height: float, frame: int | None = None):
+        """A click at (x, y) on the page's 3D view of ``width`` x ``height`` (CSS pixels),
+        on ``frame`` (its number; default the newest): in a pursuit the ball is put on the
+        ground seen there (Shot.ground_point with the camera of that frame); the point, or
+        None (no ball, no frame yet, the sky, the run over)."""
+        shot = self.shot(frame)
+        if self.ball is None or shot is None or self.session.status != "ok" or width <= 0 or height <= 0:
             return None
-        w, h = self.scene.plotter.window_size
-        point = self.scene.ground_point((x + 0.5) * w / width - 0.5, (y + 0.5) * h / height - 0.5)
+        w, h = shot.size
+        point = shot.ground_point((x + 0.5) * w / width - 0.5, (y + 0.5) * h / height - 0.5,
+                                  lambda gx, gy: ground_height(self._ground, gx, gy))
         if point is not None:
             self.session.set_input(self.ball, [round(float(point[0]), 4), round(float(point[1]), 4)])
         return point
+
+    def shot(self, frame: int | None = None) -> Shot | None:
+        """The camera of a frame: the scene drawn here as it is now, or the frame process's
+        frame ``frame`` (or its newest)."""
+        if self.scene is not None:
+            return self.scene.shot()
+        if frame in self.shots:
+            return self.shots[frame]
+        return self.shots[max(self.shots)] if self.shots else None
+
+    def drawn(self, number: int, shot: Shot) -> None:
+        """The frame process drew frame ``number`` with camera ``shot`` (the last 32 kept)."""
+        if shot is None:
+            return
+        self.shots[number] = shot
+        for old in [k for k in self.shots if k <= number - 32]:
+            del self.shots[old]
 
     def turn(self, path: str, value) -> str:
         """A knob turned on the page: only the live: section's; '' or the refusal."""
@@ -137,26 +188,27 @@ class LiveLab:
         return ""
 
     def set_speed(self, speed: float) -> None:
-        self._sync()
+        self.sync()
         self.speed = min(max(float(speed), SPEEDS[0]), SPEEDS[-1])
 
     def pause(self, paused: bool) -> None:
-        self._sync()
+        self.sync()
         self.paused = bool(paused)
 
     def single_step(self) -> None:
         self.session.step(self.session.h * max(1, self.diagram.settings.log_every))
-        self._sync()
+        self.sync()
 
-    def _sync(self) -> None:
+    def sync(self) -> None:
+        """The clock: the session's time now is the wall clock's now."""
         self._wall = time.perf_counter()
         self._sim_at_wall = self.session.t
 
-    def tick(self, budget_s: float = 0.2) -> None:
+    def tick(self, budget_s: float = TICK_BUDGET_S) -> None:
         """Advance the session toward the wall clock times the speed (at most ``budget_s``
-        of wall time; what could not be done is ``lag_s``). The frames take what is left."""
+        of wall time; what could not be done is ``lag_s``)."""
         if self.paused or self.session.status != "ok":
-            self._sync()
+            self.sync()
             return
         target = self._sim_at_wall + (time.perf_counter() - self._wall) * self.speed
         start = time.perf_counter()
@@ -165,11 +217,11 @@ class LiveLab:
             s.advance_to(min(target, s.t + 0.01))
         self.lag_s = max(0.0, target - s.t)
         if self.lag_s > 0.25:   # cannot keep up: let the clock slip rather than pile up
-            self._sync()
+            self.sync()
 
     # ---- what the page shows ----------------------------------------------------------
     def readout(self) -> dict:
-        t, sig = self.session.window(0.05)
+        t, sig = self.session.window(0.01)
         out = {"t": round(self.session.t, 3), "status": self.session.status, "message": self.session.message,
                "lag": round(self.lag_s, 3), "speed_x": self.speed}
         if len(t):
@@ -214,153 +266,50 @@ class LiveLab:
         creature = getattr(gait, "creature", None)
         return [leg.name for leg in creature.legs] if creature is not None else []
 
-    # ---- the 3D view -------------------------------------------------------------------
-    def recording(self, seconds: float = 1.0) -> Recording:
+    # ---- the 3D view (drawn here: the tests; the server's are a FrameProcess's) -------------
+    @property
+    def scene(self) -> Scene | None:
+        return None if self.view is None else self.view.scene
+
+    def recording(self, seconds: float = FRAME_WINDOW_S) -> Recording:
         t, sig = self.session.window(seconds)
-        return Recording(Path(self.diagram.name), t, sig, {"metrics": {}}, self._diagram_dict)
+        return Recording(Path(self.diagram.name), t, sig, {"metrics": {}}, self.diagram_dict)
 
     def frame_scene(self, rec: Recording | None = None) -> Scene:
-        """The scene posed at the end of ``rec`` (default: the session now), the camera
-        following smoothly."""
-        rec = self.recording() if rec is None else rec
-        if self._fresh:
-            if self.scene is not None:
-                self.scene.close()
-            self.scene, self._cam, self._fresh = None, None, False
-        if self.scene is None:
-            self.scene = self._new_scene(rec)
-        sc = self.scene
-        c, rpy, t = rec.get("body.c"), rec.get("body.rpy"), rec.t
-        yaw = float(rpy[-1, 2])
-        g = sc.track.geometry
-        aim, size = framing(g)   # the scene's aim and framing size: the creature's standing box
-        target = c[-1] + np.array([0.0, 0.0, aim[2]])
-        if len(t) > 1 and t[-1] > t[-2]:   # aim where the body will be in 0.3 s
-            v = (c[-1] - c[-2]) / (t[-1] - t[-2])
-            target = target + 0.3 * np.array([v[0], v[1], 0.0])
-        dist = VIEWS["follow"][2] * size
-        ball = rec.get("ball.position")
-        if ball is not None:   # a pursuit: the stretch between dog and ball in view, as Scene frames it
-            gap = ball[-1, :2] - c[-1, :2]
-            d = float(np.hypot(*gap))
-            seen = min(d, 9.0)
-            target = target + np.array([*(0.45 * seen / max(d, 1e-9) * gap), 0.0])
-            yaw = math.atan2(gap[1], gap[0]) if d > 1.0 else yaw
-            dist += 1.1 * seen
-        if self._cam is None:
-            self._cam = [target, yaw, dist, float(t[-1])]
-        # first-order follows in simulated time (whatever the frame rate): the target within
-        # 0.1 s (keeps a trotting dog in the frame), the heading 0.6 s, the distance 1 s
-        dt = max(float(t[-1]) - self._cam[3], 0.0)
-        self._cam[3] = float(t[-1])
-        a = 1.0 - math.exp(-dt / 0.1)
-        self._cam[0] = (1 - a) * self._cam[0] + a * target
-        turn = math.atan2(math.sin(yaw - self._cam[1]), math.cos(yaw - self._cam[1]))
-        self._cam[1] += (1.0 - math.exp(-dt / 0.6)) * turn
-        self._cam[2] += (1.0 - math.exp(-dt / 1.0)) * (dist - self._cam[2])
-        sc.follow(rec, *self._cam[:3])
-        sc.set_time(float(t[-1]))
-        c = c[-1]
-        if np.max(np.abs(c[:2] - self._centre)) > self._reach:   # near the edge of the ground drawn
-            if self._uniform_ground:   # the same ground everywhere: moved along by whole checker squares
-                shift = np.round(c[:2] - self._centre)
-                sc.terrain_mesh.points = sc.terrain_mesh.points + np.array([shift[0], shift[1], 0.0])
-                self._centre = self._centre + shift
-                return sc
-            old, self.scene = sc, self._new_scene(rec)   # (a click meanwhile still finds a scene)
-            old.close()
-            return self.frame_scene(rec)
-        return sc
+        """The scene posed at the end of ``rec`` (default: the session now), drawn here."""
+        return self._view().pose(self.recording() if rec is None else rec)
 
     def image(self, rec: Recording | None = None, quality: int = JPEG_QUALITY) -> bytes:
-        """The 3D view at the end of ``rec`` (default: now), as a JPEG: the scene posed
-        (frame_scene), rendered, read back."""
-        import io
+        """The 3D view at the end of ``rec`` (default: now) as a JPEG, drawn here."""
+        return self._view().image(self.recording() if rec is None else rec, quality)
 
-        from PIL import Image
-        sc = self.frame_scene(rec)
-        sc.plotter.render()
-        rgb = sc.plotter.screenshot(return_img=True)[:, :, :3]
-        out = io.BytesIO()
-        Image.fromarray(rgb).save(out, format="JPEG", quality=quality)
-        return out.getvalue()
-
-    def _new_scene(self, rec: Recording) -> Scene:
-        """A scene whose ground covers 12 m around where the animal is now."""
-        c = rec.get("body.c")[-1]
-        self._centre, self._reach = c[:2].copy(), 8.0
-        # flat with one friction: the ground drawn (its 1 m checker) can follow by whole metres
-        q = np.random.default_rng(0).uniform(-100.0, 100.0, (2, 400))
-        self._uniform_ground = bool(np.ptp(np.asarray(rec.terrain.height(*q), float)) == 0.0 and
-                                    np.ptp(np.asarray(rec.friction.mu(*q), float) * np.ones(400)) == 0.0)
-        box = np.array([[12.0, 12.0, 0.0], [-12.0, -12.0, 0.0]])
-        signals = {k: np.repeat(v[-1:], 2, 0) for k, v in rec.signals.items()}
-        signals["body.c"] = c + box
-        if "ball.position" in signals:   # (at the dog: the ground is framed for the dog, not the gap)
-            signals["ball.position"] = signals["body.c"]
-        plan = Recording(rec.path, np.array([0.0, 1.0]), signals, rec.summary, rec.diagram)
-        return Scene(plan, size=self.size, overlays=("forces", "support", "heading"))
+    def _view(self) -> LiveView:
+        if self.view is None:
+            self.view = LiveView(self.diagram_dict, self.size)
+        return self.view
 
     # ---- saving ------------------------------------------------------------------------
     def save(self) -> Path:
         return self.session.save(self.out_dir)
 
 
-class FrameThread:
-    """The lab's frames rendered off the web server's event loop (VTK lets go of the GIL
-    while it renders), so that keys, clicks and the simulation's slices never wait for a
-    frame: the loop hands over the latest recording window (``request``), and takes the
-    newest JPEG once it is ready (``take``). Only this thread touches the scene's plotter."""
-
-    def __init__(self, lab: LiveLab):
-        import threading
-        self.lab = lab
-        self._cv = threading.Condition()
-        self._wanted: Recording | None = None
-        self._ready: bytes | None = None
-        self.busy = False
-        threading.Thread(target=self._run, name="gaitflow-live-frames", daemon=True).start()
-
-    def request(self, rec: Recording) -> None:
-        with self._cv:
-            self._wanted, self.busy = rec, True
-            self._cv.notify()
-
-    def take(self) -> bytes | None:
-        with self._cv:
-            out, self._ready = self._ready, None
-            return out
-
-    def _run(self) -> None:
-        while True:
-            with self._cv:
-                while self._wanted is None:
-                    self._cv.wait()
-                rec, self._wanted = self._wanted, None
-            try:
-                jpeg = self.lab.image(rec)
-            except Exception as exc:   # noqa: BLE001 - a frame lost, the page goes on
-                print(f"gaitflow live: a frame failed: {exc}", flush=True)
-                jpeg = None
-            with self._cv:
-                self._ready = jpeg if jpeg is not None else self._ready
-                self.busy = self._wanted is not None
-
-
-def _data_url(jpeg: bytes) -> str:
-    import base64
-    return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")
-
-
 def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) -> None:
-    """The trame page for a LiveLab, served until interrupted; saves on exit."""
+    """The trame page for a LiveLab, served until interrupted; saves on exit. The frames
+    are a FrameProcess's, fetched by the page from FRAME_URL (not through trame's state:
+    the web socket carries keys, clicks, knobs and the numbers)."""
     import json
 
+    from aiohttp import web
     from trame.app import get_server
     from trame.ui.vuetify3 import SinglePageLayout
     from trame.widgets import client, html
     from trame.widgets import vuetify3 as v3
 
+    from gaitflow.viz.live.frames import FrameProcess, render_size
+
+    frames = FrameProcess(lab.diagram_dict, render_size(lab.size))   # (it starts while the page is built)
+    frames.request(*lab.session.window(FRAME_WINDOW_S), fresh=True)
+    lab.fresh = False
     server = get_server("gaitflow-live", client_type="vue3")
     state, ctrl = server.state, server.controller
     state.trame__title = f"gaitflow live: {lab.diagram.name}"
@@ -370,11 +319,9 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
     state.saved = ""
     state.speed_x = 1.0
     state.paused = False
-    state.frames = 0
     knobs = list(lab.knobs.values())
     for k, knob in enumerate(knobs):
         state[f"knob{k}"] = lab.session.value(knob.path)
-    state.frame = ""
 
     @ctrl.trigger("live_step")
     def single_step():
@@ -403,14 +350,14 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
                        hide_details=True, style="max-width: 110px", id="speed")
             v3.VBtn("save", click="trigger('live_save')", id="save")
         with layout.content:
-            client.Script(KEY_SCRIPT % json.dumps({k: 1 for k in KEYS}))
+            client.Script(KEY_SCRIPT % (json.dumps({k: 1 for k in KEYS}), FRAME_URL))
             with v3.VContainer(fluid=True, classes="pa-1"):
                 with v3.VRow(dense=True):
                     with v3.VCol(cols=7):
                         with html.Div(style=f"width: {lab.size[0]}px; height: {lab.size[1]}px; cursor: crosshair",
                                       id="view3d"):
-                            # the frames: JPEGs the server renders off-screen (viz.scene.Scene), as data URLs
-                            html.Img(src=("frame",), width=lab.size[0], height=lab.size[1], draggable="false",
+                            # the frames: JPEGs rendered off-screen (viz.scene.Scene), fetched by the script
+                            html.Img(width=lab.size[0], height=lab.size[1], draggable="false",
                                      style="display: block; user-select: none")
                         html.Div("t = {{ readout.t }} s · speed {{ readout.speed }} m/s (command {{ readout.speed_cmd }})"
                                  " · heading {{ readout.heading }}° (command {{ readout.heading_cmd }}°)"
@@ -453,36 +400,66 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
         lab.key(key, bool(down))
 
     @ctrl.trigger("live_click")
-    def _click(x, y, width, height):
-        point = lab.click(float(x), float(y), float(width), float(height))
+    def _click(x, y, width, height, frame=0):
+        point = lab.click(float(x), float(y), float(width), float(height), int(frame) or None)
         if point is not None:
             state.saved = f"ball put at ({point[0]:.2f}, {point[1]:.2f})"
 
+    # the last frame drawn, for the page: the first, once the frame process is up (then the
+    # address is announced and the clock starts: the page shows the animal from the start)
+    number, jpeg, shot = frames.receive(timeout=300.0)
+    lab.drawn(number, shot)
+    newest = {"number": number, "jpeg": jpeg, "arrived": None}
+
+    async def frame(request):
+        """The newest frame, once it is newer than the page's ``after`` (204 after 5 s without)."""
+        after = int(request.query.get("after", "0"))
+        if newest["number"] <= after:
+            try:
+                await asyncio.wait_for(asyncio.shield(newest["arrived"].wait()), 5.0)
+            except asyncio.TimeoutError:
+                return web.Response(status=204)
+        return web.Response(body=newest["jpeg"], content_type="image/jpeg",
+                            headers={"X-Frame": str(newest["number"]), "Cache-Control": "no-store"})
+
+    @ctrl.add("on_server_bind")
+    def _bind(wslink_server):
+        wslink_server.app.router.add_get(FRAME_URL, frame)
+
+    def drawn():
+        number, jpeg, shot = frames.receive()
+        if jpeg is None:
+            return
+        lab.drawn(number, shot)
+        newest.update(number=number, jpeg=jpeg)
+        arrived, newest["arrived"] = newest["arrived"], asyncio.Event()
+        arrived.set()
+
     async def loop():
-        next_chart = next_frame = 0.0
+        newest["arrived"] = asyncio.Event()
+        asyncio.get_running_loop().add_reader(frames.fileno(), drawn)
+        next_frame = next_readout = next_chart = 0.0
         shown = None
-        frames = FrameThread(lab)
+        lab.sync()
         while True:
             lab.tick()
             now = time.perf_counter()
-            jpeg = frames.take()
-            if jpeg is not None:
-                state.frame = _data_url(jpeg)
-                state.flush()
-            # a frame asked for when one is due, the last is done and the scene changed
+            # a frame asked for when one is due, the last is back and the scene changed
             scene_now = (id(lab.session), lab.session.n, len(lab.session.inputs))
             if now >= next_frame and not frames.busy and scene_now != shown:
                 next_frame = max(next_frame + 1.0 / FPS, now)
                 shown = scene_now
-                frames.request(lab.recording())
+                fresh, lab.fresh = lab.fresh, False
+                frames.request(*lab.session.window(FRAME_WINDOW_S), fresh=fresh)
+            if now >= next_readout:
+                next_readout = max(next_readout + 1.0 / READOUT_HZ, now)
                 with state:
                     state.readout = lab.readout()
-                    state.frames += 1
                     if now >= next_chart:
                         state.charts = lab.charts()
-                        next_chart = now + 1.0 / CHART_HZ
+                        next_chart = max(next_chart + 1.0 / CHART_HZ, now)
             # the web socket's turn: keys, clicks and knobs are handled while this waits
-            await asyncio.sleep(max(0.003, min(next_frame, now + SLICE_S) - time.perf_counter()))
+            await asyncio.sleep(max(0.001, min(next_frame, now + SLICE_S) - time.perf_counter()))
 
     @ctrl.add("on_server_ready")
     def _ready(**_):
@@ -492,4 +469,5 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
     try:
         server.start(host=host, port=port, open_browser=False, show_connection_info=False, timeout=0)
     finally:
+        frames.close()
         lab.save()

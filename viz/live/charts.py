@@ -14,7 +14,8 @@ def _polyline(t, y, t0, t1, lo, hi, w, h, color) -> str:
     xs = (t - t0) / max(t1 - t0, 1e-9) * w
     ys = h - (np.clip(y, lo, hi) - lo) / span * h
     step = max(1, len(t) // 300)   # at most ~300 points a line
-    pts = " ".join(f"{x:.1f},{v:.1f}" for x, v in zip(xs[::step], ys[::step]))
+    # (Python floats: formatting numpy's scalars costs three times more)
+    pts = " ".join(f"{x:.1f},{v:.1f}" for x, v in zip(xs[::step].tolist(), ys[::step].tolist()))
     return f'<polyline fill="none" stroke="{color}" stroke-width="1.5" points="{pts}"/>'
 
 
