@@ -37,6 +37,7 @@ TICK_BUDGET_S = 0.02  # and for at most this long at a time (the web socket's ke
 FRAME_URL = "/gaitflow-frame"
 CHART_HZ = 5.0        # strip chart updates per second
 READOUT_HZ = 10.0     # updates of the numbers below the view per second
+MIN_FPS = 2.0         # frames a second when the server is short of CPU (the simulation first)
 WINDOW_S = 6.0        # seconds the charts show
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: key -> (external input key, value while held)
@@ -440,14 +441,20 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
         asyncio.get_running_loop().add_reader(frames.fileno(), drawn)
         next_frame = next_readout = next_chart = 0.0
         shown = None
+        interval = 1.0 / FPS   # between frames: longer while this loop wakes late or the simulation lags
+        late, short = 0.0, False
         lab.sync()
         while True:
             lab.tick()
             now = time.perf_counter()
+            short = short or late > 0.02 or lab.lag_s > 0.02   # since the last frame
             # a frame asked for when one is due, the last is back and the scene changed
             scene_now = (id(lab.session), lab.session.n, len(lab.session.inputs))
             if now >= next_frame and not frames.busy and scene_now != shown:
-                next_frame = max(next_frame + 1.0 / FPS, now)
+                # the cores were short: the frames give way (down to MIN_FPS), then come back
+                interval = min(2.0 * interval, 1.0 / MIN_FPS) if short else max(0.9 * interval, 1.0 / FPS)
+                short = False
+                next_frame = max(next_frame + interval, now)
                 shown = scene_now
                 fresh, lab.fresh = lab.fresh, False
                 frames.request(*lab.session.window(FRAME_WINDOW_S), fresh=fresh)
@@ -459,7 +466,9 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
                         state.charts = lab.charts()
                         next_chart = max(next_chart + 1.0 / CHART_HZ, now)
             # the web socket's turn: keys, clicks and knobs are handled while this waits
-            await asyncio.sleep(max(0.001, min(next_frame, now + SLICE_S) - time.perf_counter()))
+            wake = max(time.perf_counter() + 0.001, min(next_frame, now + SLICE_S))
+            await asyncio.sleep(wake - time.perf_counter())
+            late = time.perf_counter() - wake
 
     @ctrl.add("on_server_ready")
     def _ready(**_):

@@ -25,9 +25,6 @@ JPEG_QUALITY = 70     # of the frames streamed to the page (about 20 kB at 720x4
 FRAME_WINDOW_S = 0.02
 #: the renderer's threads (Mesa llvmpipe): one; the second core runs the simulation and the browser
 RENDER_THREADS = "1"
-#: the frame process's niceness over the server's: when the cores are short the simulation,
-#: the keys and the browser come first, the frame rate gives
-RENDER_NICE = 5
 #: the frames the server draws, per pixel of the page's view (the <img> scales them up): a
 #: software render costs about its pixels (45 ms at 720x480, 33 ms at 576x384 on this machine)
 RENDER_SCALE = 0.8
@@ -140,7 +137,6 @@ def _render_loop(conn, diagram: dict, size, quality: int) -> None:
     """The frame process: requests in, (number, JPEG, Shot) out, the newest request
     first (older ones waiting are dropped); ends when the server's end of the pipe closes."""
     os.environ.setdefault("LP_NUM_THREADS", RENDER_THREADS)   # (read when the first frame loads Mesa)
-    os.nice(RENDER_NICE)
     view = LiveView(diagram, size)
     while True:
         try:
