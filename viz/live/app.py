@@ -33,7 +33,7 @@ from gaitflow.viz.scene import Scene, Shot, ground_height
 
 FPS = 24.0            # frames rendered at most, per second
 SLICE_S = 0.005       # the simulation is advanced at least this often (s of wall time)
-TICK_BUDGET_S = 0.02  # and for at most this long at a time (the web socket's keys wait meanwhile)
+TICK_BUDGET_S = 0.02  # and for at most this much CPU at a time (the web socket's keys wait meanwhile)
 FRAME_URL = "/gaitflow-frame"
 CHART_HZ = 5.0        # strip chart updates per second
 READOUT_HZ = 10.0     # updates of the numbers below the view per second
@@ -207,14 +207,15 @@ class LiveLab:
 
     def tick(self, budget_s: float = TICK_BUDGET_S) -> None:
         """Advance the session toward the wall clock times the speed (at most ``budget_s``
-        of wall time; what could not be done is ``lag_s``)."""
+        of this thread's CPU time: on a busy machine the wall clock also runs while the
+        process waits for a core; what could not be done is ``lag_s``)."""
         if self.paused or self.session.status != "ok":
             self.sync()
             return
         target = self._sim_at_wall + (time.perf_counter() - self._wall) * self.speed
-        start = time.perf_counter()
+        start = time.thread_time()
         s = self.session
-        while s.t + 0.5 * s.h < target and time.perf_counter() - start < budget_s and s.status == "ok":
+        while s.t + 0.5 * s.h < target and time.thread_time() - start < budget_s and s.status == "ok":
             s.advance_to(min(target, s.t + 0.01))
         self.lag_s = max(0.0, target - s.t)
         if self.lag_s > 0.25:   # cannot keep up: let the clock slip rather than pile up

@@ -141,13 +141,15 @@ def _render_loop(conn, diagram: dict, size, quality: int) -> None:
     while True:
         try:
             msg = conn.recv()
-            while conn.poll():      # only the newest is worth drawing
+            fresh = msg is not None and msg[1]
+            while msg is not None and conn.poll():      # only the newest is worth drawing
                 msg = conn.recv()
+                fresh = fresh or (msg is not None and msg[1])
         except (EOFError, OSError):
             return
         if msg is None:
             return
-        number, fresh, t, signals = msg
+        number, _, t, signals = msg
         if fresh:
             view.fresh()
         try:
