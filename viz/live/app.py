@@ -448,7 +448,7 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
         while True:
             lab.tick()
             now = time.perf_counter()
-            short = short or late > 0.02 or lab.lag_s > 0.02   # since the last frame
+            short = short or late > 0.1 or lab.lag_s > 0.05   # since the last frame (a core taken away)
             # a frame asked for when one is due, the last is back and the scene changed
             scene_now = (id(lab.session), lab.session.n, len(lab.session.inputs))
             if now >= next_frame and not frames.busy and scene_now != shown:
