@@ -215,8 +215,11 @@ class LiveLab:
         target = self._sim_at_wall + (time.perf_counter() - self._wall) * self.speed
         start = time.thread_time()
         s = self.session
-        while s.t + 0.5 * s.h < target and time.thread_time() - start < budget_s and s.status == "ok":
+        while s.status == "ok" and time.thread_time() - start < budget_s:
+            n = s.n
             s.advance_to(min(target, s.t + 0.01))
+            if s.n == n:   # no whole step due yet (the target is within the next step)
+                break
         self.lag_s = max(0.0, target - s.t)
         if self.lag_s > 0.25:   # cannot keep up: let the clock slip rather than pile up
             self.sync()
