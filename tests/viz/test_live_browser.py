@@ -139,10 +139,11 @@ def test_steer_the_dog_turn_a_knob_save_render_and_replay(live_page, tmp_path):
 def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(live_page):
     driver, out = live_page
     time.sleep(2.0)
-    # the camera looks across from the dog (left) to the ball (right): low right of the centre
-    # is ground in front of the dog, nearer the camera than the ball (off its way, in its sight)
+    # the camera looks across from the dog (left) to the ball (right): low, a little left of
+    # the centre, is ground nearer the camera than both, 2-6 m from the dog and 0.9-1.3 rad off
+    # its heading whenever in the first 11 s the click comes (measured on the scene in-process)
     view = driver.find_element("id", "view3d")
-    click(driver, view, 0.15 * view.size["width"], 0.3 * view.size["height"])
+    click(driver, view, -0.1 * view.size["width"], 0.4 * view.size["height"])
     # 6 s of simulated time after the click (on a busy machine the page may run behind
     # the wall clock): save again until the saved session holds them
     deadline = time.time() + 90
