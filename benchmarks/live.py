@@ -158,7 +158,11 @@ def one_run(diagram: str, seconds: float, fps: float, tmp: Path) -> dict:
     out = tmp / "session"
     proc, url = start_live([sys.executable, __file__, "--serve", diagram, "--out", str(out),
                             "--port", str(free_port()), "--fps", str(fps)])
-    driver = chromium(tmp / "profile")
+    try:
+        driver = chromium(tmp / "profile")
+    except BaseException:   # no browser: the server must not be left running
+        stop(proc)
+        raise
     try:
         open_page(driver, url)
         time.sleep(3.0)

@@ -62,7 +62,11 @@ def save(driver, out: Path) -> None:
 def live_page(tmp_path, request):
     out = tmp_path / "session"
     proc, url = start_live([request.param, "--port", str(free_port()), "--out", str(out)])
-    driver = chromium(tmp_path / "profile")
+    try:
+        driver = chromium(tmp_path / "profile")
+    except BaseException:   # no browser: the server must not be left running
+        stop(proc)
+        raise
     try:
         open_page(driver, url)
         time.sleep(2.0)
