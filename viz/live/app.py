@@ -298,6 +298,15 @@ class LiveLab:
         return self.session.save(self.out_dir)
 
 
+def frame_after(query) -> int | None:
+    """The frame route's ``after`` (the number of the frame the page shows; 0 if absent),
+    or None when it is not a whole number."""
+    try:
+        return int(query.get("after", "0"))
+    except ValueError:   # not a number, or more digits than int() takes
+        return None
+
+
 def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) -> None:
     """The trame page for a LiveLab, served until interrupted; saves on exit. The frames
     are a FrameProcess's, fetched by the page from FRAME_URL (not through trame's state:
@@ -418,7 +427,9 @@ def serve(lab: LiveLab, host: str = "127.0.0.1", port: int = 0, announce=print) 
 
     async def frame(request):
         """The newest frame, once it is newer than the page's ``after`` (204 after 5 s without)."""
-        after = int(request.query.get("after", "0"))
+        after = frame_after(request.query)
+        if after is None:   # the query is the page's to send, and anyone's to forge: no traceback
+            return web.Response(status=400, text="after: the number of the frame shown, a whole number")
         if newest["number"] <= after:
             try:
                 await asyncio.wait_for(asyncio.shield(newest["arrived"].wait()), 5.0)

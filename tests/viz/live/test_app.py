@@ -10,7 +10,7 @@ import pytest
 
 from gaitflow.blocks.locomotion.ground import make_terrain
 from gaitflow.diagrams.model.loader import load_diagram
-from gaitflow.viz.live.app import LiveLab
+from gaitflow.viz.live.app import LiveLab, frame_after
 
 BUMP = {"kind": "bump", "height": 0.3, "width": 2.0, "center_x": 2.5}
 SIZE = (480, 320)
@@ -69,3 +69,10 @@ def test_the_clicks_are_in_inputs_jsonl_and_replay_to_the_same_arrays(lab, tmp_p
     again = replay(load_diagram(out / "diagram.yaml"), entries).result()
     for key in ("ball.position", "body.c", "body.rpy", "contact.f_feet", "planner.v_d"):
         np.testing.assert_array_equal(again[key], saved[key])
+
+
+def test_the_frame_route_takes_only_a_whole_frame_number():
+    assert frame_after({}) == 0
+    assert frame_after({"after": "17"}) == 17
+    for bad in ("abc", "1.5", "", "9" * 5000):   # the last: more digits than int() takes
+        assert frame_after({"after": bad}) is None
