@@ -4,9 +4,10 @@ The schedule (the diagram's feedthrough-topological order) is turned into the so
 of two functions, then compiled:
 
 * ``major(t, X, S, H, oh, uh, R, r)``: every output at a major step (discrete blocks
-  only at their sample hits ``oh``, held in ``H`` otherwise), the logged signals into
-  row ``r`` of the recorder arrays ``R``, the discrete updates due ``uh``, and
-  returns dX/dt at (t, X);
+  only at their sample hits ``oh``, held in ``H`` otherwise), the discrete updates due
+  ``uh``, and returns dX/dt at (t, X); when ``r >= 0`` it hands the logged signals to
+  ``R`` as one tuple (``SignalLog.add``, solvers/signal_log.py), last: a step that
+  raises logs nothing;
 * ``deriv(t, X, S, H)``: dX/dt only, evaluating just the continuous-rate blocks that
   feed continuous state; what discrete blocks output is read, held, from ``H``.
 
@@ -365,7 +366,7 @@ class CompiledSystem:
 
     def _generate(self) -> None:
         ns = {"_np": np, "_math": math, "_fin": _finite, "_NonFinite": NonFinite, "_new": tuple.__new__,
-              "_nd": np.ndarray, "_f8": np.dtype(float), "_state_vector": _state_vector, **self.defaults}
+              "_nd": np.ndarray, "_f8": np.dtype(float), "_state_vector": _state_vector, "_copy": copy.copy, **self.defaults}
         self.stage_slots: dict[int, int] = {}   # block -> slot in H of its derivative's Inputs
         e = _Emitter(ns)
         for i, blk in enumerate(self.blocks):
@@ -423,10 +424,13 @@ class CompiledSystem:
             if outs:
                 self._track(variant, lines, ["else:"], blk.name)
                 self._track(variant, lines, [f"{v} = H[{self.held_slot[v]}]" for v in outs], blk.name, "        ")
-        if self.log_points:
-            lines.append("    if r >= 0:")
-            for k, expr in enumerate(self.log_exprs):
-                lines.append(f"        R[{k}][r] = {expr}")
+        # a logged discrete state as it is before this step's updates (a copy: the value
+        # is the block's own, not an output); the row is handed over at the end
+        logged = list(self.log_exprs)
+        for k, expr in enumerate(logged):
+            if expr.startswith("S["):
+                lines.append(f"    _s{k} = _copy({expr}) if r >= 0 else None")
+                logged[k] = f"_s{k}"
         for i, blk in enumerate(self.blocks):
             g = self.group_of[i]
             if blk.update is not None and g is not None:
@@ -436,11 +440,14 @@ class CompiledSystem:
                 self._track(variant, lines, [f"if uh[{g}]:", f"    S[{i}].d = _U{i}(t, {u}, None, S[{i}])"],
                             blk.name)
         self._deriv_lines(e, variant, checked, lines)
+        if self.log_points:   # the row, once dX/dt is known to be finite where checked
+            lines.append(f"    if r >= 0: R(({', '.join(logged)},))")
+        lines.append("    return DX")
         return lines
 
     def _deriv_lines(self, e: _Emitter, variant: str, checked: bool, lines: list[str]) -> None:
-        """dX/dt into ``DX`` and its return, appended to ``lines`` (of a major step, or of
-        ``deriv``: ``variant``)."""
+        """dX/dt into ``DX``, appended to ``lines`` (of a major step, or of ``deriv``:
+        ``variant``)."""
         start = len(lines)
         lines.append("    # DX: dX/dt")
         whole = False
@@ -453,7 +460,6 @@ class CompiledSystem:
                 self._track(variant, lines, body, self.blocks[i].name)
         if not whole:
             lines[start] = f"    DX = _np.empty({self.n_x})"
-        lines.append("    return DX")
 
     def _deriv_source(self, e: _Emitter) -> list[str]:
         """``deriv``: the held outputs the stages read, then the continuous-rate blocks
@@ -467,6 +473,7 @@ class CompiledSystem:
                 continue   # a state nobody reads during the stages: no need for its outputs
             self._track(variant, body, self._emit_outputs(i, e), self.blocks[i].name)
         self._deriv_lines(e, variant, False, body)
+        body.append("    return DX")
         text = "\n".join(body)
         loads = []
         for i in sorted(feeding):

@@ -228,8 +228,15 @@ def _set_inputs(ctx, ext_index, sizes, u) -> None:
         k += n
 
 
-def _outputs(system, rec) -> np.ndarray:
-    return np.concatenate([np.asarray(r[0], float).reshape(-1) for r in rec]) if rec else np.zeros(0)
+def _outputs(system, rows: list) -> np.ndarray:
+    """The logged signals of the row a major step handed over (taken out of ``rows``), as
+    one float vector."""
+    parts = []
+    for (_, _, shape), value in zip(system.log_points, rows.pop() if rows else ()):
+        part = np.empty(shape)
+        part[...] = value
+        parts.append(part.reshape(-1))
+    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 def _advance(system: CompiledSystem, ctx, integ, n0: int, n1: int) -> None:
@@ -256,11 +263,11 @@ def _advance(system: CompiledSystem, ctx, integ, n0: int, n1: int) -> None:
 def _continuous(system, ctx, t, ext_index, sizes, name, trim, x0) -> Linearization:
     every = [True] * len(system.groups)
     never = [False] * len(system.groups)
-    rec = [np.zeros((1,) + shape, dtype=float) for (_, _, shape) in system.log_points]
+    rec: list = []   # the rows major hands over
 
     def evaluate(x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         _set_inputs(ctx, ext_index, sizes, u)
-        dx = system.major(t, np.array(x, float), ctx.states, ctx.held, every, never, rec, 0)
+        dx = system.major(t, np.array(x, float), ctx.states, ctx.held, every, never, rec.append, 0)
         return np.array(dx, float), _outputs(system, rec)
 
     x = np.array(ctx.x if x0 is None else x0, float)
@@ -322,7 +329,7 @@ def _discrete(system, base, integ, n0, period, ext_index, sizes, name) -> Linear
     """x[k+1] = F(x[k], u[k]) over one sample period from the hit n0, differentiated."""
     slots = _discrete_slots(system)
     every = [True] * len(system.groups)
-    rec = [np.zeros((1,) + shape, dtype=float) for (_, _, shape) in system.log_points]
+    rec: list = []   # the rows major hands over
 
     def pack(ctx) -> np.ndarray:
         parts = [np.asarray(ctx.x, float)]
@@ -345,7 +352,7 @@ def _discrete(system, base, integ, n0, period, ext_index, sizes, name) -> Linear
         _set_inputs(ctx, ext_index, sizes, u)
         from gaitflow.solvers.simulate import sample_hits
         oh = every if n0 == 0 else sample_hits(system, n0)
-        system.major(n0 * system.step, ctx.x, ctx.states, ctx.held, oh, [False] * len(system.groups), rec, 0)
+        system.major(n0 * system.step, ctx.x, ctx.states, ctx.held, oh, [False] * len(system.groups), rec.append, 0)
         y = _outputs(system, rec)
         _advance(system, ctx, integ, n0, n0 + period)
         return pack(ctx), y

@@ -202,7 +202,7 @@ class Session:
         rows = st.rows
         first = max(0, rows - int(seconds / dt) - 1)
         t = np.arange(first, rows) * dt
-        return t, {name: arr[first:rows].copy() for (name, _, _), arr in zip(st.system.log_points, st.rec)}
+        return t, st.log.signals(rows, first, copy=True)
 
     def result(self) -> Result:
         """The run so far as a Result (arrays copied: the session goes on), its metrics

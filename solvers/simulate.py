@@ -23,6 +23,7 @@ from gaitflow.diagrams.model.diagram import Diagram
 from gaitflow.solvers.compile import CompiledSystem, Context, NonFinite, locate_exception
 from gaitflow.solvers.events import EventTracker
 from gaitflow.solvers.integrators import ADAPTIVE, FIXED_STEP, SOLVERS
+from gaitflow.solvers.signal_log import BATCH, SignalLog
 
 CHECK_EVERY = 64   # major steps between full output checks for NaN/inf
 
@@ -258,8 +259,7 @@ class Stepper:
         self.hits = HitTable(system)
         self.ctx = system.new_context(self.seed)
         self.events = EventTracker(system, self.ctx) if system.event_blocks else None
-        self.rec = [np.zeros((max(rows, 1),) + shape, dtype=dt)
-                    for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
+        self.log = SignalLog(system, rows)
         self.rows, self.n, self.k1 = 0, 0, None
         self.status, self.message = "ok", ""
         self.nonfinite: NonFinite | None = None   # what ended the run, when a NaN did
@@ -276,8 +276,8 @@ class Stepper:
         if self.status != "ok":
             return
         system, ctx, integ, events, h = self.system, self.ctx, self.integ, self.events, self.system.step
-        log_every, check_every, rec = self.log_every, self.check_every, self.rec
-        cap = len(rec[0]) if rec else 1 << 62
+        log_every, check_every, log = self.log_every, self.check_every, self.log
+        add, pending = log.add, log.pending
         deriv, S, H = system.deriv, ctx.states, ctx.held
         f = lambda t, x: deriv(t, x, S, H)  # noqa: E731
         major, major_checked, step = system.major, system.major_checked, integ.step
@@ -286,7 +286,7 @@ class Stepper:
         limit = system.diagram.settings.diverge_limit
         try:
             if k1 is None:   # the first step, t = 0: every group's outputs
-                k1 = major_checked(0.0, x, S, H, [True] * len(system.groups), sample_hits(system, 0), rec, 0)
+                k1 = major_checked(0.0, x, S, H, [True] * len(system.groups), sample_hits(system, 0), add, 0)
                 rows = 1
                 if events is not None:
                     events.start(0.0, x)
@@ -303,17 +303,16 @@ class Stepper:
                 ctx.x, ctx.t = x, n * h
                 uh = table[(n - start) % period] if table is not None and n >= start else sample_hits(system, n)
                 r = rows if n % log_every == 0 else -1
-                if r >= cap:
-                    rec[:] = [np.concatenate([a, np.zeros_like(a)]) for a in rec]
-                    cap = len(rec[0])
                 if n % check_every:
-                    k1 = major(n * h, x, S, H, uh, uh, rec, r)
+                    k1 = major(n * h, x, S, H, uh, uh, add, r)
                 else:
                     if x.size and float(np.max(np.abs(x))) > limit:
                         raise Diverged(system, x, limit, n * h)
-                    k1 = major_checked(n * h, x, S, H, uh, uh, rec, r)
+                    k1 = major_checked(n * h, x, S, H, uh, uh, add, r)
                 if r >= 0:
                     rows += 1
+                    if len(pending) >= BATCH:
+                        log.flush()
         except Diverged as exc:
             self.status, self.message = "diverged", str(exc)
         except NonFinite as exc:
@@ -367,7 +366,7 @@ class Stepper:
         """What was recorded so far (``copy``: arrays the stepper will not write into)."""
         system, rows = self.system, self.rows
         t_log = np.arange(rows) * (system.step * self.log_every)
-        signals = {name: (arr[:rows].copy() if copy else arr[:rows]) for (name, _, _), arr in zip(system.log_points, self.rec)}
+        signals = self.log.signals(rows, copy=copy)
         evals = _block_evaluations(system, self.n + 1, self.integ.nfev)
         return Result(system.diagram, t_log, signals, settings, 0.0, self.n, self.n + 1 + self.integ.nfev,
                       self.status, self.message, block_evaluations=evals,
@@ -537,17 +536,17 @@ def _run_adaptive(system: CompiledSystem, duration: float, solver: str, seed: in
     if big.size and status == "ok":   # the first point past the limit: the run ends there
         status, message = "diverged", str(Diverged(system, xs[big[0]], limit, float(t_eval[big[0]])))
         t_eval, xs = t_eval[:big[0] + 1], xs[:big[0] + 1]
-    rec = [np.zeros((len(t_eval),) + shape, dtype=dt) for (_, _, shape), dt in zip(system.log_points, system.log_dtypes)]
+    log = SignalLog(system, len(t_eval))
     rows = len(t_eval)
     try:
         for r, (t, x) in enumerate(zip(t_eval, xs)):
-            system.major_checked(float(t), x, ctx.states, ctx.held, held, held, rec, r)
+            system.major_checked(float(t), x, ctx.states, ctx.held, held, held, log.add, r)
     except NonFinite as exc:
         if status == "ok":
             status, message = "failed", _nan_message(exc, float(t))
         rows = r   # the rows filled before the NaN
     t_eval = t_eval[:rows]
-    signals = {name: arr[:rows] for (name, _, _), arr in zip(system.log_points, rec)}
+    signals = log.signals(rows)
     return Result(system.diagram, t_eval, signals, settings, 0.0, max(len(t_eval) - 1, 0), counter[0] + len(t_eval),
                   status, message, block_evaluations=len(t_eval) * len(system.blocks) + counter[0] * len(system.minor_blocks),
                   events=ctx.events, zero_crossings=[] if tracker is None else tracker.log)
