@@ -5,15 +5,20 @@ themselves, not copies: a block never changes a value after returning it
 (blocks/framework/block.py), so the reference keeps the value of that step. The rows
 wait in a list and are converted :data:`BATCH` at a time, one numpy conversion per
 signal: a float costs 0.03 us there against 0.5 us written into its row one by one, a
-small array 0.2-0.3 against 0.35-0.45 us. Whatever the batch conversion would not
+small array 0.2-0.3 against 0.35-0.45 us, an array held over rows (the same object)
+converted once. Whatever the batch conversion would not
 give exactly as the row-by-row writes did (a value of another shape that broadcasts, a
 float into an int signal) is written row by row, with the same result and errors.
 """
 from __future__ import annotations
 
+from itertools import compress
+from operator import is_, is_not
+
 import numpy as np
 
 BATCH = 256   # rows converted at a time: what waits, referenced, between conversions
+PROBE = 8     # the pairs of rows looked at for repeated values
 
 #: the kinds of numpy value a signal's array takes in one conversion, by the signal's kind
 _EXACT = {"f": "biuf", "i": "bi", "b": "b"}
@@ -58,16 +63,34 @@ class SignalLog:
 
 
 def _fill(dst: np.ndarray, column: tuple) -> None:
-    """dst[j] = column[j] for every j, in one conversion when that gives the same."""
-    try:
-        values = np.asarray(column)
-    except (ValueError, TypeError):   # ragged: values of different shapes
-        values = None
-    if values is not None and values.shape == dst.shape and values.dtype.kind in _EXACT[dst.dtype.kind]:
+    """dst[j] = column[j] for every j, in one conversion when that gives the same. A value
+    held over several rows (a sampled block's output between its hits, a block that
+    returns the same array while nothing changes) is the same object in each: when the
+    first rows of an array signal show repeats, each object is converted once and
+    repeated (floats convert too fast for that to pay)."""
+    n = len(column)
+    if dst.ndim > 1 and n > PROBE and sum(map(is_, column[1:PROBE + 1], column[:PROBE])) >= 2:
+        starts = [0, *compress(range(1, n), map(is_not, column[1:], column[:-1]))]
+        values = _converted([column[j] for j in starts], dst.dtype.kind, (len(starts),) + dst.shape[1:])
+        if values is not None:
+            dst[...] = np.repeat(values, np.diff(starts + [n]), axis=0)
+            return
+    values = _converted(column, dst.dtype.kind, dst.shape)
+    if values is not None:
         dst[...] = values
     else:
         for j, value in enumerate(column):
             dst[j] = value
+
+
+def _converted(values, kind: str, shape: tuple) -> np.ndarray | None:
+    """The values as one array when it has ``shape`` and casts to a signal of ``kind`` as
+    each value written into its row would; None otherwise."""
+    try:
+        array = np.asarray(values)
+    except (ValueError, TypeError):   # ragged: values of different shapes
+        return None
+    return array if array.shape == shape and array.dtype.kind in _EXACT[kind] else None
 
 
 __all__ = ["SignalLog", "BATCH"]

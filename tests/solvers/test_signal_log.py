@@ -134,3 +134,26 @@ def test_scalars_into_a_vector_signal_are_broadcast_row_by_row():
     conversion of the batch would have the shape of the rows and be wrong)."""
     ours = logged([(3,)], [float], [(1.0,), (2.0,), (3.0,)])[0]
     np.testing.assert_array_equal(ours, [[1.0] * 3, [2.0] * 3, [3.0] * 3])
+
+
+def test_values_held_over_rows_are_logged_as_row_writes_give():
+    """The same objects over runs of rows (a sampled block's held outputs): float and
+    int arrays, a list, a (1, 3) row that broadcasts, in runs of 1 to 5 rows; and a
+    column whose first rows repeat and whose later ones do not."""
+    rng = np.random.default_rng(5)
+    kinds = [lambda: rng.normal(size=3), lambda: np.arange(3) * 2, lambda: rng.normal(size=3).tolist(),
+             lambda: rng.normal(size=(1, 3))]
+    rows, held = [], None
+    for n in range(60):
+        if n % (1 + n % 5) == 0 or held is None:
+            held = kinds[(n // 3) % len(kinds)]()
+        rows.append((held, held if n < 20 else rng.normal(size=3)))
+    shapes, dtypes = [(3,), (3,)], [float, float]
+    for batch in (12, 60):
+        log = SignalLog(Points(shapes, dtypes), 4)
+        for row in rows:
+            log.add(row)
+            if len(log.pending) >= batch:
+                log.flush()
+        for ours, theirs in zip(log.signals().values(), row_by_row(shapes, dtypes, rows)):
+            np.testing.assert_array_equal(ours, theirs)
