@@ -2,7 +2,7 @@
 
     python benchmarks/dog.py [--diagram dog_trot] [--duration 10] [--repeats 5]
                              [--action zero|random] [--no-peers] [--profile]
-                             [--versus OTHER_PYTHON] [--calls]
+                             [--versus OTHER_PYTHON] [--calls] [--executor]
 
 The real-time factor is simulated seconds per second of process CPU time (a busy machine
 inflates wall time much more than CPU time), the median of ``--repeats`` runs. Each repeat
@@ -30,6 +30,12 @@ the log), ``(executor)``.
 ``--calls``: only the CPU cost of one call of each block method, replayed on the arguments it
 had at one step (the best of several timings: a busy machine disturbs it little); with
 ``--versus``, beside the other checkout's.
+
+``--executor``: only the executor's own CPU cost per major step (the generated step code, the
+integrator, the log, the loop): the run is replayed with every block method returning, call
+by call, what it returned in a real run (the same calls in the same order: the executor does
+the same work), and the cost of those stand-ins, measured alone, is taken off; the best of
+``--repeats``; with ``--versus``, beside the other checkout's.
 """
 from __future__ import annotations
 
@@ -219,6 +225,72 @@ def print_call_costs(diagram_name: str, versus: str | None) -> None:
         print(f"  {name:24s} {us:8.2f}{other}")
 
 
+def executor_cost(diagram_name: str, duration: float, repeats: int = 5) -> dict[str, float]:
+    """CPU us per major step of the executor alone (see ``--executor``), and of the stand-ins."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.compile import CompiledSystem
+    from gaitflow.solvers.simulate import Stepper
+    system = CompiledSystem(load_diagram(diagram_name))
+    ns, solver = system.namespace, system.diagram.settings.solver
+    steps = int(round(duration / system.step))
+    keys = [k for k in list(ns) if k[:2] in ("_O", "_D", "_U") and k[2:].isdigit()]
+    answers: dict[str, list] = {k: [] for k in keys}
+
+    def recording(fn, out):
+        def wrapper(*args):
+            value = fn(*args)
+            out.append(value)
+            return value
+        return wrapper
+
+    def replaying(answer):
+        return lambda *args: answer()
+
+    def run() -> float:
+        stepper = Stepper(system, solver, None, system.diagram.settings.log_every, steps + 1)
+        t0 = time.process_time()
+        stepper.advance(steps)
+        stepper.result({})
+        cpu = time.process_time() - t0
+        if stepper.status != "ok":
+            raise RuntimeError(f"{diagram_name}: {stepper.status}: {stepper.message}")
+        return cpu
+
+    originals = {k: ns[k] for k in keys}
+    for k in keys:
+        ns[k] = recording(originals[k], answers[k])
+    run()
+    best = float("inf")
+    for _ in range(repeats):
+        for k in keys:
+            ns[k] = replaying(iter(answers[k]).__next__)
+        best = min(best, run())
+    calls = sum(len(v) for v in answers.values())
+    stand_in = replaying(iter(range(calls)).__next__)
+    t0 = time.process_time()
+    for _ in range(calls):
+        stand_in(0.0, None, None, None)
+    stubs = time.process_time() - t0
+    for k in keys:
+        ns[k] = originals[k]
+    return {"executor": 1e6 * (best - stubs) / steps, "stand_ins": 1e6 * stubs / steps, "calls": calls / steps,
+            "step_ms": 1e3 * system.step}
+
+
+def print_executor_cost(diagram_name: str, duration: float, repeats: int, versus: str | None) -> None:
+    ours = executor_cost(diagram_name, duration, repeats)
+    line = f"  this checkout  {ours['executor']:7.2f}"
+    if versus:
+        out = subprocess.run([versus, __file__, "--child", "--executor", "--diagram", diagram_name, "--duration",
+                              str(duration), "--repeats", str(repeats)], check=True, capture_output=True, text=True)
+        theirs = json.loads(out.stdout.strip().splitlines()[-1])["executor"]
+        line += f"   --versus {theirs['executor']:7.2f}   speed-up {theirs['executor'] / ours['executor']:.2f}x"
+    print(f"the executor's own CPU us per major step, {diagram_name} replayed ({ours['calls']:.1f} block calls a step "
+          f"answered by stand-ins costing {ours['stand_ins']:.2f} us, taken off; best of {repeats}; load {load()}):")
+    print(line)
+    print(f"  per simulated ms (this checkout): {ours['executor'] / ours['step_ms']:.2f} us")
+
+
 # ---- the benchmark ----------------------------------------------------------------------------
 
 def main(argv=None) -> int:
@@ -232,8 +304,16 @@ def main(argv=None) -> int:
     ap.add_argument("--versus", metavar="PYTHON", help="also run gaitflow with this interpreter (another checkout)")
     ap.add_argument("--calls", action="store_true",
                     help="only the CPU cost of one call of each block method, replayed (with --versus: both)")
+    ap.add_argument("--executor", action="store_true",
+                    help="only the executor's own CPU cost per step, the blocks replayed (with --versus: both)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.child and args.executor:
+        print(json.dumps({"executor": executor_cost(args.diagram, args.duration, args.repeats)}))
+        return 0
+    if args.executor:
+        print_executor_cost(args.diagram, args.duration, args.repeats, args.versus)
+        return 0
     if args.child:
         if not args.calls:
             gaitflow_cpu(args.diagram, min(args.duration, 0.5))    # warm, as the parent is

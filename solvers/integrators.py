@@ -12,6 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 Deriv = Callable[[float, np.ndarray], np.ndarray]
+_add, _mul = np.add, np.multiply   # called with the output as third argument: in place
 
 
 class FixedStep:
@@ -71,7 +72,8 @@ class RK4(FixedStep):
     one it was handed), the sums are made in place. The weights h/2, h, h/6 are arrays of
     the state's size for the step length first seen (the run's step: numpy multiplies two
     small arrays faster than an array by a Python float, 1.5 against 2.5 us for 13
-    states), Python floats for any other (an event's partial step). A single state keeps
+    states), Python floats for any other (an event's partial step). The ufuncs are
+    called with their output as an argument (7.1 against 7.5 us for the step's 12). A single state keeps
     the plain expressions (in place is slower there: 73-90 against 49-60 us a step, timeit
     on the machine at load 19)."""
 
@@ -95,23 +97,25 @@ class RK4(FixedStep):
             k4 = f(t + h, x + h * k3)
             self.nfev += 3
             return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        w2, w1, w6 = self._weights(h, x.size)
-        y = k1 * w2
-        y += x
-        k2 = f(t + h2, y)
-        y = k2 * w2
-        y += x
-        k3 = f(t + h2, y)
-        y = k3 * w1
-        y += x
+        run = self._step
+        w2, w1, w6 = run[2] if run is not None and h == run[0] and x.size == run[1] else self._weights(h, x.size)
+        add, t2 = _add, t + h2
+        y = _mul(k1, w2)
+        add(y, x, y)
+        k2 = f(t2, y)
+        y = _mul(k2, w2)
+        add(y, x, y)
+        k3 = f(t2, y)
+        y = _mul(k3, w1)
+        add(y, x, y)
         k4 = f(t + h, y)
         self.nfev += 3
-        s = k2 + k3
-        s += s          # 2 (k2 + k3), exactly
-        s += k1
-        s += k4
-        s *= w6
-        s += x
+        s = add(k2, k3)
+        add(s, s, s)    # 2 (k2 + k3), exactly
+        add(s, k1, s)
+        add(s, k4, s)
+        _mul(s, w6, s)
+        add(s, x, s)
         return s
 
 
