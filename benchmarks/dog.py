@@ -277,16 +277,24 @@ def executor_cost(diagram_name: str, duration: float, repeats: int = 5) -> dict[
             "step_ms": 1e3 * system.step}
 
 
-def print_executor_cost(diagram_name: str, duration: float, repeats: int, versus: str | None) -> None:
-    ours = executor_cost(diagram_name, duration, repeats)
+def print_executor_cost(diagram_name: str, duration: float, repeats: int, versus: str | None, rounds: int = 3) -> None:
+    """With ``versus``: ``rounds`` rounds, this checkout then the other, each the best of
+    ``repeats``; the best of each over the rounds (a change of load hits both)."""
+    ours = theirs = None
+    for _ in range(rounds if versus else 1):
+        mine = executor_cost(diagram_name, duration, repeats)
+        ours = mine if ours is None or mine["executor"] < ours["executor"] else ours
+        if versus:
+            out = subprocess.run([versus, __file__, "--child", "--executor", "--diagram", diagram_name, "--duration",
+                                  str(duration), "--repeats", str(repeats)], check=True, capture_output=True, text=True)
+            other = json.loads(out.stdout.strip().splitlines()[-1])["executor"]
+            theirs = other if theirs is None or other["executor"] < theirs["executor"] else theirs
     line = f"  this checkout  {ours['executor']:7.2f}"
     if versus:
-        out = subprocess.run([versus, __file__, "--child", "--executor", "--diagram", diagram_name, "--duration",
-                              str(duration), "--repeats", str(repeats)], check=True, capture_output=True, text=True)
-        theirs = json.loads(out.stdout.strip().splitlines()[-1])["executor"]
         line += f"   --versus {theirs['executor']:7.2f}   speed-up {theirs['executor'] / ours['executor']:.2f}x"
     print(f"the executor's own CPU us per major step, {diagram_name} replayed ({ours['calls']:.1f} block calls a step "
-          f"answered by stand-ins costing {ours['stand_ins']:.2f} us, taken off; best of {repeats}; load {load()}):")
+          f"answered by stand-ins costing {ours['stand_ins']:.2f} us, taken off; best of {repeats}"
+          f"{f' in each of {rounds} rounds' if versus else ''}; load {load()}):")
     print(line)
     print(f"  per simulated ms (this checkout): {ours['executor'] / ours['step_ms']:.2f} us")
 

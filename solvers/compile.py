@@ -238,11 +238,11 @@ class CompiledSystem:
             self.sources_of.append(srcs)
             self.inputs_of.append(names)
         self._inherit_rates()
-        self.held_slot: dict[str, int] = {}
+        # a sampled block's outputs between its hits: one slot of H, what its output returned
+        self.held_slot: dict[int, int] = {}
         for i, blk in enumerate(self.blocks):
-            if self.group_of[i] is not None:
-                for port in blk.output_ports:
-                    self.held_slot[self.var[Endpoint(blk.name, port.name)]] = len(self.held_slot)
+            if self.group_of[i] is not None and blk.output_ports:
+                self.held_slot[i] = len(self.held_slot)
         # what is logged: (name, endpoint, shape); an endpoint names an output or a
         # declared discrete state; log_exprs holds its expression in the generated code
         self.log_points: list[tuple[str, Endpoint, tuple]] = []
@@ -300,6 +300,13 @@ class CompiledSystem:
         if sl is None:
             return "None"
         return "X" if sl == (0, self.n_x) else f"X[{sl[0]}:{sl[1]}]"
+
+    def _held_loads(self, i: int, used: list[str] | None = None) -> str:
+        """The statement that reads sampled block i's held outputs (those ``used``) from H."""
+        outs, k = self._outs(i), self.held_slot[i]
+        if used is None or len(used) == len(outs):
+            return f"{', '.join(outs)}, = H[{k}]"
+        return "; ".join(f"{v} = H[{k}][{outs.index(v)}]" for v in used)
 
     def _outs(self, i: int) -> list[str]:
         blk = self.blocks[i]
@@ -412,6 +419,13 @@ class CompiledSystem:
             body = self._emit_outputs(i, e, name_inputs=g is not None and blk.update is not None)
             if body and body[0].startswith(f"_u{i} = "):
                 named.add(i)
+            hold = []
+            if g is not None and outs:   # held: a called block's answer as it is, else its outputs' tuple
+                call = f"{', '.join(outs)}, = _O{i}("
+                if body[-1].startswith(call):
+                    body[-1] = f"H[{self.held_slot[i]}] = {body[-1]}"
+                else:
+                    hold = [f"H[{self.held_slot[i]}] = ({', '.join(outs)},)"]
             if checked:
                 body += [f"if not _fin({v}): raise _NonFinite({blk.name!r}, {p.name!r}, {v})"
                          for v, p in zip(outs, blk.output_ports)]
@@ -419,11 +433,9 @@ class CompiledSystem:
                 self._track(variant, lines, body, blk.name)
                 continue
             self._track(variant, lines, [f"if oh[{g}]:"], blk.name)
-            self._track(variant, lines, body + [f"H[{self.held_slot[v]}] = {v}" for v in outs] or ["pass"],
-                        blk.name, "        ")
+            self._track(variant, lines, body + hold or ["pass"], blk.name, "        ")
             if outs:
-                self._track(variant, lines, ["else:"], blk.name)
-                self._track(variant, lines, [f"{v} = H[{self.held_slot[v]}]" for v in outs], blk.name, "        ")
+                self._track(variant, lines, ["else:", f"    {self._held_loads(i)}"], blk.name)
         # a logged discrete state as it is before this step's updates (a copy: the value
         # is the block's own, not an output); the row is handed over at the end
         logged = list(self.log_exprs)
@@ -480,7 +492,7 @@ class CompiledSystem:
             if self.group_of[i] is not None:   # discrete blocks: their held outputs, read by the stages
                 outs = [v for v in self._outs(i) if re.search(rf"\b{v}\b", text)]
                 if outs:
-                    loads.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+                    loads.append("    " + self._held_loads(i, outs))
         if loads:   # the lines below them move down
             moved = {key: block for key, block in self.line_block.items() if key[0] == variant}
             for key in moved:
@@ -499,9 +511,8 @@ class CompiledSystem:
                    if self.group_of[self.index[s.block]] is not None}   # sampled sources: their held outputs
         for i in sorted(needed):
             if self.group_of[i] is not None:
-                outs = self._outs(i)
-                if outs:
-                    lines.append("    " + "; ".join(f"{v} = H[{self.held_slot[v]}]" for v in outs))
+                if self._outs(i):
+                    lines.append("    " + self._held_loads(i))
             else:
                 self._track(variant, lines, self._emit_outputs(i, e), self.blocks[i].name)
         items = []
