@@ -283,32 +283,33 @@ class Stepper:
         major, major_checked, step = system.major, system.major_checked, integ.step
         table, start, period = self.hits.table, self.hits.start, self.hits.period
         n, rows, k1, x = self.n, self.rows, self.k1, ctx.x
-        limit = system.diagram.settings.diverge_limit
+        limit, isfinite = system.diagram.settings.diverge_limit, math.isfinite
         try:
             if k1 is None:   # the first step, t = 0: every group's outputs
                 k1 = major_checked(0.0, x, S, H, [True] * len(system.groups), sample_hits(system, 0), add, 0)
                 rows = 1
                 if events is not None:
                     events.start(0.0, x)
+            t = n * h
             while n < n_end:
-                t = n * h
                 if events is None:
                     x_next = step(f, t, x, h, k1)
                 else:
                     x_next = events.step(f, integ, t, x, h, k1)
-                if not math.isfinite(sum(x_next.tolist())):
+                if not isfinite(sum(x_next.tolist())):
                     _diagnose(system, ctx, integ, t, x, h, k1, x_next)
                 x = x_next
                 n += 1
-                ctx.x, ctx.t = x, n * h
+                t = n * h
+                ctx.x, ctx.t = x, t
                 uh = table[(n - start) % period] if table is not None and n >= start else sample_hits(system, n)
-                r = rows if n % log_every == 0 else -1
+                r = -1 if n % log_every else rows
                 if n % check_every:
-                    k1 = major(n * h, x, S, H, uh, uh, add, r)
+                    k1 = major(t, x, S, H, uh, uh, add, r)
                 else:
                     if x.size and float(np.max(np.abs(x))) > limit:
-                        raise Diverged(system, x, limit, n * h)
-                    k1 = major_checked(n * h, x, S, H, uh, uh, add, r)
+                        raise Diverged(system, x, limit, t)
+                    k1 = major_checked(t, x, S, H, uh, uh, add, r)
                 if r >= 0:
                     rows += 1
                     if len(pending) >= BATCH:
