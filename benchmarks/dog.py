@@ -25,7 +25,9 @@ dog/walk.
 ``update``) wrapped in a timer: microseconds per simulated millisecond per block, as in issue
 16. The timer's own cost, measured on a wrapped empty function, is taken off every call;
 what is left of the run's time is the executor's (the generated step code, the integrator,
-the log), ``(executor)``.
+the log), ``(executor)``. That figure holds what the empty-function measure misses of the
+timers' cost (a few us per simulated ms on the dog): the run without timers and the
+executor alone (``--executor``) are printed beside it.
 
 ``--calls``: only the CPU cost of one call of each block method, replayed on the arguments it
 had at one step (the best of several timings: a busy machine disturbs it little); with
@@ -170,6 +172,12 @@ def print_profile(diagram_name: str, duration: float) -> None:
         print(f"  {name:14s} {sec * per_ms:7.2f}   {100 * sec / total:5.1f} %")
     print(f"  {'(executor)':14s} {rest * per_ms:7.2f}   {100 * rest / total:5.1f} %")
     print(f"  {'total':14s} {total * per_ms:7.2f}   ({duration / total:.1f}x real time)")
+    plain = min(gaitflow_cpu(diagram_name, duration) for _ in range(3))
+    alone = executor_cost(diagram_name, duration, 3)
+    print(f"the same run without timers: {plain * per_ms:.2f} (best of 3; the timers' cost the empty-function figure "
+          f"misses, {(total - plain) * per_ms:.2f}, lands in (executor) above); the executor alone, replayed "
+          f"(--executor): {alone['executor'] / alone['step_ms']:.2f}, and the calls into the blocks "
+          f"{alone['stand_ins'] / alone['step_ms']:.2f}")
 
 
 def call_costs(diagram_name: str, at_step: int = 400, repeats: int = 7, number: int = 2000) -> dict[str, float]:
