@@ -23,11 +23,11 @@ dog/walk.
 
 ``--profile``: one more run with every called block method (``output``, ``derivative``,
 ``update``) wrapped in a timer: microseconds per simulated millisecond per block, as in issue
-16. The timer's own cost, measured on a wrapped empty function, is taken off every call;
-what is left of the run's time is the executor's (the generated step code, the integrator,
-the log), ``(executor)``. That figure holds what the empty-function measure misses of the
-timers' cost (a few us per simulated ms on the dog): the run without timers and the
-executor alone (``--executor``) are printed beside it.
+16. The timer's own cost, measured on a wrapped empty function, is taken off every call. The
+total is the same run without timers (the empty-function figure misses a few us per
+simulated ms of the timers' cost on the dog), and what it holds beyond the blocks is the
+executor's (the generated step code, the integrator, the log, the calls into the blocks, the
+post-run metrics), ``(executor)``, with the executor alone (``--executor``) beside it.
 
 ``--calls``: only the CPU cost of one call of each block method, replayed on the arguments it
 had at one step (the best of several timings: a busy machine disturbs it little); with
@@ -164,20 +164,25 @@ def _timer_cost(n: int = 100_000) -> tuple[float, float]:
 
 
 def print_profile(diagram_name: str, duration: float) -> None:
-    spent, total = block_profile(diagram_name, duration)
-    per_ms = 1e6 / (duration * 1000)
-    rest = total - sum(spent.values())
-    print("\nwhere the time goes (one instrumented run, its timers' own cost taken off; CPU us per simulated ms):")
-    for name, sec in sorted(spent.items(), key=lambda kv: -kv[1]):
-        print(f"  {name:14s} {sec * per_ms:7.2f}   {100 * sec / total:5.1f} %")
-    print(f"  {'(executor)':14s} {rest * per_ms:7.2f}   {100 * rest / total:5.1f} %")
-    print(f"  {'total':14s} {total * per_ms:7.2f}   ({duration / total:.1f}x real time)")
+    """The blocks' times from one instrumented run; the total from the same run without
+    timers (best of 3), so that ``(executor)``, the total less the blocks, holds none of
+    the timers' cost; beside it the executor alone, replayed (``--executor``)."""
+    spent, instrumented = block_profile(diagram_name, duration)
     plain = min(gaitflow_cpu(diagram_name, duration) for _ in range(3))
     alone = executor_cost(diagram_name, duration, 3)
-    print(f"the same run without timers: {plain * per_ms:.2f} (best of 3; the timers' cost the empty-function figure "
-          f"misses, {(total - plain) * per_ms:.2f}, lands in (executor) above); the executor alone, replayed "
-          f"(--executor): {alone['executor'] / alone['step_ms']:.2f}, and the calls into the blocks "
-          f"{alone['stand_ins'] / alone['step_ms']:.2f}")
+    per_ms = 1e6 / (duration * 1000)
+    rest = plain - sum(spent.values())
+    print("\nwhere the time goes (CPU us per simulated ms; the blocks timed in one instrumented run, the timers' "
+          "own cost taken off; the total: the run without timers):")
+    for name, sec in sorted(spent.items(), key=lambda kv: -kv[1]):
+        print(f"  {name:14s} {sec * per_ms:7.2f}   {100 * sec / plain:5.1f} %")
+    print(f"  {'(executor)':14s} {rest * per_ms:7.2f}   {100 * rest / plain:5.1f} %   (the total less the blocks)")
+    print(f"  {'total':14s} {plain * per_ms:7.2f}   ({duration / plain:.1f}x real time)")
+    print(f"of (executor): the executor alone, replayed (--executor), {alone['executor'] / alone['step_ms']:.2f}; the "
+          f"calls into the blocks {alone['stand_ins'] / alone['step_ms']:.2f}; the rest (the post-run metrics, ...) "
+          f"{rest * per_ms - (alone['executor'] + alone['stand_ins']) / alone['step_ms']:.2f}. The instrumented run "
+          f"took {instrumented * per_ms:.2f}: its timers cost {(instrumented - plain) * per_ms:.2f} more than the "
+          f"empty-function figure taken off.")
 
 
 def call_costs(diagram_name: str, at_step: int = 400, repeats: int = 7, number: int = 2000) -> dict[str, float]:
