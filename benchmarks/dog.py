@@ -259,7 +259,7 @@ def executor_cost(diagram_name: str, duration: float, repeats: int = 5) -> dict[
     def replaying(answer):
         return lambda *args: answer()
 
-    def run() -> float:
+    def run():
         stepper = Stepper(system, solver, None, system.diagram.settings.log_every, steps + 1)
         t0 = time.process_time()
         stepper.advance(steps)
@@ -267,17 +267,20 @@ def executor_cost(diagram_name: str, duration: float, repeats: int = 5) -> dict[
         cpu = time.process_time() - t0
         if stepper.status != "ok":
             raise RuntimeError(f"{diagram_name}: {stepper.status}: {stepper.message}")
-        return cpu
+        return cpu, stepper.ctx.x
 
     originals = {k: ns[k] for k in keys}
     for k in keys:
         ns[k] = recording(originals[k], answers[k])
-    run()
+    _, x_end = run()
     best = float("inf")
     for _ in range(repeats):
         for k in keys:
             ns[k] = replaying(iter(answers[k]).__next__)
-        best = min(best, run())
+        cpu, x = run()
+        if not (x == x_end).all():   # the replay did other work than the run: its figure would mean nothing
+            raise RuntimeError(f"{diagram_name}: the replayed run ends elsewhere than the run it replays")
+        best = min(best, cpu)
     calls = sum(len(v) for v in answers.values())
     stand_in = replaying(iter(range(calls)).__next__)
     t0 = time.process_time()
