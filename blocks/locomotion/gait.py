@@ -179,6 +179,15 @@ class GaitController(Block):
         self._bands = [tuple(g.speed) for g in c.gaits]
         self._frequencies = [tuple(g.frequency) for g in c.gaits]
         self._blend_step = p.period / p.blend_time
+        #: at a whole gait index (no blend): its duty factor and phase offsets, its frequency's a, b
+        self._in_gait = {float(i): (duty, phases) for i, (duty, phases) in enumerate(zip(self._duties, self._phases))}
+        self._frequency_in_gait = {float(i): ab for i, ab in enumerate(self._frequencies)}
+        #: per gait, the speeds (lo, hi) between which _next_gait keeps it (the first is not left
+        #: downward, the last not upward)
+        last = len(self._bands) - 1
+        self._keep_gait = [(band[0] if i > 0 else -math.inf, band[1] if i < last else math.inf)
+                           for i, band in enumerate(self._bands)]
+        self._stands = p.stand_speed > 0.0
         self._capture = p.balance == "capture"
         self._flat_z = float(self._terrain.z0) if type(self._terrain) is Flat else None
         super().__init__(name, p)
@@ -192,10 +201,13 @@ class GaitController(Block):
     # ---- gait table ---------------------------------------------------------------
     def _blend(self, beta: float) -> tuple[float, list[float]]:
         """Duty factor and phase offsets (one per leg) at a (fractional) gait index beta."""
+        got = self._in_gait.get(beta)
+        if got is not None:             # in one gait, not blending (the list is not changed)
+            return got
         i = min(int(math.floor(beta)), len(self._duties) - 1)
         j = min(i + 1, len(self._duties) - 1)
         a = beta - i
-        if a == 0.0:                    # in one gait, not blending (the list is not changed)
+        if a == 0.0:
             return self._duties[i], self._phases[i]
         duty = (1 - a) * self._duties[i] + a * self._duties[j]
         offsets = [(pi + a * _wrap_phase(pj - pi)) % 1.0 for pi, pj in zip(self._phases[i], self._phases[j])]
@@ -203,6 +215,9 @@ class GaitController(Block):
 
     def _frequency(self, beta: float, speed: float) -> float:
         """The stride frequency a + b speed of the gait (Gait.stride_frequency), blended."""
+        got = self._frequency_in_gait.get(beta)
+        if got is not None:             # in one gait, not blending
+            return got[0] + got[1] * speed
         table = self._frequencies
         i = min(int(math.floor(beta)), len(table) - 1)
         j = min(i + 1, len(table) - 1)
@@ -281,7 +296,10 @@ class GaitController(Block):
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
         with four to six legs that is several times faster than numpy on tiny arrays;
-        per-leg constants precomputed, entries of the lists replaced, never changed)."""
+        per-leg constants precomputed, entries of the lists replaced, never changed). A
+        foot that is down and stays down is done after its reach check: the set-down point
+        and the swing are worked out for the other legs only (on uneven ground the set-down
+        point of every leg: the terrain is asked under all of them at once)."""
         p, d = self.p, s.d
         h = p.period
         cx, cy, _ = u.c.tolist()
@@ -291,11 +309,16 @@ class GaitController(Block):
         roll, pitch, yaw = u.rpy.tolist()
         w0, w1, w2 = u.omega.tolist()
         speed = math.hypot(vx, vy)
-        target = self._next_gait(int(d["target"]), speed, math.hypot(vdx, vdy))
+        speed_cmd = math.hypot(vdx, vdy)
+        target = int(d["target"])
+        lo, hi = self._keep_gait[target]
+        if speed > hi or speed < lo:        # out of the gait's band: maybe another gait
+            target = self._next_gait(target, speed, speed_cmd)
         beta = d["beta"]
         step = self._blend_step
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
-        duty, offsets = self._blend(beta)
+        in_gait = self._in_gait.get(beta)
+        duty, offsets = self._blend(beta) if in_gait is None else in_gait
         freq = self._frequency(beta, speed)
         phi = (d["phi"] + freq * h) % 1.0
         capture = self._capture
@@ -304,7 +327,7 @@ class GaitController(Block):
         t_stance = duty / freq
         cyaw, syaw = math.cos(yaw), math.sin(yaw)
         # standing: the command and the body's speed along its heading (not its sway) slow
-        stand = abs(cyaw * vx + syaw * vy) < p.stand_speed and math.hypot(vdx, vdy) < p.stand_speed
+        stand = self._stands and abs(cyaw * vx + syaw * vy) < p.stand_speed and speed_cmd < p.stand_speed
         if waiting or (stand and all(st == STANCE for st in d["state"])):
             phi = d["phi"]          # weight shift first, or standing: the clock waits at the lift-off
         # world yaw rate: third row of R (Z-Y-X) times omega_B
@@ -323,20 +346,56 @@ class GaitController(Block):
         foot = list(d["foot"])     # entries are replaced, never changed in place
         start = list(d["start"])
         mid = list(d["mid"])
-        jam_left = [j - h for j in d["jam_left"]]
         jams = d["jam_count"]
         jammed_now = []
         psi = [(phi - o) % 1.0 for o in offsets]
-        neutral, set_down = [], []
+        flat = self._flat_z
+        # per leg: the foot's rest under the hip; then the feet that stay down are done, and
+        # every other leg (``active``) gets its set-down point
+        neutral, set_down, active = [], [None] * n, []
+        queries = []   # feet to ground (uneven ground): (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
         half_stance = 0.5 * t_stance
+        reaches = self._reach_list
         for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi) in enumerate(self._leg_geometry):
             ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
             nx, ny = cx + ax, cy + ay
             neutral.append((nx, ny))
+            q = psi[i]
+            in_stance = q < duty
+            st = state[i]
+            if st == STANCE:
+                f = foot[i]
+                reach_fwd, reach_back, reach_lat = reaches[i]
+                slid = push is not None and slip_l[i]
+                if slid:                                # a slipping foot slides along its push
+                    px, py = push[i]
+                    norm = math.hypot(px, py)
+                    slid = norm > 1e-9
+                    if slid:
+                        step_len = p.slide_speed * h / norm
+                        foot[i] = f = [f[0] + px * step_len, f[1] + py * step_len, f[2]]
+                fx, fy = f[0] - nx, f[1] - ny
+                fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
+                if fwd > reach_fwd or fwd < -reach_back or abs(lat) > reach_lat:
+                    state[i] = st = JAMMED             # 4 -> 3: out of the operational range
+                    start[i] = f
+                    jams += 1
+                    jammed_now.append(i)
+                elif not in_stance and not stand:
+                    state[i] = st = LIFT               # 4 -> 1: the duty interval is over
+                    start[i] = f
+                if slid:                                # re-grounded where it slid to
+                    if flat is None:
+                        queries.append((i, f[0], f[1], None, 0.0))
+                    else:
+                        foot[i] = [f[0], f[1], flat]
+            if st != STANCE or not in_stance:
+                active.append(i)
+            elif flat is not None:                      # stays down: nothing more to do
+                continue
             # feet go half a stance ahead of where the hip will be at touchdown (Raibert),
             # inside 90 % of the reach (_clamp)
-            q = psi[i]
-            tt = (0.0 if q < duty else (1.0 - q) / freq) + half_stance
+            tt = (0.0 if in_stance else (1.0 - q) / freq) + half_stance
             dx = nx + (vx - wz * ay) * tt + ex - nx
             dy = ny + (vy + wz * ax) * tt + ey - ny
             fwd, lat = cyaw * dx + syaw * dy, -syaw * dx + cyaw * dy
@@ -345,18 +404,18 @@ class GaitController(Block):
             fwd = fwd_hi if fwd_hi < fwd else fwd
             lat = lat_lo if lat_lo > lat else lat
             lat = lat_hi if lat_hi < lat else lat
-            set_down.append((nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat))
+            set_down[i] = (nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat)
         speed_int = d["speed_int"]
         if capture:
             # bounded so that its share of the placement stays within a quarter of the forward reach
             bound = 0.25 * min(r[0] for r in self._reach_list) / max(p.k_speed_integral, 1e-9)
             err = cyaw * (vx - vdx) + syaw * (vy - vdy)   # integrated near the command only: not
-            if abs(err) < INTEGRATE_BAND * math.hypot(vdx, vdy):      # the start's deficit (no overshoot)
+            if abs(err) < INTEGRATE_BAND * speed_cmd:      # the start's deficit (no overshoot)
                 speed_int = min(max(speed_int + err * h, -bound), bound)
-            self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
+            # (the states before this step's changes: only the legs that were swinging move)
+            self._capture_set_down(set_down, neutral, d["state"], d["foot"], psi, duty, freq, cx, cy, vx, vy,
                                    cyaw, syaw, vdx, vdy, ex, ey, p.k_speed_integral * speed_int)
         # ground under the points feet may go to
-        flat = self._flat_z
         if flat is None:
             zs = self._terrain.heights_at([q[0] for q in set_down + neutral], [q[1] for q in set_down + neutral])
             z_set, z_neutral = zs[:n], zs[n:]
@@ -365,77 +424,66 @@ class GaitController(Block):
 
         denom = max(1.0 - duty, 1e-6)
         lift = self.creature.swing_height
-        queries = []   # feet to ground: (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
-        reaches = self._reach_list
-        for i in range(n):
+        jam_left, jam_old, recovery = [0.0] * n, d["jam_left"], p.jam_recovery_time
+        for i in active:
             st = state[i]
-            nx, ny = neutral[i]
             q = psi[i]
             in_stance = q < duty
-            if st == STANCE:
-                f = foot[i]
-                reach_fwd, reach_back, reach_lat = reaches[i]
-                if push is not None and slip_l[i]:      # a slipping foot slides along its push
-                    px, py = push[i]
-                    norm = math.hypot(px, py)
-                    if norm > 1e-9:
-                        step_len = p.slide_speed * h / norm
-                        foot[i] = f = [f[0] + px * step_len, f[1] + py * step_len, f[2]]
-                        queries.append((i, f[0], f[1], None, 0.0))   # re-ground it
-                fx, fy = f[0] - nx, f[1] - ny
-                fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
-                if fwd > reach_fwd or fwd < -reach_back or abs(lat) > reach_lat:
-                    state[i] = st = JAMMED             # 4 -> 3: out of the operational range
-                    start[i] = f
-                    jam_left[i] = p.jam_recovery_time
-                    jams += 1
-                    jammed_now.append(i)
-                elif not in_stance and not stand:
-                    state[i] = st = LIFT               # 4 -> 1: the duty interval is over
-                    start[i] = f
-            if st == STANCE and in_stance:          # stays down: nothing more to do
-                continue
             prog = (q - duty) / denom
             prog = 0.0 if 0.0 > prog else 1.0 if 1.0 < prog else prog     # min(max(prog, 0), 1)
             if st == LIFT and prog >= 0.5:          # 1 -> 2: the centre of the swing
                 state[i] = st = PLACE
+                nx, ny = neutral[i]
                 mid[i] = [nx, ny, z_neutral[i]]
             if (st == LIFT or st == PLACE) and in_stance:   # 2 -> 4: set the foot down
                 state[i] = st = STANCE
                 foot[i] = [set_down[i][0], set_down[i][1], z_set[i]]
-            if st == JAMMED and jam_left[i] <= 0.0:    # 3 -> 4: safe again, near the centre
-                state[i] = st = STANCE
-                foot[i] = [nx, ny, z_neutral[i]]
+            if st == JAMMED:
+                left = recovery if i in jammed_now else jam_old[i] - h   # time it still recovers
+                if left <= 0.0:                         # 3 -> 4: safe again, near the centre
+                    state[i] = st = STANCE
+                    nx, ny = neutral[i]
+                    foot[i] = [nx, ny, z_neutral[i]]
+                else:
+                    jam_left[i] = max(left, 0.0)
             if st == STANCE:
                 continue
-            # in the air: between two ground points, lifted swing_height x shape
+            # in the air: between two ground points, lifted swing_height x shape; the blend
+            # between them is smoothstep(r) = 3 r^2 - 2 r^3, r clamped to [0, 1]
             if st == LIFT:
-                a_pt, bx, by, bz = start[i], nx, ny, z_neutral[i]
-                blend, shape = _smooth1(2.0 * prog), 0.5 * (1.0 - math.cos(math.pi * prog))
+                a_pt, (bx, by), bz = start[i], neutral[i], z_neutral[i]
+                r, shape = 2.0 * prog, 0.5 * (1.0 - math.cos(math.pi * prog))
             elif st == PLACE:
                 a_pt, (bx, by), bz = mid[i], set_down[i], z_set[i]
-                blend = _smooth1(2.0 * prog - 1.0)
-                shape = 0.5 * (1.0 + math.cos(math.pi * (2.0 * prog - 1.0)))
+                r = 2.0 * prog - 1.0
+                shape = 0.5 * (1.0 + math.cos(math.pi * r))
             else:
-                a_pt, bx, by, bz = start[i], nx, ny, z_neutral[i]
-                r = min(max(1.0 - jam_left[i] / p.jam_recovery_time, 0.0), 1.0)
-                blend, shape = _smooth1(r), math.sin(math.pi * r)
+                a_pt, (bx, by), bz = start[i], neutral[i], z_neutral[i]
+                r = min(max(1.0 - left / recovery, 0.0), 1.0)
+                shape = math.sin(math.pi * r)
+            r = 0.0 if 0.0 > r else 1.0 if 1.0 < r else r      # min(max(r, 0), 1)
+            blend = r * r * (3.0 - 2.0 * r)
             ax, ay, az = a_pt
-            queries.append((i, ax + (bx - ax) * blend, ay + (by - ay) * blend, az + (bz - az) * blend, lift * shape))
+            fx, fy, base = ax + (bx - ax) * blend, ay + (by - ay) * blend, az + (bz - az) * blend
+            if flat is None:
+                queries.append((i, fx, fy, base, lift * shape))
+            else:
+                foot[i] = [fx, fy, max(flat, base) + lift * shape]
         if queries:
-            ground = ([flat] * len(queries) if flat is not None else
-                      self._terrain.heights_at([q[1] for q in queries], [q[2] for q in queries]))
+            ground = self._terrain.heights_at([q[1] for q in queries], [q[2] for q in queries])
             for (i, fx, fy, base, up), g in zip(queries, ground):
                 foot[i] = [fx, fy, g] if base is None else [fx, fy, max(g, base) + up]
         if jammed_now:
             s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
-        v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
+        if capture or (duty > 0.5 and p.k_sway > 0.0):   # else the sway is none (a trot balances dynamically)
+            v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
+        else:
+            v_body = [vdx, vdy]
         if capture and p.k_body_speed_integral > 0.0:   # the PI's integral on the body
             v_body = [v_body[0] - p.k_body_speed_integral * speed_int * cyaw,
                       v_body[1] - p.k_body_speed_integral * speed_int * syaw]
         return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
-                "start": start, "mid": mid,
-                "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
+                "start": start, "mid": mid, "jam_left": jam_left,
                 "jam_count": jams, "freq": freq, "psi": psi, "v_body": v_body,
                 "speed_int": speed_int, "waited": d["waited"] + h if waiting else 0.0}
 
@@ -571,11 +619,6 @@ class GaitController(Block):
             oy = sum(q[1] for q in pts) / len(pts) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
         return [vdx - syaw * lateral, vdy + cyaw * lateral]
-
-
-def _smooth1(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * (3.0 - 2.0 * s)
 
 
 @register("gait.MotionCommand")
