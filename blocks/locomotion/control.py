@@ -142,15 +142,29 @@ class BodyController(Block):
     def initial_discrete_state(self):
         return {"z": np.zeros(2)} if self.p.period > 0 else None
 
+    def make_cache(self):
+        """The Inputs and z the output last saw, and the z rate it worked out with them: the
+        update of the same step (the same objects) takes it rather than working it out again."""
+        return [None, None, None]
+
     def output(self, t, u, x, s):
-        (vdx, vdy), (_, _, cz), (vx, vy, vz) = float_list(u.v_d), float_list(u.c), float_list(u.c_dot)
-        (r, p, y), (w0, w1, w2) = float_list(u.rpy), float_list(u.omega)
-        zx, zy = (s.d["z"] if x is None else x).tolist()
+        try:        # the inputs as Python floats: numpy arrays (the executor's), else sequences
+            (vdx, vdy), cz, (vx, vy, vz) = u.v_d.tolist(), u.c.item(2), u.c_dot.tolist()
+            (r, p, y), (w0, w1, w2) = u.rpy.tolist(), u.omega.tolist()
+        except AttributeError:
+            (vdx, vdy), (_, _, cz), (vx, vy, vz) = float_list(u.v_d), float_list(u.c), float_list(u.c_dot)
+            (r, p, y), (w0, w1, w2) = float_list(u.rpy), float_list(u.omega)
+        z = s.d["z"] if x is None else x
+        zx, zy = z.tolist()
         law = self._kernel
-        (fx, fy, fz), torque = law.on_floats(
+        (fx, fy, fz), torque, z_dot = law.on_floats(
             vdx, vdy, u.yaw_d, u.height_d, cz, vx, vy, vz, r, p, y, w0, w1, w2, u.ground_height, zx, zy,
-            u.roll_d, u.pitch_d, 0.0, 0.0, 0.0, u.yaw_rate_d, 0.0, 0.0, 0.0)[:2]
-        a_x, a_y = float_list(u.a_d)
+            u.roll_d, u.pitch_d, 0.0, 0.0, 0.0, u.yaw_rate_d, 0.0, 0.0, 0.0)[:3]
+        cache = s.cache
+        if cache is not None:
+            cache[0], cache[1], cache[2] = u, z, z_dot
+        a_d = u.a_d
+        a_x, a_y = a_d.tolist() if a_d.__class__ is np.ndarray else float_list(a_d)
         m = law.mass
         return np.array((fx + m * a_x, fy + m * a_y, fz)), np.array(torque)
 
@@ -165,7 +179,11 @@ class BodyController(Block):
         return np.array(self._z_dot(u, x)[2])
 
     def update(self, t, u, x, s):
-        zx, zy, (dx, dy) = self._z_dot(u, s.d["z"])
+        z, cache = s.d["z"], s.cache
+        if cache is not None and cache[0] is u and cache[1] is z:    # the output's, on these inputs
+            (zx, zy), (dx, dy) = z.tolist(), cache[2]
+        else:
+            zx, zy, (dx, dy) = self._z_dot(u, z)
         h = self.p.period
         return {"z": np.array((zx + h * dx, zy + h * dy))}
 

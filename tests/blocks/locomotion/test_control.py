@@ -84,3 +84,20 @@ def test_a_diagonal_inertia_gives_the_general_products():
     for _ in range(200):
         args = rng.uniform(-1, 1, 26).tolist()
         assert lean.on_floats(*args) == full.on_floats(*args)
+
+
+@pytest.mark.parametrize("frame", ["world", "heading"])
+def test_update_takes_the_outputs_z_rate_only_on_its_inputs(frame):
+    """The update reuses the z rate the output worked out only when it is given the same
+    Inputs and z: after an output on other inputs, or with z changed since, it is the
+    law's on its own (the forward Euler step of eq. 3's velocity controllers)."""
+    blk = block(inertia=I_FULL.tolist(), velocity_frame=frame, period=0.005)
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        u1, u2 = random_inputs(rng, blk), random_inputs(rng, blk)
+        z1, z2 = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+        s = BlockState({"z": z1}, blk.make_cache(), np.random.default_rng(0))
+        blk.output(0.0, u1, None, s)
+        for u, z in ((u1, z1), (u2, z1), (u1, z2)):
+            s.d = {"z": z}
+            np.testing.assert_array_equal(blk.update(0.0, u, None, s)["z"], z + 0.005 * law_of(u, I_FULL, frame, z)[2])
