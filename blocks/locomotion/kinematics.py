@@ -320,10 +320,12 @@ class HeadNeckTail(Block):
         tp, head_l = geo["tail_pitch"], geo["head_length"]
         #: what output() reads, from the parameters: the neck base, head joint and tail base
         #: (body frame), the head's length and the eyes' distance along it, the tail's length,
-        #: cos and sin of its pitch, the tail's angular frequency and amplitude, the head's yaw limit
+        #: cos and sin of its pitch, the tail's angular frequency and amplitude, the head's yaw limit,
+        #: the neck's and the tail's pitch
         self._shape = (*geo["neck_base"].tolist(), *self._pivot.tolist(), *geo["tail_base"].tolist(),
                        head_l, p.eye_fraction * head_l, geo["tail_length"], math.cos(tp), math.sin(tp),
-                       2.0 * math.pi * p.tail_frequency, p.tail_amplitude, p.head_yaw_limit)
+                       2.0 * math.pi * p.tail_frequency, p.tail_amplitude, p.head_yaw_limit,
+                       geo["neck_pitch"], geo["tail_pitch"])
         self._a_noise = math.exp(-p.period / p.head_noise_time)
         self._s_noise = p.head_noise * math.sqrt(max(0.0, 1.0 - self._a_noise ** 2))
         self._b_look = 1.0 if p.look_time == 0 else 1.0 - math.exp(-p.period / p.look_time)
@@ -333,33 +335,39 @@ class HeadNeckTail(Block):
         return SampleTime(self.p.period)
 
     def initial_discrete_state(self):
-        return {"noise": np.zeros(()), "look_angles": np.zeros(2)}
+        """Plain floats (a tuple of two for the look angles): the update and the output work
+        on floats, and numpy arrays of one or two would only be converted back and forth."""
+        return {"noise": 0.0, "look_angles": (0.0, 0.0)}
 
-    def look_angles(self, c, R, target) -> np.ndarray:
+    def look_angles(self, c, R, target) -> tuple[float, float]:
         """Yaw and elevation of target seen from the head joint, body frame, clamped."""
-        d = (np.asarray(target, float) - c - R @ self._pivot) @ R
-        yaw = math.atan2(d[1], d[0])
-        pitch = math.atan2(d[2], math.hypot(d[0], d[1]))
+        d0, d1, d2 = ((np.asarray(target, float) - c - R @ self._pivot) @ R).tolist()
+        yaw = math.atan2(d1, d0)
+        pitch = math.atan2(d2, math.hypot(d0, d1))
         p = self.p
-        return np.array([min(max(yaw, -p.head_yaw_limit), p.head_yaw_limit),
-                         min(max(pitch, -p.head_pitch_limit), p.head_pitch_limit)])
+        return (min(max(yaw, -p.head_yaw_limit), p.head_yaw_limit),
+                min(max(pitch, -p.head_pitch_limit), p.head_pitch_limit))
 
     def update(self, t, u, x, s):
         d = s.d
         noise = self._a_noise * float(d["noise"]) + self._s_noise * s.rng.standard_normal()
         w0, w1 = self.look_angles(np.asarray(u.c, float), np.asarray(u.R, float), u.target) if u.look else (0.0, 0.0)
-        (p0, p1), b = d["look_angles"].tolist(), self._b_look
-        return {"noise": np.array(noise), "look_angles": np.array((p0 + b * (w0 - p0), p1 + b * (w1 - p1)))}
+        (p0, p1), b = d["look_angles"], self._b_look
+        return {"noise": noise, "look_angles": (p0 + b * (w0 - p0), p1 + b * (w1 - p1))}
 
     def output(self, t, u, x, s):
         """Angles, eyes, gaze and points on plain floats, written out (a few 3-vectors:
-        numpy's per-call cost would dominate): a point q of the body is c + R q."""
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(u.R, float).tolist()
-        cx, cy, cz = np.asarray(u.c, float).tolist()
+        numpy's per-call cost would dominate): a point q of the body is c + R q. The four
+        outputs are views of one array (one made a call, not four)."""
+        R, c = u.R, u.c
+        if R.__class__ is not np.ndarray or c.__class__ is not np.ndarray:
+            R, c = np.asarray(R, float), np.asarray(c, float)
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        cx, cy, cz = c.tolist()
         (n0, n1, n2, p0, p1, p2, b0, b1, b2, head_l, eye_l, tail_l, ctp, stp, w_tail, amp,
-         lim) = self._shape
+         lim, neck_pitch, tail_pitch) = self._shape
         d = s.d
-        look0, hp = d["look_angles"].tolist()
+        look0, hp = d["look_angles"]
         hy = look0 + float(d["noise"])
         hy = -lim if hy < -lim else (lim if hy > lim else hy)
         ty = amp * math.sin(w_tail * t)
@@ -369,17 +377,16 @@ class HeadNeckTail(Block):
         x0, x1, x2 = p0 + head_l * g0, p1 + head_l * g1, p2 + head_l * g2     # the nose
         e0, e1, e2 = p0 + eye_l * g0, p1 + eye_l * g1, p2 + eye_l * g2        # the eyes
         q0, q1, q2 = b0 + tail_l * t0, b1 + tail_l * t1, b2 + tail_l * t2     # the tail's tip
-        points = np.array((
+        out = np.array((
+            neck_pitch, hy, hp, ty, tail_pitch,
+            cx + r00 * e0 + r01 * e1 + r02 * e2, cy + r10 * e0 + r11 * e1 + r12 * e2, cz + r20 * e0 + r21 * e1 + r22 * e2,
+            r00 * g0 + r01 * g1 + r02 * g2, r10 * g0 + r11 * g1 + r12 * g2, r20 * g0 + r21 * g1 + r22 * g2,
             cx + r00 * n0 + r01 * n1 + r02 * n2, cy + r10 * n0 + r11 * n1 + r12 * n2, cz + r20 * n0 + r21 * n1 + r22 * n2,
             cx + r00 * p0 + r01 * p1 + r02 * p2, cy + r10 * p0 + r11 * p1 + r12 * p2, cz + r20 * p0 + r21 * p1 + r22 * p2,
             cx + r00 * x0 + r01 * x1 + r02 * x2, cy + r10 * x0 + r11 * x1 + r12 * x2, cz + r20 * x0 + r21 * x1 + r22 * x2,
             cx + r00 * b0 + r01 * b1 + r02 * b2, cy + r10 * b0 + r11 * b1 + r12 * b2, cz + r20 * b0 + r21 * b1 + r22 * b2,
             cx + r00 * q0 + r01 * q1 + r02 * q2, cy + r10 * q0 + r11 * q1 + r12 * q2, cz + r20 * q0 + r21 * q1 + r22 * q2))
-        eyes = (cx + r00 * e0 + r01 * e1 + r02 * e2, cy + r10 * e0 + r11 * e1 + r12 * e2,
-                cz + r20 * e0 + r21 * e1 + r22 * e2)
-        gaze = (r00 * g0 + r01 * g1 + r02 * g2, r10 * g0 + r11 * g1 + r12 * g2, r20 * g0 + r21 * g1 + r22 * g2)
-        return (np.array((self._geo["neck_pitch"], hy, hp, ty, self._geo["tail_pitch"])), np.array(eyes),
-                np.array(gaze), points.reshape(5, 3))
+        return out[:5], out[5:8], out[8:11], out[11:].reshape(5, 3)     # angles, eyes, gaze, points
 
 
 __all__ = ["LegKinematics", "HeadNeckTail", "load_creature"]
