@@ -371,3 +371,37 @@ def test_the_live_dog_stands_at_zero_throttle_and_walks_off_when_told():
     _, r = stand_30_s(**{"gait.stand_speed": 0.0})
     c = np.asarray(r["body.c"])
     assert np.hypot(*(c[-1, :2] - c[0, :2])) > 0.5 and np.asarray(r["gait.jams"])[-1] > 0
+
+
+@pytest.mark.parametrize("start_gait", [0, 1])
+def test_on_flat_ground_only_the_swing_legs_are_worked_out_to_the_same_automaton(blocks, start_gait):
+    """On flat ground a foot that is down and stays down is done after its reach check (no
+    set-down point, no terrain); on any other ground every leg's set-down point is worked
+    out and the terrain asked under all of them. A ramp of angle 0 is level ground of the
+    other kind: step for step the same states, feet, phases and sway, through turns, a
+    change of gait, slips (feet sliding along their push) and jams."""
+    level = {"kind": "ramp", "angle": 0.0, "x_start": 1.0, "x_end": 2.0}
+    g_flat, g_level = (blocks.Stepper(blocks.build("gait.GaitController", dict(STILL), creature=DOG, period=H,
+                                                   terrain=terrain, start_gait=start_gait, jam_recovery_time=32 * H))
+                       for terrain in ({"kind": "flat"}, level))
+    assert g_flat.block._flat_z == 0.0 and g_level.block._flat_z is None
+    rng = np.random.default_rng(21)
+    c = np.array([0.0, 0.0, 0.5])
+    seen, blended = set(), [False, False]
+    for k in range(800):
+        speed = 0.3 + 2.0 * k / 800                                   # walk to trot (and back for start_gait 1)
+        yaw = 0.4 * math.sin(k * H)
+        c_dot = np.array([speed * math.cos(yaw), speed * math.sin(yaw), 0.0])
+        c = c + H * c_dot
+        if k in (300, 600):
+            c = c + [0.0, 0.25, 0.0]                                   # a shove: the planted feet jam
+        u = dict(c=c, c_dot=c_dot, rpy=np.array([0.02, -0.03, yaw]), omega=np.array([0.1, -0.2, 0.4 * math.cos(k * H)]),
+                 v_d=0.9 * c_dot[:2], slip=rng.random(4) < 0.1, f_cmd=rng.normal(0.0, 50.0, (4, 3)))
+        a, b = g_flat.update(**u), g_level.update(**u)
+        assert a == b, k
+        seen.update(a["state"])
+        blended[a["beta"] % 1.0 != 0.0] = True
+        for x, y in zip(g_flat.output(**u), g_level.output(**u)):
+            np.testing.assert_array_equal(x, y)
+    assert seen == {STANCE, LIFT, PLACE, JAMMED} and a["jam_count"] > 0 and g_flat.events == g_level.events
+    assert blended[0] and blended[1]                                  # a fractional gait index on the way
