@@ -173,8 +173,9 @@ class GaitController(Block):
         self._omega = lip_frequency(c.height)
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
-        # per leg: the stance offset and the set-down point's bounds (90 % of the reach, _clamp)
-        self._leg_geometry = [(ox, oy, -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2])
+        # per leg: the stance offset, the set-down point's bounds (90 % of the reach, _clamp) and
+        # the operational range (forward, backward as a negative number, sideways)
+        self._leg_geometry = [(ox, oy, -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2], r[0], -r[1], r[2])
                               for (ox, oy), r in zip(self._offsets_list, self._reach_list)]
         self._bands = [tuple(g.speed) for g in c.gaits]
         self._frequencies = [tuple(g.frequency) for g in c.gaits]
@@ -305,7 +306,7 @@ class GaitController(Block):
         cx, cy, _ = u.c.tolist()
         vx, vy, _ = u.c_dot.tolist()
         v_d = u.v_d
-        vdx, vdy = float(v_d[0]), float(v_d[1])
+        vdx, vdy = v_d.tolist() if v_d.__class__ is np.ndarray else (float(v_d[0]), float(v_d[1]))
         roll, pitch, yaw = u.rpy.tolist()
         w0, w1, w2 = u.omega.tolist()
         speed = math.hypot(vx, vy)
@@ -355,8 +356,7 @@ class GaitController(Block):
         neutral, set_down, active = [], [None] * n, []
         queries = []   # feet to ground (uneven ground): (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
         half_stance = 0.5 * t_stance
-        reaches = self._reach_list
-        for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi) in enumerate(self._leg_geometry):
+        for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi, reach_fwd, back, reach_lat) in enumerate(self._leg_geometry):
             ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
             nx, ny = cx + ax, cy + ay
             neutral.append((nx, ny))
@@ -365,7 +365,6 @@ class GaitController(Block):
             st = state[i]
             if st == STANCE:
                 f = foot[i]
-                reach_fwd, reach_back, reach_lat = reaches[i]
                 slid = push is not None and slip_l[i]
                 if slid:                                # a slipping foot slides along its push
                     px, py = push[i]
@@ -376,7 +375,7 @@ class GaitController(Block):
                         foot[i] = f = [f[0] + px * step_len, f[1] + py * step_len, f[2]]
                 fx, fy = f[0] - nx, f[1] - ny
                 fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
-                if fwd > reach_fwd or fwd < -reach_back or abs(lat) > reach_lat:
+                if fwd > reach_fwd or fwd < back or abs(lat) > reach_lat:
                     state[i] = st = JAMMED             # 4 -> 3: out of the operational range
                     start[i] = f
                     jams += 1
@@ -468,7 +467,7 @@ class GaitController(Block):
             if flat is None:
                 queries.append((i, fx, fy, base, lift * shape))
             else:
-                foot[i] = [fx, fy, max(flat, base) + lift * shape]
+                foot[i] = [fx, fy, (base if base > flat else flat) + lift * shape]   # max(flat, base)
         if queries:
             ground = self._terrain.heights_at([q[1] for q in queries], [q[2] for q in queries])
             for (i, fx, fy, base, up), g in zip(queries, ground):
