@@ -345,21 +345,20 @@ class GaitController(Block):
 
         state = list(d["state"])
         foot = list(d["foot"])     # entries are replaced, never changed in place
-        start = list(d["start"])
-        mid = list(d["mid"])
+        start, mid = d["start"], d["mid"]     # copied when an entry changes (at a few steps of a stride)
+        new_start = new_mid = False
         jams = d["jam_count"]
         jammed_now = []
         psi = [(phi - o) % 1.0 for o in offsets]
         flat = self._flat_z
         # per leg: the foot's rest under the hip; then the feet that stay down are done, and
-        # every other leg (``active``) gets its set-down point
-        neutral, set_down, active = [], [None] * n, []
+        # every other leg (``active``) keeps its rest and gets its set-down point
+        neutral, set_down, active = [None] * n, [None] * n, []
         queries = []   # feet to ground (uneven ground): (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
         half_stance = 0.5 * t_stance
         for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi, reach_fwd, back, reach_lat) in enumerate(self._leg_geometry):
             ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
             nx, ny = cx + ax, cy + ay
-            neutral.append((nx, ny))
             q = psi[i]
             in_stance = q < duty
             st = state[i]
@@ -377,11 +376,15 @@ class GaitController(Block):
                 fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
                 if fwd > reach_fwd or fwd < back or abs(lat) > reach_lat:
                     state[i] = st = JAMMED             # 4 -> 3: out of the operational range
+                    if not new_start:
+                        start, new_start = list(start), True
                     start[i] = f
                     jams += 1
                     jammed_now.append(i)
                 elif not in_stance and not stand:
                     state[i] = st = LIFT               # 4 -> 1: the duty interval is over
+                    if not new_start:
+                        start, new_start = list(start), True
                     start[i] = f
                 if slid:                                # re-grounded where it slid to
                     if flat is None:
@@ -392,6 +395,7 @@ class GaitController(Block):
                 active.append(i)
             elif flat is not None:                      # stays down: nothing more to do
                 continue
+            neutral[i] = (nx, ny)
             # feet go half a stance ahead of where the hip will be at touchdown (Raibert),
             # inside 90 % of the reach (_clamp)
             tt = (0.0 if in_stance else (1.0 - q) / freq) + half_stance
@@ -433,6 +437,8 @@ class GaitController(Block):
             if st == LIFT and prog >= 0.5:          # 1 -> 2: the centre of the swing
                 state[i] = st = PLACE
                 nx, ny = neutral[i]
+                if not new_mid:
+                    mid, new_mid = list(mid), True
                 mid[i] = [nx, ny, z_neutral[i]]
             if (st == LIFT or st == PLACE) and in_stance:   # 2 -> 4: set the foot down
                 state[i] = st = STANCE
