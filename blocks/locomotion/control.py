@@ -140,7 +140,7 @@ class BodyController(Block):
         return (State("z", (2,), unit="m/s^2", doc="the velocity controllers' state (x, y), forward Euler"),)
 
     def initial_discrete_state(self):
-        return {"z": np.zeros(2)} if self.p.period > 0 else None
+        return {"z": (0.0, 0.0)} if self.p.period > 0 else None     # floats: no arrays of two made and read back
 
     def make_cache(self):
         """The Inputs and z the output last saw, and the z rate it worked out with them: the
@@ -155,7 +155,7 @@ class BodyController(Block):
             (vdx, vdy), (_, _, cz), (vx, vy, vz) = float_list(u.v_d), float_list(u.c), float_list(u.c_dot)
             (r, p, y), (w0, w1, w2) = float_list(u.rpy), float_list(u.omega)
         z = s.d["z"] if x is None else x
-        zx, zy = z.tolist()
+        zx, zy = z.tolist() if z.__class__ is np.ndarray else z
         law = self._kernel
         (fx, fy, fz), torque, z_dot = law.on_floats(
             vdx, vdy, u.yaw_d, u.height_d, cz, vx, vy, vz, r, p, y, w0, w1, w2, u.ground_height, zx, zy,
@@ -170,7 +170,7 @@ class BodyController(Block):
 
     def _z_dot(self, u, z):
         (vdx, vdy), (vx, vy, _) = float_list(u.v_d), float_list(u.c_dot)
-        zx, zy = z.tolist()
+        zx, zy = z.tolist() if z.__class__ is np.ndarray else z
         law = self._kernel
         yaw = float(u.rpy[2]) if law.velocity_frame == "heading" else 0.0
         return zx, zy, law.z_rate(vdx, vdy, vx, vy, yaw, zx, zy)
@@ -181,11 +181,11 @@ class BodyController(Block):
     def update(self, t, u, x, s):
         z, cache = s.d["z"], s.cache
         if cache is not None and cache[0] is u and cache[1] is z:    # the output's, on these inputs
-            (zx, zy), (dx, dy) = z.tolist(), cache[2]
+            (zx, zy), (dx, dy) = z.tolist() if z.__class__ is np.ndarray else z, cache[2]
         else:
             zx, zy, (dx, dy) = self._z_dot(u, z)
         h = self.p.period
-        return {"z": np.array((zx + h * dx, zy + h * dy))}
+        return {"z": (zx + h * dx, zy + h * dy)}
 
 
 def _as_gain(value: np.ndarray):
