@@ -607,21 +607,29 @@ class GaitController(Block):
             min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
         if weight == 0.0:           # a trot balances dynamically
             return [vdx, vdy]
-        stance = [i for i, st in enumerate(state) if st == STANCE]
-        if not stance:
+        next_lift, latest = -1, None    # the stance foot latest in its stride (the first of equals)
+        for i, st in enumerate(state):
+            if st == STANCE and (latest is None or psi[i] > latest):
+                next_lift, latest = i, psi[i]
+        if next_lift < 0:
             return [vdx, vdy]
-        next_lift = max(stance, key=lambda i: psi[i])
-        pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
-               for i in range(len(state)) if i != next_lift]
         if capture:      # weight shift: the capture point to its target before the lift-off
+            pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
+                   for i in range(len(state)) if i != next_lift]
             qx, qy, _ = self._shift_target(cx + vx / self._omega, cy + vy / self._omega, pts,
                                            [foot[next_lift]], [next_lift], freq)
             ux, uy = normal_toward(pts, foot[next_lift], (-syaw, cyaw))
             across = (qx - cx) * ux + (qy - cy) * uy          # across the support only: along
             ox, oy = across * ux, across * uy                 # it the body keeps v_d
-        else:            # sway: toward the next support's centroid
-            ox = sum(q[0] for q in pts) / len(pts) - cx
-            oy = sum(q[1] for q in pts) / len(pts) - cy
+        else:            # sway: toward the next support's centroid (swing feet at their set-down points)
+            xs, ys = [], []
+            for i, st in enumerate(state):
+                if i != next_lift:
+                    q = foot[i] if st == STANCE else set_down[i]
+                    xs.append(q[0])
+                    ys.append(q[1])
+            ox = sum(xs) / len(xs) - cx
+            oy = sum(ys) / len(ys) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
         return [vdx - syaw * lateral, vdy + cyaw * lateral]
 
