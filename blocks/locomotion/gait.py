@@ -40,6 +40,7 @@ from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
+_F8 = np.dtype(float)
 #: The forward speed error is integrated only within this share of the command (not the start).
 INTEGRATE_BAND = 0.5
 _CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
@@ -291,8 +292,10 @@ class GaitController(Block):
             v_body.setflags(write=False)
             if cache is not None:
                 cache[3], cache[4] = v, v_body
-        return (contact, np.array(d["foot"], dtype=float), leg_state, np.array(d["psi"], dtype=float),
-                d["beta"], d["freq"], int(d["jam_count"]), v_body)
+        feet, psi = np.array(d["foot"]), np.array(d["psi"])    # (floats: numpy's dtype argument costs more
+        if feet.dtype is not _F8 or psi.dtype is not _F8:        # than this check)
+            feet, psi = feet.astype(float), psi.astype(float)
+        return contact, feet, leg_state, psi, d["beta"], d["freq"], int(d["jam_count"]), v_body
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
