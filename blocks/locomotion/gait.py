@@ -465,7 +465,9 @@ class GaitController(Block):
                 a_pt, (bx, by), bz = mid[i], set_down[i], z_set[i]
                 r = 2.0 * prog - 1.0
                 shape = 0.5 * (1.0 + math.cos(math.pi * r))
-            else:
+            else:                                   # jammed (or a state set from outside that is none of the four)
+                if st != JAMMED:
+                    left = jam_old[i] - h
                 a_pt, (bx, by), bz = start[i], neutral[i], z_neutral[i]
                 r = min(max(1.0 - left / recovery, 0.0), 1.0)
                 shape = math.sin(math.pi * r)
