@@ -296,19 +296,26 @@ class GaitController(Block):
         step = self._blend_step
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
         duty, offsets = self._blend(beta)
-        freq = self._frequency(beta, speed)
+        # world yaw rate: third row of R (Z-Y-X) times omega_B
+        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
+        # the stride frequency follows the fastest hip's speed |v + wz x a| (a turn on the spot
+        # steps as a walk at that speed would: the stance stays within the reach)
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        hip2 = speed * speed
+        for ox, oy in self._offsets_list:
+            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+            hx, hy = vx - wz * ay, vy + wz * ax
+            hip2 = max(hip2, hx * hx + hy * hy)
+        freq = self._frequency(beta, math.sqrt(hip2))
         phi = (d["phi"] + freq * h) % 1.0
         capture = self._capture
         waiting = (capture and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
                    and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw))
         t_stance = duty / freq
-        cyaw, syaw = math.cos(yaw), math.sin(yaw)
         # standing: the command and the body's speed along its heading (not its sway) slow
         stand = abs(cyaw * vx + syaw * vy) < p.stand_speed and math.hypot(vdx, vdy) < p.stand_speed
         if waiting or (stand and all(st == STANCE for st in d["state"])):
             phi = d["phi"]          # weight shift first, or standing: the clock waits at the lift-off
-        # world yaw rate: third row of R (Z-Y-X) times omega_B
-        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
         kv = p.k_velocity
         ex, ey = kv * (vx - vdx), kv * (vy - vdy)
         n = len(self._leg_geometry)

@@ -31,8 +31,9 @@ class Pursuit(Block):
               Param("max_turn_rate", "float", 1.0, "largest rate of the heading command", "rad/s",
                     bounds=(1e-6, None)),
               Param("memory", "float", 1.0, "how long an unseen target is still chased", "s", bounds=(0.0, None)),
-              Param("search_speed", "float", 0.3, "walking speed while searching", "m/s", bounds=(0.0, None)),
-              Param("search_turn_rate", "float", 1.2, "turn rate while searching", "rad/s", bounds=(0.0, None)),
+              # a slow walk turning fast (long stances, each turned far) runs its feet out of reach
+              Param("search_speed", "float", 0.6, "walking speed while searching", "m/s", bounds=(0.0, None)),
+              Param("search_turn_rate", "float", 0.8, "turn rate while searching", "rad/s", bounds=(0.0, None)),
               Param("period", "float", 0.005, "sample period", "s", bounds=(1e-6, None)))
     inputs = (Port("visible", (), "bool", doc="the target is seen"),
               Port("estimate", (3,), unit="m", doc="where the target is, world"),

@@ -122,3 +122,28 @@ def test_vision_noise_is_seeded():
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c)
     assert np.std(a) == pytest.approx(0.02, rel=0.35)
+
+
+def test_a_ball_put_anywhere_by_the_user_the_dog_stays_up_and_turns_to_face_it():
+    """The live lab's click (dog_live_pursuit, Session.set_input): eight puts, 12 s apart, on
+    both sides and behind, near and far. The dog searches walking a circle (0.6 m/s, 0.8
+    rad/s) and its stride frequency follows the fastest hip's speed, so its stances stay
+    within reach while it turns: no fall, each new place faced (within 0.35 rad) within 11 s.
+    (With the stride frequency of the body's speed and a search turning on the spot, at 0.3
+    m/s and 1.2 rad/s, a quarter of such puts made the dog fall.)"""
+    from gaitflow.solvers.session import Session
+    s = Session(load_diagram(DIAGRAMS / "dog_live_pursuit.yaml"))
+    puts = [(2.5, 3.0), (-2.0, 5.0), (1.2, 2.0), (-3.0, 4.0), (0.8, 6.0), (-1.2, 2.5), (2.0, 1.6), (-2.6, 5.0)]
+    for i, (angle, distance) in enumerate(puts):
+        s.advance_to(4.0 + 12.0 * i)
+        assert s.status == "ok", s.message
+        _, sig = s.window(0.01)
+        c, yaw = sig["body.c"][-1], sig["body.rpy"][-1, 2]
+        place = (c[0] + distance * math.cos(yaw + angle), c[1] + distance * math.sin(yaw + angle))
+        s.set_input("ball", [round(place[0], 4), round(place[1], 4)])
+        s.step(11.0)
+        assert s.status == "ok", f"put {i} ({angle} rad, {distance} m): {s.message}"
+        _, sig = s.window(11.0)
+        c, yaw = sig["body.c"], sig["body.rpy"][:, 2]
+        off = np.abs(np.remainder(np.arctan2(place[1] - c[:, 1], place[0] - c[:, 0]) - yaw + math.pi, 2 * math.pi) - math.pi)
+        assert off.min() < 0.35, f"put {i} ({angle} rad, {distance} m): faced it at best {off.min():.2f} rad off"

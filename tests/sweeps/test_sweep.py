@@ -525,7 +525,7 @@ def test_a_dog_sweep_table_equals_the_runs_one_at_a_time(tmp_path):
           friction: {{kind: uniform, mu: "${{mu}}"}}
           command.speed: [[0.0, "${{speed}}"]]
         axes:
-          mu: [0.3, 0.8]
+          mu: [0.1, 0.8]
           speed: [0.5, 1.1]
         metrics: [fell, jams, slip_fraction, mean_speed, min_body_clearance_m, heading_error_rms_deg,
                   {{residual: lp_residual.mean}}, {{duty: duty_factor.fl}}, {{lift: lift_order}}]
@@ -536,7 +536,9 @@ def test_a_dog_sweep_table_equals_the_runs_one_at_a_time(tmp_path):
     for run, row in zip(exp.runs(), report.rows):
         expected = one_at_a_time(run.task)
         assert {k: row[k] for k in expected} == expected   # floats compared exactly
-    assert len({r["mean_speed"] for r in report.rows}) == 4   # the points differ
+    # the points differ, by more than round-off: at mu 0.1 the friction cones bind (at 0.3 they did not)
+    speeds = sorted(r["mean_speed"] for r in report.rows)
+    assert min(b - a for a, b in zip(speeds, speeds[1:])) > 1e-5
 
 
 def test_a_run_logs_only_what_its_metrics_read_and_its_metrics_are_the_whole_runs(monkeypatch):

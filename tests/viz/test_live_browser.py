@@ -148,9 +148,13 @@ def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(
     # its heading whenever in the first 11 s the click comes (measured on the scene in-process)
     view = driver.find_element("id", "view3d")
     click(driver, view, -0.1 * view.size["width"], 0.4 * view.size["height"])
-    # 6 s of simulated time after the click (on a busy machine the page may run behind
-    # the wall clock): save again until the saved session holds them
-    deadline = time.time() + 90
+    # 12 s of simulated time after the click (on a busy machine the page may run behind
+    # the wall clock): save again until the saved session holds them. A ball put outside
+    # the dog's field of view (1.6 rad) is not seen at once: the dog chases where it saw the
+    # ball last for 1 s, then turns to search (0.8 rad/s), the wrong way round at worst, so
+    # it faces the new place 2-8 s after the click (48 random clicks in-process: at most 7.5 s)
+    after = 12.0
+    deadline = time.time() + 150
     while True:
         time.sleep(3.0)
         before = (out / "run.json").stat().st_mtime_ns if (out / "run.json").exists() else None
@@ -160,11 +164,13 @@ def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(
         sig = np.load(out / "signals.npz")
         entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
         put = [e for e in entries if e.get("input") == "ball"]
-        if time.time() > deadline or (put and sig["t"][-1] - sig["t"][put[0]["step"]] >= 6.0):
+        if time.time() > deadline or (put and sig["t"][-1] - sig["t"][put[0]["step"]] >= after):
             break
     put = [e for e in entries if e.get("input") == "ball"]
     assert len(put) == 1, f"the click put no ball (entries: {entries})"
     k, place = put[0]["step"], np.array(put[0]["value"])
+    ran = sig["t"][-1] - sig["t"][k]
+    assert ran >= after, f"only {ran:.1f} s were simulated after the click in 150 s of wall clock"
     ball, c, yaw = sig["ball.position"], sig["body.c"], sig["body.rpy"][:, 2]
     assert np.linalg.norm(ball[k, :2] - place) > 1.0                       # somewhere else before
     np.testing.assert_allclose(ball[k + 5, :2], place, atol=1e-9)          # there within 5 steps (25 ms)
@@ -174,7 +180,9 @@ def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(
         return abs(math.remainder(b - yaw[j], 2 * math.pi))
     assert off(k) > 0.5, "the test's click did not ask for a turn"
     # it turned to face the ball (within 0.35 rad; it may reach it and run on) and came closer
-    best = min(off(j) for j in range(k, len(yaw), 20))
-    assert best < min(off(k) - 0.3, 0.35), f"the dog did not turn towards the ball: {off(k):.2f} -> {best:.2f} rad"
+    offs = [off(j) for j in range(k, len(yaw), 20)]
+    assert min(offs) < min(off(k) - 0.3, 0.35), (
+        f"the dog did not turn towards the ball: {off(k):.2f} -> {min(offs):.2f} rad; each second: "
+        + " ".join(f"{a:.2f}" for a in offs[::10]))
     gap = np.linalg.norm(c[:, :2] - place, axis=1)
     assert gap[k:].min() < gap[k] - 0.5, f"the dog did not come closer: {gap[k]:.2f} -> {gap[k:].min():.2f} m"
