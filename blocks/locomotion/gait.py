@@ -174,10 +174,10 @@ class GaitController(Block):
         self._omega = lip_frequency(c.height)
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
-        # per leg: the stance offset, the set-down point's bounds (90 % of the reach, _clamp) and
-        # the operational range (forward, backward as a negative number, sideways)
-        self._leg_geometry = [(ox, oy, -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2], r[0], -r[1], r[2])
-                              for (ox, oy), r in zip(self._offsets_list, self._reach_list)]
+        # per leg: the set-down point's bounds (90 % of the reach, _clamp) and the operational
+        # range (forward, backward as a negative number, sideways)
+        self._leg_geometry = [(-0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2], r[0], -r[1], r[2])
+                              for r in self._reach_list]
         self._bands = [tuple(g.speed) for g in c.gaits]
         self._frequencies = [tuple(g.frequency) for g in c.gaits]
         self._blend_step = p.period / p.blend_time
@@ -323,19 +323,29 @@ class GaitController(Block):
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
         in_gait = self._in_gait.get(beta)
         duty, offsets = self._blend(beta) if in_gait is None else in_gait
-        freq = self._frequency(beta, speed)
+        # world yaw rate: third row of R (Z-Y-X) times omega_B
+        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
+        # the stride frequency follows the fastest hip's speed |v + wz x a| (a turn on the spot
+        # steps as a walk at that speed would: the stance stays within the reach)
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        hip2 = speed * speed
+        arms = []      # per leg: the hip's offset turned with the heading, the hip's velocity (for the set-down point)
+        for ox, oy in self._offsets_list:
+            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+            hx, hy = vx - wz * ay, vy + wz * ax
+            arms.append((ax, ay, hx, hy))
+            s2 = hx * hx + hy * hy
+            hip2 = s2 if s2 > hip2 else hip2       # max(hip2, s2)
+        freq = self._frequency(beta, math.sqrt(hip2))
         phi = (d["phi"] + freq * h) % 1.0
         capture = self._capture
         waiting = (capture and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
                    and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw))
         t_stance = duty / freq
-        cyaw, syaw = math.cos(yaw), math.sin(yaw)
         # standing: the command and the body's speed along its heading (not its sway) slow
         stand = self._stands and abs(cyaw * vx + syaw * vy) < p.stand_speed and speed_cmd < p.stand_speed
         if waiting or (stand and all(st == STANCE for st in d["state"])):
             phi = d["phi"]          # weight shift first, or standing: the clock waits at the lift-off
-        # world yaw rate: third row of R (Z-Y-X) times omega_B
-        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
         kv = p.k_velocity
         ex, ey = kv * (vx - vdx), kv * (vy - vdy)
         n = len(self._leg_geometry)
@@ -359,8 +369,8 @@ class GaitController(Block):
         neutral, set_down, active = [None] * n, [None] * n, []
         queries = []   # feet to ground (uneven ground): (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
         half_stance = 0.5 * t_stance
-        for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi, reach_fwd, back, reach_lat) in enumerate(self._leg_geometry):
-            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+        for i, ((ax, ay, hx, hy), (fwd_lo, fwd_hi, lat_lo, lat_hi, reach_fwd, back, reach_lat)) in \
+                enumerate(zip(arms, self._leg_geometry)):
             nx, ny = cx + ax, cy + ay
             q = psi[i]
             in_stance = q < duty
@@ -402,8 +412,8 @@ class GaitController(Block):
             # feet go half a stance ahead of where the hip will be at touchdown (Raibert),
             # inside 90 % of the reach (_clamp)
             tt = (0.0 if in_stance else (1.0 - q) / freq) + half_stance
-            dx = nx + (vx - wz * ay) * tt + ex - nx
-            dy = ny + (vy + wz * ax) * tt + ey - ny
+            dx = nx + hx * tt + ex - nx
+            dy = ny + hy * tt + ey - ny
             fwd, lat = cyaw * dx + syaw * dy, -syaw * dx + cyaw * dy
             # min(max(v, lo), hi), without the calls
             fwd = fwd_lo if fwd_lo > fwd else fwd
