@@ -164,8 +164,11 @@ def test_a_click_on_the_ground_puts_the_ball_there_and_the_dog_turns_towards_it(
         sig = np.load(out / "signals.npz")
         entries = [json.loads(line) for line in (out / "inputs.jsonl").read_text().splitlines()]
         put = [e for e in entries if e.get("input") == "ball"]
-        if time.time() > deadline or (put and sig["t"][-1] - sig["t"][put[0]["step"]] >= after):
+        summary = json.loads((out / "summary.json").read_text())
+        if (time.time() > deadline or summary["status"] != "ok"
+                or (put and sig["t"][-1] - sig["t"][put[0]["step"]] >= after)):
             break
+    assert summary["status"] == "ok", f"the run ended: {summary['message']}"
     put = [e for e in entries if e.get("input") == "ball"]
     assert len(put) == 1, f"the click put no ball (entries: {entries})"
     k, place = put[0]["step"], np.array(put[0]["value"])
