@@ -29,4 +29,6 @@ live:
   - gait.stand_speed: [0.0, 0.5]
   - command.max_speed: [0.0, 4.0]
   - command.max_accel: [0.1, 3.0]
+  # speed x turn rate: above about 2 m/s^2 a trot in a tight turn rolls over outward
+  - command.max_lateral_accel: [0.2, 4.0]
 simulation: {duration: 60.0}

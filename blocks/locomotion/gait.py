@@ -647,8 +647,8 @@ class UserCommand(Block):
     from outside while the diagram runs (a stepping session's ``set_input``, the live
     page); so are ``throttle`` and ``steer`` (-1, 0 or 1: a held key), which move them
     at ``key_accel`` and ``key_turn_rate``. The command follows the desired values with
-    limited acceleration and turn rate, and its feed-forwards (``a_d``, ``yaw_rate_d``)
-    are the rates it moves at."""
+    limited acceleration and turn rate (at most ``max_lateral_accel`` / speed), and its
+    feed-forwards (``a_d``, ``yaw_rate_d``) are the rates it moves at."""
 
     params = (Param("speed", "float", 0.0, "desired speed at the start", "m/s", bounds=(0.0, None)),
               Param("heading", "float", 0.0, "desired heading at the start", "rad"),
@@ -660,6 +660,8 @@ class UserCommand(Block):
                     bounds=(0.0, None)),
               Param("key_turn_rate", "float", 0.8, "rate a held steer turns the desired heading", "rad/s",
                     bounds=(0.0, None)),
+              Param("max_lateral_accel", "float", 1.0, "largest speed x turn rate: a faster turn tips the body "
+                    "outward", "m/s^2", bounds=(1e-6, None)),
               Param("period", "float", 0.005, "sample period", "s", bounds=(1e-6, None)))
     outputs = MotionCommand.outputs
     discrete_states = (State("desired_speed", unit="m/s", doc="desired speed (set from outside)"),
@@ -694,12 +696,16 @@ class UserCommand(Block):
         throttle = max(-1.0, min(1.0, float(d["throttle"])))
         steer = max(-1.0, min(1.0, float(d["steer"])))
         want = max(0.0, min(p.max_speed, float(d["desired_speed"]) + throttle * p.key_accel * h))
-        heading = float(d["desired_heading"]) + steer * p.key_turn_rate * h
         speed, yaw = float(d["speed_cmd"]), float(d["heading_cmd"])
         accel = max(-p.max_decel, min(p.max_accel, (want - speed) / h))
-        rate = max(-p.max_turn_rate, min(p.max_turn_rate, wrap_angle(heading - yaw) / h))
+        speed = max(speed + accel * h, 0.0)
+        # the turn rate is bounded by the lateral acceleration at the commanded speed (the
+        # centripetal force at the feet, below the c.o.g., rolls a fast trot over in a tight turn)
+        max_rate = min(p.max_turn_rate, p.max_lateral_accel / max(speed, 1e-9))
+        heading = float(d["desired_heading"]) + steer * min(p.key_turn_rate, max_rate) * h
+        rate = max(-max_rate, min(max_rate, wrap_angle(heading - yaw) / h))
         return {"desired_speed": want, "desired_heading": heading, "throttle": throttle, "steer": steer,
-                "speed_cmd": max(speed + accel * h, 0.0), "heading_cmd": yaw + rate * h, "rate": rate, "accel": accel}
+                "speed_cmd": speed, "heading_cmd": yaw + rate * h, "rate": rate, "accel": accel}
 
 
 def _interp_and_slope(times: list, values: list, t: float) -> tuple[float, float]:

@@ -147,3 +147,25 @@ def test_a_ball_put_anywhere_by_the_user_the_dog_stays_up_and_turns_to_face_it()
         c, yaw = sig["body.c"], sig["body.rpy"][:, 2]
         off = np.abs(np.remainder(np.arctan2(place[1] - c[:, 1], place[0] - c[:, 0]) - yaw + math.pi, 2 * math.pi) - math.pi)
         assert off.min() < 0.35, f"put {i} ({angle} rad, {distance} m): faced it at best {off.min():.2f} rad off"
+
+
+def test_a_user_at_the_keys_for_a_minute_the_dog_stays_up():
+    """The live lab's keys (dog_live, gait.UserCommand): 40 random chords of throttle and
+    steer, each held 0.5-2 s, three users. The command's turn rate is bounded by the
+    lateral acceleration at its speed (max_lateral_accel), so a trot at 2.5 m/s turns no
+    tighter than 0.4 rad/s: no fall. (Turning at the key's 0.8 rad/s at any speed, every
+    one of these three users made the dog fall, rolled outward in a fast turn.)"""
+    from gaitflow.solvers.session import Session
+    diagram = load_diagram(DIAGRAMS / "dog_live.yaml")
+    rng = np.random.default_rng(0)
+    for user in range(3):
+        s = Session(diagram)
+        for _ in range(40):
+            s.set_input("command.throttle", float(rng.choice([-1.0, 0.0, 1.0], p=[0.2, 0.4, 0.4])))
+            s.set_input("command.steer", float(rng.choice([-1.0, 0.0, 1.0])))
+            s.step(float(rng.uniform(0.5, 2.0)))
+            assert s.status == "ok", f"user {user} at {s.t:.1f} s: {s.message}"
+        _, sig = s.window(60.0)
+        speed, rate = sig["command.speed"], sig["command.yaw_rate_d"]
+        assert speed.max() > 2.0 and np.abs(rate).max() > 0.7        # they ran fast and turned hard
+        assert np.max(speed * np.abs(rate)) <= 1.0 + 1e-9             # but not both at once
