@@ -40,6 +40,7 @@ from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
+_F8 = np.dtype(float)
 #: The forward speed error is integrated only within this share of the command (not the start).
 INTEGRATE_BAND = 0.5
 _CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
@@ -173,12 +174,22 @@ class GaitController(Block):
         self._omega = lip_frequency(c.height)
         if p.start_gait >= len(c.gaits):
             raise ParamError(f"start_gait {p.start_gait}: the creature has {len(c.gaits)} gaits")
-        # per leg: the stance offset and the set-down point's bounds (90 % of the reach, _clamp)
-        self._leg_geometry = [(ox, oy, -0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2])
-                              for (ox, oy), r in zip(self._offsets_list, self._reach_list)]
+        # per leg: the set-down point's bounds (90 % of the reach, _clamp) and the operational
+        # range (forward, backward as a negative number, sideways)
+        self._leg_geometry = [(-0.9 * r[1], 0.9 * r[0], -0.9 * r[2], 0.9 * r[2], r[0], -r[1], r[2])
+                              for r in self._reach_list]
         self._bands = [tuple(g.speed) for g in c.gaits]
         self._frequencies = [tuple(g.frequency) for g in c.gaits]
         self._blend_step = p.period / p.blend_time
+        #: at a whole gait index (no blend): its duty factor and phase offsets, its frequency's a, b
+        self._in_gait = {float(i): (duty, phases) for i, (duty, phases) in enumerate(zip(self._duties, self._phases))}
+        self._frequency_in_gait = {float(i): ab for i, ab in enumerate(self._frequencies)}
+        #: per gait, the speeds (lo, hi) between which _next_gait keeps it (the first is not left
+        #: downward, the last not upward)
+        last = len(self._bands) - 1
+        self._keep_gait = [(band[0] if i > 0 else -math.inf, band[1] if i < last else math.inf)
+                           for i, band in enumerate(self._bands)]
+        self._stands = p.stand_speed > 0.0
         self._capture = p.balance == "capture"
         self._flat_z = float(self._terrain.z0) if type(self._terrain) is Flat else None
         super().__init__(name, p)
@@ -192,10 +203,13 @@ class GaitController(Block):
     # ---- gait table ---------------------------------------------------------------
     def _blend(self, beta: float) -> tuple[float, list[float]]:
         """Duty factor and phase offsets (one per leg) at a (fractional) gait index beta."""
+        got = self._in_gait.get(beta)
+        if got is not None:             # in one gait, not blending (the list is not changed)
+            return got
         i = min(int(math.floor(beta)), len(self._duties) - 1)
         j = min(i + 1, len(self._duties) - 1)
         a = beta - i
-        if a == 0.0:                    # in one gait, not blending (the list is not changed)
+        if a == 0.0:
             return self._duties[i], self._phases[i]
         duty = (1 - a) * self._duties[i] + a * self._duties[j]
         offsets = [(pi + a * _wrap_phase(pj - pi)) % 1.0 for pi, pj in zip(self._phases[i], self._phases[j])]
@@ -203,6 +217,9 @@ class GaitController(Block):
 
     def _frequency(self, beta: float, speed: float) -> float:
         """The stride frequency a + b speed of the gait (Gait.stride_frequency), blended."""
+        got = self._frequency_in_gait.get(beta)
+        if got is not None:             # in one gait, not blending
+            return got[0] + got[1] * speed
         table = self._frequencies
         i = min(int(math.floor(beta)), len(table) - 1)
         j = min(i + 1, len(table) - 1)
@@ -275,40 +292,60 @@ class GaitController(Block):
             v_body.setflags(write=False)
             if cache is not None:
                 cache[3], cache[4] = v, v_body
-        return (contact, np.array(d["foot"], dtype=float), leg_state, np.array(d["psi"], dtype=float),
-                d["beta"], d["freq"], int(d["jam_count"]), v_body)
+        feet, psi = np.array(d["foot"]), np.array(d["psi"])    # (floats: numpy's dtype argument costs more
+        if feet.dtype is not _F8 or psi.dtype is not _F8:        # than this check)
+            feet, psi = feet.astype(float), psi.astype(float)
+        return contact, feet, leg_state, psi, d["beta"], d["freq"], int(d["jam_count"]), v_body
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
         with four to six legs that is several times faster than numpy on tiny arrays;
-        per-leg constants precomputed, entries of the lists replaced, never changed)."""
+        per-leg constants precomputed, entries of the lists replaced, never changed). A
+        foot that is down and stays down is done after its reach check: the set-down point
+        and the swing are worked out for the other legs only (on uneven ground the set-down
+        point of every leg: the terrain is asked under all of them at once)."""
         p, d = self.p, s.d
         h = p.period
         cx, cy, _ = u.c.tolist()
         vx, vy, _ = u.c_dot.tolist()
         v_d = u.v_d
-        vdx, vdy = float(v_d[0]), float(v_d[1])
+        vdx, vdy = v_d.tolist() if v_d.__class__ is np.ndarray else (float(v_d[0]), float(v_d[1]))
         roll, pitch, yaw = u.rpy.tolist()
         w0, w1, w2 = u.omega.tolist()
         speed = math.hypot(vx, vy)
-        target = self._next_gait(int(d["target"]), speed, math.hypot(vdx, vdy))
+        speed_cmd = math.hypot(vdx, vdy)
+        target = int(d["target"])
+        lo, hi = self._keep_gait[target]
+        if speed > hi or speed < lo:        # out of the gait's band: maybe another gait
+            target = self._next_gait(target, speed, speed_cmd)
         beta = d["beta"]
         step = self._blend_step
         beta = min(beta + step, target) if target > beta else max(beta - step, target)
-        duty, offsets = self._blend(beta)
-        freq = self._frequency(beta, speed)
+        in_gait = self._in_gait.get(beta)
+        duty, offsets = self._blend(beta) if in_gait is None else in_gait
+        # world yaw rate: third row of R (Z-Y-X) times omega_B
+        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
+        # the stride frequency follows the fastest hip's speed |v + wz x a| (a turn on the spot
+        # steps as a walk at that speed would: the stance stays within the reach)
+        cyaw, syaw = math.cos(yaw), math.sin(yaw)
+        hip2 = speed * speed
+        arms = []      # per leg: the hip's offset turned with the heading, the hip's velocity (for the set-down point)
+        for ox, oy in self._offsets_list:
+            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+            hx, hy = vx - wz * ay, vy + wz * ax
+            arms.append((ax, ay, hx, hy))
+            s2 = hx * hx + hy * hy
+            hip2 = s2 if s2 > hip2 else hip2       # max(hip2, s2)
+        freq = self._frequency(beta, math.sqrt(hip2))
         phi = (d["phi"] + freq * h) % 1.0
         capture = self._capture
         waiting = (capture and (p.max_wait <= 0.0 or d["waited"] < p.max_wait)
                    and self._lift_waits(d, phi, offsets, duty, freq, cx, cy, vx, vy, yaw))
         t_stance = duty / freq
-        cyaw, syaw = math.cos(yaw), math.sin(yaw)
         # standing: the command and the body's speed along its heading (not its sway) slow
-        stand = abs(cyaw * vx + syaw * vy) < p.stand_speed and math.hypot(vdx, vdy) < p.stand_speed
+        stand = self._stands and abs(cyaw * vx + syaw * vy) < p.stand_speed and speed_cmd < p.stand_speed
         if waiting or (stand and all(st == STANCE for st in d["state"])):
             phi = d["phi"]          # weight shift first, or standing: the clock waits at the lift-off
-        # world yaw rate: third row of R (Z-Y-X) times omega_B
-        wz = -math.sin(pitch) * w0 + math.cos(pitch) * (math.sin(roll) * w1 + math.cos(roll) * w2)
         kv = p.k_velocity
         ex, ey = kv * (vx - vdx), kv * (vy - vdy)
         n = len(self._leg_geometry)
@@ -321,42 +358,80 @@ class GaitController(Block):
 
         state = list(d["state"])
         foot = list(d["foot"])     # entries are replaced, never changed in place
-        start = list(d["start"])
-        mid = list(d["mid"])
-        jam_left = [j - h for j in d["jam_left"]]
+        start, mid = d["start"], d["mid"]     # copied when an entry changes (at a few steps of a stride)
+        new_start = new_mid = False
         jams = d["jam_count"]
         jammed_now = []
         psi = [(phi - o) % 1.0 for o in offsets]
-        neutral, set_down = [], []
+        flat = self._flat_z
+        # per leg: the foot's rest under the hip; then the feet that stay down are done, and
+        # every other leg (``active``) keeps its rest and gets its set-down point
+        neutral, set_down, active = [None] * n, [None] * n, []
+        queries = []   # feet to ground (uneven ground): (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
         half_stance = 0.5 * t_stance
-        for i, (ox, oy, fwd_lo, fwd_hi, lat_lo, lat_hi) in enumerate(self._leg_geometry):
-            ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
+        for i, ((ax, ay, hx, hy), (fwd_lo, fwd_hi, lat_lo, lat_hi, reach_fwd, back, reach_lat)) in \
+                enumerate(zip(arms, self._leg_geometry)):
             nx, ny = cx + ax, cy + ay
-            neutral.append((nx, ny))
+            q = psi[i]
+            in_stance = q < duty
+            st = state[i]
+            if st == STANCE:
+                f = foot[i]
+                slid = push is not None and slip_l[i]
+                if slid:                                # a slipping foot slides along its push
+                    px, py = push[i]
+                    norm = math.hypot(px, py)
+                    slid = norm > 1e-9
+                    if slid:
+                        step_len = p.slide_speed * h / norm
+                        foot[i] = f = [f[0] + px * step_len, f[1] + py * step_len, f[2]]
+                fx, fy = f[0] - nx, f[1] - ny
+                fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
+                if fwd > reach_fwd or fwd < back or abs(lat) > reach_lat:
+                    state[i] = st = JAMMED             # 4 -> 3: out of the operational range
+                    if not new_start:
+                        start, new_start = list(start), True
+                    start[i] = f
+                    jams += 1
+                    jammed_now.append(i)
+                elif not in_stance and not stand:
+                    state[i] = st = LIFT               # 4 -> 1: the duty interval is over
+                    if not new_start:
+                        start, new_start = list(start), True
+                    start[i] = f
+                if slid:                                # re-grounded where it slid to
+                    if flat is None:
+                        queries.append((i, f[0], f[1], None, 0.0))
+                    else:
+                        foot[i] = [f[0], f[1], flat]
+            if st != STANCE or not in_stance:
+                active.append(i)
+            elif flat is not None:                      # stays down: nothing more to do
+                continue
+            neutral[i] = (nx, ny)
             # feet go half a stance ahead of where the hip will be at touchdown (Raibert),
             # inside 90 % of the reach (_clamp)
-            q = psi[i]
-            tt = (0.0 if q < duty else (1.0 - q) / freq) + half_stance
-            dx = nx + (vx - wz * ay) * tt + ex - nx
-            dy = ny + (vy + wz * ax) * tt + ey - ny
+            tt = (0.0 if in_stance else (1.0 - q) / freq) + half_stance
+            dx = nx + hx * tt + ex - nx
+            dy = ny + hy * tt + ey - ny
             fwd, lat = cyaw * dx + syaw * dy, -syaw * dx + cyaw * dy
             # min(max(v, lo), hi), without the calls
             fwd = fwd_lo if fwd_lo > fwd else fwd
             fwd = fwd_hi if fwd_hi < fwd else fwd
             lat = lat_lo if lat_lo > lat else lat
             lat = lat_hi if lat_hi < lat else lat
-            set_down.append((nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat))
+            set_down[i] = (nx + cyaw * fwd - syaw * lat, ny + syaw * fwd + cyaw * lat)
         speed_int = d["speed_int"]
         if capture:
             # bounded so that its share of the placement stays within a quarter of the forward reach
             bound = 0.25 * min(r[0] for r in self._reach_list) / max(p.k_speed_integral, 1e-9)
             err = cyaw * (vx - vdx) + syaw * (vy - vdy)   # integrated near the command only: not
-            if abs(err) < INTEGRATE_BAND * math.hypot(vdx, vdy):      # the start's deficit (no overshoot)
+            if abs(err) < INTEGRATE_BAND * speed_cmd:      # the start's deficit (no overshoot)
                 speed_int = min(max(speed_int + err * h, -bound), bound)
-            self._capture_set_down(set_down, neutral, state, d["foot"], psi, duty, freq, cx, cy, vx, vy,
+            # (the states before this step's changes: only the legs that were swinging move)
+            self._capture_set_down(set_down, neutral, d["state"], d["foot"], psi, duty, freq, cx, cy, vx, vy,
                                    cyaw, syaw, vdx, vdy, ex, ey, p.k_speed_integral * speed_int)
         # ground under the points feet may go to
-        flat = self._flat_z
         if flat is None:
             zs = self._terrain.heights_at([q[0] for q in set_down + neutral], [q[1] for q in set_down + neutral])
             z_set, z_neutral = zs[:n], zs[n:]
@@ -365,77 +440,70 @@ class GaitController(Block):
 
         denom = max(1.0 - duty, 1e-6)
         lift = self.creature.swing_height
-        queries = []   # feet to ground: (leg, x, y, None, 0) on it, (leg, x, y, base, lift) in the air
-        reaches = self._reach_list
-        for i in range(n):
+        jam_left, jam_old, recovery = [0.0] * n, d["jam_left"], p.jam_recovery_time
+        for i in active:
             st = state[i]
-            nx, ny = neutral[i]
             q = psi[i]
             in_stance = q < duty
-            if st == STANCE:
-                f = foot[i]
-                reach_fwd, reach_back, reach_lat = reaches[i]
-                if push is not None and slip_l[i]:      # a slipping foot slides along its push
-                    px, py = push[i]
-                    norm = math.hypot(px, py)
-                    if norm > 1e-9:
-                        step_len = p.slide_speed * h / norm
-                        foot[i] = f = [f[0] + px * step_len, f[1] + py * step_len, f[2]]
-                        queries.append((i, f[0], f[1], None, 0.0))   # re-ground it
-                fx, fy = f[0] - nx, f[1] - ny
-                fwd, lat = cyaw * fx + syaw * fy, -syaw * fx + cyaw * fy
-                if fwd > reach_fwd or fwd < -reach_back or abs(lat) > reach_lat:
-                    state[i] = st = JAMMED             # 4 -> 3: out of the operational range
-                    start[i] = f
-                    jam_left[i] = p.jam_recovery_time
-                    jams += 1
-                    jammed_now.append(i)
-                elif not in_stance and not stand:
-                    state[i] = st = LIFT               # 4 -> 1: the duty interval is over
-                    start[i] = f
-            if st == STANCE and in_stance:          # stays down: nothing more to do
-                continue
             prog = (q - duty) / denom
             prog = 0.0 if 0.0 > prog else 1.0 if 1.0 < prog else prog     # min(max(prog, 0), 1)
             if st == LIFT and prog >= 0.5:          # 1 -> 2: the centre of the swing
                 state[i] = st = PLACE
+                nx, ny = neutral[i]
+                if not new_mid:
+                    mid, new_mid = list(mid), True
                 mid[i] = [nx, ny, z_neutral[i]]
             if (st == LIFT or st == PLACE) and in_stance:   # 2 -> 4: set the foot down
                 state[i] = st = STANCE
                 foot[i] = [set_down[i][0], set_down[i][1], z_set[i]]
-            if st == JAMMED and jam_left[i] <= 0.0:    # 3 -> 4: safe again, near the centre
-                state[i] = st = STANCE
-                foot[i] = [nx, ny, z_neutral[i]]
+            if st == JAMMED:
+                left = recovery if i in jammed_now else jam_old[i] - h   # time it still recovers
+                if left <= 0.0:                         # 3 -> 4: safe again, near the centre
+                    state[i] = st = STANCE
+                    nx, ny = neutral[i]
+                    foot[i] = [nx, ny, z_neutral[i]]
+                else:
+                    jam_left[i] = max(left, 0.0)
             if st == STANCE:
                 continue
-            # in the air: between two ground points, lifted swing_height x shape
+            # in the air: between two ground points, lifted swing_height x shape; the blend
+            # between them is smoothstep(r) = 3 r^2 - 2 r^3, r clamped to [0, 1]
             if st == LIFT:
-                a_pt, bx, by, bz = start[i], nx, ny, z_neutral[i]
-                blend, shape = _smooth1(2.0 * prog), 0.5 * (1.0 - math.cos(math.pi * prog))
+                a_pt, (bx, by), bz = start[i], neutral[i], z_neutral[i]
+                r, shape = 2.0 * prog, 0.5 * (1.0 - math.cos(math.pi * prog))
             elif st == PLACE:
                 a_pt, (bx, by), bz = mid[i], set_down[i], z_set[i]
-                blend = _smooth1(2.0 * prog - 1.0)
-                shape = 0.5 * (1.0 + math.cos(math.pi * (2.0 * prog - 1.0)))
-            else:
-                a_pt, bx, by, bz = start[i], nx, ny, z_neutral[i]
-                r = min(max(1.0 - jam_left[i] / p.jam_recovery_time, 0.0), 1.0)
-                blend, shape = _smooth1(r), math.sin(math.pi * r)
+                r = 2.0 * prog - 1.0
+                shape = 0.5 * (1.0 + math.cos(math.pi * r))
+            else:                                   # jammed (or a state set from outside that is none of the four)
+                if st != JAMMED:
+                    left = jam_old[i] - h
+                a_pt, (bx, by), bz = start[i], neutral[i], z_neutral[i]
+                r = min(max(1.0 - left / recovery, 0.0), 1.0)
+                shape = math.sin(math.pi * r)
+            r = 0.0 if 0.0 > r else 1.0 if 1.0 < r else r      # min(max(r, 0), 1)
+            blend = r * r * (3.0 - 2.0 * r)
             ax, ay, az = a_pt
-            queries.append((i, ax + (bx - ax) * blend, ay + (by - ay) * blend, az + (bz - az) * blend, lift * shape))
+            fx, fy, base = ax + (bx - ax) * blend, ay + (by - ay) * blend, az + (bz - az) * blend
+            if flat is None:
+                queries.append((i, fx, fy, base, lift * shape))
+            else:
+                foot[i] = [fx, fy, (base if base > flat else flat) + lift * shape]   # max(flat, base)
         if queries:
-            ground = ([flat] * len(queries) if flat is not None else
-                      self._terrain.heights_at([q[1] for q in queries], [q[2] for q in queries]))
+            ground = self._terrain.heights_at([q[1] for q in queries], [q[2] for q in queries])
             for (i, fx, fy, base, up), g in zip(queries, ground):
                 foot[i] = [fx, fy, g] if base is None else [fx, fy, max(g, base) + up]
         if jammed_now:
             s.note(t, "jammed: " + ", ".join(self.creature.leg_names[i] for i in jammed_now))
-        v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
+        if capture or (duty > 0.5 and p.k_sway > 0.0):   # else the sway is none (a trot balances dynamically)
+            v_body = self._sway(cx, cy, cyaw, syaw, state, psi, duty, foot, set_down, vdx, vdy, vx, vy, freq)
+        else:
+            v_body = [vdx, vdy]
         if capture and p.k_body_speed_integral > 0.0:   # the PI's integral on the body
             v_body = [v_body[0] - p.k_body_speed_integral * speed_int * cyaw,
                       v_body[1] - p.k_body_speed_integral * speed_int * syaw]
         return {"phi": phi, "beta": beta, "target": float(target), "state": state, "foot": foot,
-                "start": start, "mid": mid,
-                "jam_left": [max(j, 0.0) if st == JAMMED else 0.0 for j, st in zip(jam_left, state)],
+                "start": start, "mid": mid, "jam_left": jam_left,
                 "jam_count": jams, "freq": freq, "psi": psi, "v_body": v_body,
                 "speed_int": speed_int, "waited": d["waited"] + h if waiting else 0.0}
 
@@ -554,28 +622,31 @@ class GaitController(Block):
             min(max((duty - 0.5) / 0.25, 0.0), 1.0) * self.p.k_sway
         if weight == 0.0:           # a trot balances dynamically
             return [vdx, vdy]
-        stance = [i for i, st in enumerate(state) if st == STANCE]
-        if not stance:
+        next_lift, latest = -1, None    # the stance foot latest in its stride (the first of equals)
+        for i, st in enumerate(state):
+            if st == STANCE and (latest is None or psi[i] > latest):
+                next_lift, latest = i, psi[i]
+        if next_lift < 0:
             return [vdx, vdy]
-        next_lift = max(stance, key=lambda i: psi[i])
-        pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
-               for i in range(len(state)) if i != next_lift]
         if capture:      # weight shift: the capture point to its target before the lift-off
+            pts = [(foot[i][0], foot[i][1]) if state[i] == STANCE else set_down[i]
+                   for i in range(len(state)) if i != next_lift]
             qx, qy, _ = self._shift_target(cx + vx / self._omega, cy + vy / self._omega, pts,
                                            [foot[next_lift]], [next_lift], freq)
             ux, uy = normal_toward(pts, foot[next_lift], (-syaw, cyaw))
             across = (qx - cx) * ux + (qy - cy) * uy          # across the support only: along
             ox, oy = across * ux, across * uy                 # it the body keeps v_d
-        else:            # sway: toward the next support's centroid
-            ox = sum(q[0] for q in pts) / len(pts) - cx
-            oy = sum(q[1] for q in pts) / len(pts) - cy
+        else:            # sway: toward the next support's centroid (swing feet at their set-down points)
+            xs, ys = [], []
+            for i, st in enumerate(state):
+                if i != next_lift:
+                    q = foot[i] if st == STANCE else set_down[i]
+                    xs.append(q[0])
+                    ys.append(q[1])
+            ox = sum(xs) / len(xs) - cx
+            oy = sum(ys) / len(ys) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
         return [vdx - syaw * lateral, vdy + cyaw * lateral]
-
-
-def _smooth1(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * (3.0 - 2.0 * s)
 
 
 @register("gait.MotionCommand")
@@ -640,8 +711,8 @@ class UserCommand(Block):
     from outside while the diagram runs (a stepping session's ``set_input``, the live
     page); so are ``throttle`` and ``steer`` (-1, 0 or 1: a held key), which move them
     at ``key_accel`` and ``key_turn_rate``. The command follows the desired values with
-    limited acceleration and turn rate, and its feed-forwards (``a_d``, ``yaw_rate_d``)
-    are the rates it moves at."""
+    limited acceleration and turn rate (at most ``max_lateral_accel`` / speed), and its
+    feed-forwards (``a_d``, ``yaw_rate_d``) are the rates it moves at."""
 
     params = (Param("speed", "float", 0.0, "desired speed at the start", "m/s", bounds=(0.0, None)),
               Param("heading", "float", 0.0, "desired heading at the start", "rad"),
@@ -653,6 +724,8 @@ class UserCommand(Block):
                     bounds=(0.0, None)),
               Param("key_turn_rate", "float", 0.8, "rate a held steer turns the desired heading", "rad/s",
                     bounds=(0.0, None)),
+              Param("max_lateral_accel", "float", 1.0, "largest speed x turn rate: a faster turn tips the body "
+                    "outward", "m/s^2", bounds=(1e-6, None)),
               Param("period", "float", 0.005, "sample period", "s", bounds=(1e-6, None)))
     outputs = MotionCommand.outputs
     discrete_states = (State("desired_speed", unit="m/s", doc="desired speed (set from outside)"),
@@ -687,12 +760,16 @@ class UserCommand(Block):
         throttle = max(-1.0, min(1.0, float(d["throttle"])))
         steer = max(-1.0, min(1.0, float(d["steer"])))
         want = max(0.0, min(p.max_speed, float(d["desired_speed"]) + throttle * p.key_accel * h))
-        heading = float(d["desired_heading"]) + steer * p.key_turn_rate * h
         speed, yaw = float(d["speed_cmd"]), float(d["heading_cmd"])
         accel = max(-p.max_decel, min(p.max_accel, (want - speed) / h))
-        rate = max(-p.max_turn_rate, min(p.max_turn_rate, wrap_angle(heading - yaw) / h))
+        speed = max(speed + accel * h, 0.0)
+        # the turn rate is bounded by the lateral acceleration at the commanded speed (the
+        # centripetal force at the feet, below the c.o.g., rolls a fast trot over in a tight turn)
+        max_rate = min(p.max_turn_rate, p.max_lateral_accel / max(speed, 1e-9))
+        heading = float(d["desired_heading"]) + steer * min(p.key_turn_rate, max_rate) * h
+        rate = max(-max_rate, min(max_rate, wrap_angle(heading - yaw) / h))
         return {"desired_speed": want, "desired_heading": heading, "throttle": throttle, "steer": steer,
-                "speed_cmd": max(speed + accel * h, 0.0), "heading_cmd": yaw + rate * h, "rate": rate, "accel": accel}
+                "speed_cmd": speed, "heading_cmd": yaw + rate * h, "rate": rate, "accel": accel}
 
 
 def _interp_and_slope(times: list, values: list, t: float) -> tuple[float, float]:
