@@ -19,6 +19,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import tempfile
 import threading
 from pathlib import Path
@@ -238,14 +239,27 @@ _INTERRUPTS: list[int] = []
 def note_interrupts() -> None:
     """Ctrl-C raises KeyboardInterrupt as always, and is remembered: an interrupt that
     lands inside an extension module's import surfaces as an ImportError instead, and
-    :func:`was_interrupted` tells the two apart."""
+    :func:`was_interrupted` tells the two apart. One that lands in a callback Python
+    cannot raise from (a weakref's, as the import system's module locks use) would be
+    printed with a traceback and dropped: it is delivered again, just after it."""
     def handler(signum, frame):
         _INTERRUPTS.append(signum)
         raise KeyboardInterrupt
     try:
         signal.signal(signal.SIGINT, handler)
     except ValueError:   # pragma: no cover - not the main interpreter
-        pass
+        return
+    if getattr(sys.unraisablehook, "redelivers_interrupts", False):
+        return
+    previous = sys.unraisablehook
+
+    def unraisable(info):
+        if isinstance(info.exc_value, KeyboardInterrupt):   # again in 1 ms, out of the callback
+            threading.Timer(0.001, os.kill, (os.getpid(), signal.SIGINT)).start()
+        else:
+            previous(info)
+    unraisable.redelivers_interrupts = True
+    sys.unraisablehook = unraisable
 
 
 def was_interrupted() -> bool:

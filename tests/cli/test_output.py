@@ -8,6 +8,7 @@ import re
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -158,3 +159,30 @@ def test_ctrl_c_during_start_up_gives_no_traceback_from_the_project(tmp_path):
         if PROJECT_FRAME.search(err):
             seen.append(err)
     assert not seen, seen[0]
+
+
+def test_an_interrupt_in_a_callback_python_cannot_raise_from_is_delivered_again():
+    """Ctrl-C landing in a weakref's callback (the import system's module locks have one)
+    is printed by Python as 'Exception ignored' and dropped: note_interrupts delivers it
+    again just after, so the run still stops, without a traceback (the start-up test above
+    met this once, in a full run)."""
+    code = textwrap.dedent("""
+        import time, weakref
+        from gaitflow.solvers.output import note_interrupts
+        note_interrupts()
+        class A: pass
+        a = A()
+        def cb(ref):
+            raise KeyboardInterrupt
+        ref = weakref.ref(a, cb)
+        try:
+            del a
+            time.sleep(20)
+            print("not interrupted")
+        except KeyboardInterrupt:
+            print("interrupted")
+    """)
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "interrupted" and time.monotonic() - t0 < 10
+    assert "Exception ignored" not in done.stderr and "Traceback" not in done.stderr, done.stderr
