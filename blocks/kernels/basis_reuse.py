@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import types
 
 from gaitflow.blocks.kernels.jit import njit
 
@@ -32,6 +33,11 @@ NO_BASIS = -1      # status[0] after Basis.reset: start from the slack basis
 OPTIMAL, SINGULAR, ITERATION_LIMIT, PRIMAL_INFEASIBLE, NOT_CERTIFIED = 0, 1, 2, 3, 4
 PIVOT_TOL = 1e-7    # smallest |pivot row entry| a column may enter on
 MAX_RESTARTS = 2
+
+# The argument types of the solver's arrays (:class:`Basis`, the kernel form): the
+# signatures the warm-up compiles ahead of the callers (blocks/kernels/warm_up.py).
+F1, F2, F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
+INDEX, STATUS = types.int64[::1], types.int8[::1]
 
 
 class Basis:
@@ -64,7 +70,7 @@ def slack_basis(basic, status, n_cols):
         status[j] = BASIC if j >= n_cols else AT_LOWER
 
 
-@njit(no_cpython_wrapper=True)
+@njit(no_cpython_wrapper=True, signature=(F2, INDEX, F2, F2))
 def invert(K, basic, B, inverse):
     """inverse = K[:, basic]^-1 by Gauss-Jordan with partial pivoting; False if singular."""
     m = basic.shape[0]
@@ -197,7 +203,8 @@ def dual_simplex(K, cost, lo, hi, artificial, basic, status, vectors, square, ma
         slack_basis(basic, status, n - basic.shape[0])
 
 
-@njit(no_cpython_wrapper=True)
+@njit(no_cpython_wrapper=True, signature=(F2, F1, F1, INDEX, STATUS, F1, F1, F2, F1, F1, types.int64,
+                                          types.float64, types.float64))
 def _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column, max_iter, primal_tol, dual_tol):
     """Dual simplex pivots until the basic variables are within their bounds; returns
     (OPTIMAL, ITERATION_LIMIT or PRIMAL_INFEASIBLE, pivots)."""
@@ -296,7 +303,8 @@ def _pivot(K, lo, hi, basic, status, x, d, inverse, alpha, column, max_iter, pri
         pivots += 1
 
 
-@njit(no_cpython_wrapper=True)
+@njit(no_cpython_wrapper=True, signature=(F2, F1, F1, STATUS, INDEX, STATUS, F1, F1, types.float64,
+                                          types.float64))
 def certified(K, lo, hi, artificial, basic, status, x, d, primal_tol, dual_tol):
     """Whether x, with reduced costs d (both freshly computed from the basis), is optimal
     for the program without its artificial bounds: K x = 0 to rounding, every bound kept

@@ -9,9 +9,10 @@ from typing import NamedTuple
 
 import highspy
 import numpy as np
+from numba import types
 
 from gaitflow.blocks.kernels import basis_reuse
-from gaitflow.blocks.kernels.basis_reuse import Basis, dual_simplex
+from gaitflow.blocks.kernels.basis_reuse import F1, F2, F3, INDEX, STATUS, Basis, dual_simplex
 from gaitflow.blocks.kernels.force_program import (
     LOCAL_COLS_PER_LEG,
     MODES,
@@ -351,7 +352,11 @@ def _report(program, x, weights, e_plus, n_cols, info):
     info[1] = residual
 
 
-@njit
+#: The step's argument types (those of ForceLP._step_args and ``given``).
+_STEP = (F2, F2, STATUS, INDEX, STATUS, F2, F3, F2, F3, F1, F2, types.boolean[::1], types.int64, types.int64)
+
+
+@njit(signature=_STEP)
 def friction_step(K, program, artificial, basic, status, vectors, square, request, ground,
                   params, out, contact, max_pivots, given):
     """One friction-mode solve (arrays of :class:`ForceLP`): check the request and the
@@ -376,7 +381,7 @@ def friction_step(K, program, artificial, basic, status, vectors, square, reques
     return code, pivots
 
 
-@njit
+@njit(signature=_STEP)
 def paper_step(K, program, artificial, basic, status, vectors, square, request, ground,
                params, out, contact, max_pivots, given):
     """One paper-mode solve, as :func:`friction_step` (no ground: ``ground`` and ``given``

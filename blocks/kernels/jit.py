@@ -15,6 +15,9 @@ functions that call each other therefore live in this folder. A child process in
 benchmark's ``--versus``): a value this module set (``GAITFLOW_NUMBA_CACHE_DIR``
 says so) is not taken for the user's; the child keeps the root and uses its own
 fingerprint.
+
+Kernels are :class:`Kernel` dispatchers: numba's, with the hook of :mod:`.warm_up` (a
+cold cache's first compile is shared with a forked child) before each compile.
 """
 from __future__ import annotations
 
@@ -56,21 +59,55 @@ def cache_dir() -> Path:
 os.environ[_SET_ROOT] = str(cache_root())
 os.environ["NUMBA_CACHE_DIR"] = os.environ[_SET_DIR] = str(cache_dir())
 
-import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set)
-from numba.core import config as _config  # noqa: E402
+from numba.core import config as _config  # noqa: E402  (numba after NUMBA_CACHE_DIR is set)
+from numba.core import typeinfer as _typeinfer  # noqa: E402
+from numba.core.registry import CPUDispatcher as _CPUDispatcher  # noqa: E402
 
 if _config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:  # numba was imported before this module
     _config.reload_config()
 
+from gaitflow.blocks.kernels import warm_up  # noqa: E402  (reads NUMBA_CACHE_DIR)
 
-def njit(function=None, **options):
+
+class Kernel(_CPUDispatcher):
+    """numba's CPU dispatcher, with the warm-up process's hook (:mod:`.warm_up`) before
+    each compile (a compile is asked for only when no overload matches: never in a call
+    that finds one), and an optional declared signature the warm-up compiles."""
+
+    declared = None   # the argument types the warm-up compiles this kernel for
+
+    def compile(self, sig):
+        warm_up.before_compile(self)
+        return super().compile(sig)
+
+    def compile_declared(self):
+        """Compile (or load from the cache) the declared signature."""
+        return self.compile(self.declared)
+
+
+def njit(function=None, *, signature=None, **options):
     """``numba.njit`` with the on-disk cache on and no C callback wrapper (nothing here
     takes kernels as first-class functions; it costs compile time), unless told
     otherwise: ``@njit`` or ``@njit(option=...)``. A kernel only other kernels call
     should pass ``no_cpython_wrapper=True``: its Python entry would be compiled for
-    nothing."""
-    options.setdefault("cache", True)
+    nothing. ``signature_or_function=sig`` compiles for that signature now and for no
+    other; ``signature=`` (a tuple of argument types) only declares the one its callers
+    use, for the warm-up to compile ahead of them (a test checks that they agree)."""
+    signatures = options.pop("signature_or_function", None)
+    cache = options.pop("cache", True)
     options.setdefault("no_cfunc_wrapper", True)
-    if function is None:
-        return numba.njit(**options)
-    return numba.njit(**options)(function)
+    options.setdefault("nopython", True)
+    options.setdefault("boundscheck", None)
+
+    def make(py_func):
+        kernel = Kernel(py_func=py_func, locals={}, targetoptions=options)
+        if cache:
+            kernel.enable_caching()
+        kernel.declared = signature
+        if signatures is not None:     # as numba.njit(sig): compiled now, for it alone
+            with _typeinfer.register_dispatcher(kernel):
+                kernel.compile(signatures)
+            kernel.disable_compile()
+        return kernel
+
+    return make if function is None else make(function)

@@ -1,0 +1,91 @@
+"""The first run's extra start-up: a cold compile cache against a warm one (issue 16).
+
+    python benchmarks/compile.py [--diagrams dog_trot dog_pursuit] [--repeats 3]
+                                 [--duration 2] [--no-serial]
+
+Each repeat gets a fresh, empty cache (its own XDG_CACHE_HOME) and runs, as separate
+processes, ``gaitflow run NAME --duration D --no-plots``: first cold (the compiled kernels
+are compiled: blocks/kernels/warm_up.py shares them with a forked child), then warm in the
+same cache (every kernel loaded), and, unless ``--no-serial``, cold again in another fresh
+cache with the warm-up off (``GAITFLOW_NUMBA_WARM_UP=0``: all compiled in one process, as
+before). Wall time and CPU time (the process and its children, the warm-up's included) of
+each, the load average beside them; then per diagram the medians and the extra start-up
+(cold minus warm). Goal: less than 5 s of extra wall time for each diagram (exit 1 when
+not met). A busy machine inflates wall time: read the load beside it.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+GOAL_EXTRA_WALL = 5.0
+
+
+def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) -> tuple[float, float]:
+    """(wall, CPU) seconds of one ``gaitflow run`` in a process of its own, the CPU time of
+    its children (a warm-up child) included."""
+    env = {k: v for k, v in os.environ.items() if "NUMBA_CACHE" not in k and k != "GAITFLOW_NUMBA_WARM_UP"}
+    env.update(XDG_CACHE_HOME=cache_home, PYVISTA_OFF_SCREEN="true")
+    if not warm_up:
+        env["GAITFLOW_NUMBA_WARM_UP"] = "0"
+    with tempfile.TemporaryDirectory() as out:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "gaitflow", "run", diagram, "--duration", str(duration),
+                               "--no-plots", "--quiet", "--out", out], env=env, capture_output=True, text=True,
+                              timeout=600)
+        wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise RuntimeError(f"{diagram}: exit {done.returncode}\n{done.stderr}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--diagrams", nargs="+", default=["dog_trot", "dog_pursuit"])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds per run (default 2)")
+    ap.add_argument("--no-serial", action="store_true", help="leave out the cold runs without the warm-up")
+    args = ap.parse_args()
+    kinds = ["cold", "warm"] + ([] if args.no_serial else ["serial"])
+    met = True
+    print(f"{os.cpu_count()} cores; each row: wall s / CPU s, then the 1-minute load average")
+    for diagram in args.diagrams:
+        figures = {kind: [] for kind in kinds}
+        for repeat in range(args.repeats):
+            row = []
+            with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as serial_cache:
+                for kind in kinds:
+                    wall, cpu = run(diagram, args.duration, serial_cache if kind == "serial" else cache,
+                                    warm_up=kind != "serial")
+                    figures[kind].append((wall, cpu))
+                    row.append(f"{kind} {wall:5.2f} / {cpu:5.2f}")
+            print(f"  {diagram} #{repeat + 1}: " + ",  ".join(row) + f"   load {os.getloadavg()[0]:.2f}")
+        median = {kind: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
+                  for kind, v in figures.items()}
+        extra_wall = median["cold"][0] - median["warm"][0]
+        extra_cpu = median["cold"][1] - median["warm"][1]
+        line = (f"{diagram}: medians cold {median['cold'][0]:.2f} / {median['cold'][1]:.2f}, "
+                f"warm {median['warm'][0]:.2f} / {median['warm'][1]:.2f}")
+        if "serial" in median:
+            line += (f", cold without the warm-up {median['serial'][0]:.2f} / {median['serial'][1]:.2f} "
+                     f"(extra {median['serial'][0] - median['warm'][0]:.2f} s wall)")
+        print(line)
+        ok = extra_wall < GOAL_EXTRA_WALL
+        met = met and ok
+        print(f"  extra start-up: {extra_wall:.2f} s wall, {extra_cpu:.2f} s CPU "
+              f"(goal: < {GOAL_EXTRA_WALL:g} s wall): {'met' if ok else 'NOT met'}")
+    print(f"goal {'met' if met else 'NOT met'}; load average now {os.getloadavg()[0]:.2f}")
+    return 0 if met else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,162 @@
+"""The first run's compile on two cores (issue 16): on a cold cache, a forked child
+compiles part of the kernels into the on-disk cache while this process compiles the rest;
+this process then loads the child's from the cache instead of compiling them.
+
+The trigger is the process's first compile of a kernel (:class:`.jit.Kernel` calls
+:func:`before_compile`), normally the body plant's at its import. If the cache is cold
+(no stamp of a finished warm-up in it), writable, and ``GAITFLOW_NUMBA_WARM_UP`` is not
+``0``, numba's typing and target contexts are set up (both processes need them), the
+process forks, and each side compiles its share: :data:`CHILD` in the child, which says
+on a pipe when each item is in the cache and leaves the stamp when all are; :data:`PARENT`
+here, then whatever the run asks for. When this process needs a kernel of the child's
+share, it waits for the child's word (at most :data:`TIMEOUT` seconds), then numba loads
+it from the cache. A child that fails, dies or is late is stopped and its share compiled
+here: the results are the same, only slower. The child writes nothing but numba's cache
+and the stamp, and is stopped when this process exits.
+
+The shares are measured (CPU s on a quiet machine, dog_trot): this process compiles the
+plant (1.4, at its import), the legs (2.3) and PARENT (0.7); the child compiles the
+force distributor's step and the rest of its helpers (4.8). An item is a kernel with a
+declared signature, compiled for it, or a plain function, called.
+"""
+from __future__ import annotations
+
+import atexit
+import importlib
+import os
+import select
+import signal
+import time
+from pathlib import Path
+
+_MODULE = "gaitflow.blocks.kernels."
+#: This process's share beside what the run compiles: (module, kernel), compiled first.
+PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certified"))
+#: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
+CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
+#: Seconds this process waits for the child's next item before compiling it itself.
+TIMEOUT = 120.0
+STAMP = "warm-up-done"
+ENABLE = "GAITFLOW_NUMBA_WARM_UP"
+
+
+class _State:
+    decided = False          # the first compile has been seen (a warm-up started or not)
+    in_child = False
+    pid = 0                  # the child's, while it may still be running
+    pipe = -1                # read end of the child's pipe
+    ready: set = set()       # names the child has announced
+    waiting: frozenset = frozenset()   # names of the child's share not yet announced
+    buffer = b""
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ["NUMBA_CACHE_DIR"])
+
+
+def cold() -> bool:
+    """Whether a warm-up would help: no finished warm-up in a cache this process can write."""
+    folder = _cache_dir()
+    if (folder / STAMP).exists():
+        return False
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK)
+
+
+def _resolve(item):
+    module, name = item
+    return getattr(importlib.import_module(module), name)
+
+
+def _compile(item) -> None:
+    target = _resolve(item)
+    if getattr(target, "declared", None) is not None:
+        target.compile_declared()
+    else:
+        target()
+
+
+def before_compile(kernel) -> None:
+    """Called by every :class:`.jit.Kernel` before it compiles (or loads) an overload."""
+    if not _State.decided:
+        from numba.core.compiler_lock import global_compiler_lock
+        if global_compiler_lock.is_locked():   # inside another compile: decide at the top
+            return
+        _State.decided = True
+        if os.environ.get(ENABLE, "1") != "0" and hasattr(os, "fork") and cold():
+            _start()
+    if _State.pid and kernel.py_func.__name__ in _State.waiting:
+        _wait_for(kernel.py_func.__name__)
+
+
+def _start() -> None:
+    from numba.core.registry import cpu_target
+    cpu_target.typing_context.refresh()    # set up once, before the fork: both need them
+    cpu_target.target_context.refresh()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        _child(read, write)   # never returns
+    os.close(write)
+    _State.pid, _State.pipe = pid, read
+    _State.waiting = frozenset(name for _, name in CHILD)
+    atexit.register(stop)
+    for item in PARENT:
+        _compile(item)
+
+
+def _child(read: int, write: int) -> None:
+    """The forked child: compile CHILD, announce each item, leave the stamp, exit."""
+    code = 1
+    try:
+        _State.in_child, _State.pid = True, 0
+        os.close(read)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.alarm(int(TIMEOUT * len(CHILD)) + 1)   # never outlives a stuck compile
+        for item in CHILD:
+            _compile(item)
+            os.write(write, f"{item[1]}\n".encode())
+        (_cache_dir() / STAMP).touch()
+        code = 0
+    finally:
+        os._exit(code)
+
+
+def _wait_for(name: str) -> None:
+    """Read the child's announcements until ``name`` is among them; on the child's end
+    or a timeout, stop it (this process then compiles what is missing)."""
+    deadline = time.monotonic() + TIMEOUT
+    while name not in _State.ready:
+        left = deadline - time.monotonic()
+        if left <= 0 or not select.select([_State.pipe], [], [], left)[0]:
+            stop()
+            return
+        chunk = os.read(_State.pipe, 4096)
+        if not chunk:            # the child has ended
+            stop()
+            return
+        deadline = time.monotonic() + TIMEOUT      # it is making progress
+        *lines, _State.buffer = (_State.buffer + chunk).split(b"\n")
+        _State.ready.update(line.decode() for line in lines)
+
+
+def stop() -> None:
+    """Stop the child if it still runs and forget it (idempotent)."""
+    pid, _State.pid = _State.pid, 0
+    if not pid:
+        return
+    try:
+        os.kill(pid, signal.SIGTERM)
+    except ProcessLookupError:
+        pass
+    try:
+        os.waitpid(pid, 0)
+    except ChildProcessError:
+        pass
+    os.close(_State.pipe)
+    _State.pipe = -1
+    _State.waiting = frozenset()

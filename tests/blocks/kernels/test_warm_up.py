@@ -1,0 +1,132 @@
+"""The first run's compile shared with a forked child (blocks/kernels/warm_up.py): the
+child's kernels are loaded, not compiled, by the parent; a failed or stuck child is
+stopped and its share compiled in the parent; no warm-up where it cannot help. Each case
+runs in a process of its own with a fresh cache (the warm-up acts on a process's first
+compile)."""
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from gaitflow.blocks.kernels import warm_up
+
+# The parent's record: the kernels it compiled itself (numba:compile events), its answer.
+_PRELUDE = """
+import json, os, sys, time
+import numpy as np
+from numba.core import event
+compiled = []
+class _Listener(event.Listener):
+    def on_start(self, ev): pass
+    def on_end(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__name__)
+event.register("numba:compile", _Listener())
+from gaitflow.blocks.kernels import warm_up
+from gaitflow.blocks.kernels.force_distributor import ForceLP
+
+def solve():
+    lp = ForceLP(4, "friction", f_max=500.0)
+    d = np.array([[0.3, 0.2, -0.4], [0.3, -0.2, -0.4], [-0.3, 0.2, -0.4], [-0.3, -0.25, -0.4]])
+    result = lp.solve(np.array([5.0, -3.0, 200.0]), np.array([1.0, 2.0, -0.5]), d, np.ones(4, bool))
+    return result.forces.tolist()
+"""
+
+
+def _run(tmp_path, body, warm=True, timeout=300):
+    env = {k: v for k, v in os.environ.items() if "NUMBA_CACHE" not in k and k != warm_up.ENABLE}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    if not warm:
+        env[warm_up.ENABLE] = "0"
+    script = _PRELUDE + textwrap.dedent(body) + "\nprint(json.dumps(record))\n"
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env,
+                         timeout=timeout)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+_SOLVE = """
+start = time.perf_counter()
+forces = solve()
+stamp = (warm_up._cache_dir() / warm_up.STAMP).exists()
+record = dict(forces=forces, compiled=compiled, stamp=stamp, seconds=time.perf_counter() - start,
+              child=warm_up._State.pid)
+"""
+
+
+@pytest.mark.slow
+def test_the_parent_loads_the_childs_kernels_and_a_second_run_compiles_nothing(tmp_path):
+    cold = _run(tmp_path, _SOLVE)
+    assert cold["stamp"]
+    assert "friction_step" not in cold["compiled"] and "_pivot" not in cold["compiled"]
+    assert {"invert", "certified"} <= set(cold["compiled"])     # the parent's share
+    again = _run(tmp_path, _SOLVE)
+    assert again["compiled"] == [] and again["forces"] == cold["forces"]
+    serial = _run(tmp_path / "serial", _SOLVE, warm=False)     # all compiled here, no child
+    assert {"friction_step", "_pivot", "invert"} <= set(serial["compiled"])
+    assert not serial["stamp"] and serial["forces"] == cold["forces"]
+
+
+@pytest.mark.slow
+def test_the_declared_signatures_are_those_the_callers_use(tmp_path):
+    """Compiled from their declarations, the dual simplex's helpers and the step are
+    what the step's compile and a solve then load: nothing is compiled twice."""
+    record = _run(tmp_path, """
+    from gaitflow.blocks.kernels import basis_reuse, force_distributor
+    for kernel in (basis_reuse.invert, basis_reuse.certified, basis_reuse._pivot):
+        kernel.compile_declared()
+    force_distributor.friction_step.compile_declared()
+    force_distributor.paper_step.compile_declared()
+    lp_paper = ForceLP(4, "paper", f_max=500.0)
+    lp_paper.solve(np.array([0, 0, 200.0]), np.zeros(3), np.ones((4, 3)), np.ones(4, bool))
+    forces = solve()
+    record = dict(compiled=compiled)
+    """, warm=False)
+    names = record["compiled"]
+    assert len(names) == len(set(names)), names
+    assert names[:3] == ["invert", "certified", "_pivot"]
+
+
+@pytest.mark.slow
+def test_a_failed_warm_up_falls_back_to_compiling_here(tmp_path):
+    record = _run(tmp_path, """
+    def fail():
+        raise RuntimeError("the warm-up breaks")
+    warm_up.CHILD = (("__main__", "fail"),) + warm_up.CHILD
+    forces = solve()
+    record = dict(forces=forces, compiled=compiled, child=warm_up._State.pid,
+                  stamp=(warm_up._cache_dir() / warm_up.STAMP).exists())
+    """)
+    reference = _run(tmp_path / "serial", _SOLVE, warm=False)
+    assert "friction_step" in record["compiled"] and record["forces"] == reference["forces"]
+    assert record["child"] == 0 and not record["stamp"]   # stopped and reaped; no stamp
+
+
+@pytest.mark.slow
+def test_a_stuck_warm_up_is_stopped_after_the_timeout(tmp_path):
+    record = _run(tmp_path, """
+    def hang():
+        time.sleep(600)
+    warm_up.CHILD = (("__main__", "hang"),) + warm_up.CHILD
+    warm_up.TIMEOUT = 1.0
+    start = time.perf_counter()
+    forces = solve()
+    record = dict(forces=forces, compiled=compiled, child=warm_up._State.pid,
+                  seconds=time.perf_counter() - start)
+    """)
+    assert "friction_step" in record["compiled"] and record["child"] == 0
+    assert record["seconds"] < 120
+
+
+def test_a_warm_up_only_where_it_helps(tmp_path, monkeypatch):
+    """Not when a finished warm-up left its stamp, nor in a cache this process cannot
+    write (here: under a file)."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "fresh"))
+    assert warm_up.cold()
+    (tmp_path / "fresh" / warm_up.STAMP).touch()
+    assert not warm_up.cold()
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "file" / "cache"))
+    assert not warm_up.cold()
