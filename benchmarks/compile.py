@@ -9,13 +9,16 @@ are compiled: blocks/kernels/warm_up.py shares them with a forked child), then w
 same cache (every kernel loaded), and, unless ``--no-serial``, cold again in another fresh
 cache with the warm-up off (``GAITFLOW_NUMBA_WARM_UP=0``: all compiled in one process, as
 before). Wall time and CPU time (the process and its children, the warm-up's included) of
-each, the load average beside them; then per diagram the medians and the extra start-up
-(cold minus warm). Goal: less than 5 s of extra wall time for each diagram (exit 1 when
-not met). A busy machine inflates wall time: read the load beside it.
+each, for the cold run the CPU of the run's process and of the warm-up child apart, the
+load average beside them; then per diagram the medians and the extra start-up (cold minus
+warm), and the extra on two free cores: the busier process's CPU less the warm run's (the
+wall time of an idle machine). Goal: less than 5 s of extra wall time for each diagram
+(exit 1 when not met). A busy machine inflates wall time: read the load beside it.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import statistics
@@ -25,11 +28,23 @@ import tempfile
 import time
 
 GOAL_EXTRA_WALL = 5.0
+# ``gaitflow run`` in-process (gaitflow.cli.main.main, what the command runs), then the
+# CPU seconds of this process and of the warm-up child (once stopped) on the last line.
+_DRIVER = """
+import json, resource, sys
+from gaitflow.cli.main import main
+code = main(sys.argv[1:])
+from gaitflow.blocks.kernels import warm_up
+warm_up.stop()
+usage = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps([usage.ru_utime + usage.ru_stime, warm_up._State.child_cpu]))
+sys.exit(code)
+"""
 
 
-def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) -> tuple[float, float]:
-    """(wall, CPU) seconds of one ``gaitflow run`` in a process of its own, the CPU time of
-    its children (a warm-up child) included."""
+def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) -> tuple[float, float, float, float]:
+    """(wall, CPU, the process's CPU, the warm-up child's CPU) seconds of one ``gaitflow run``
+    in a process of its own; CPU is the process's and its children's."""
     env = {k: v for k, v in os.environ.items() if "NUMBA_CACHE" not in k and k != "GAITFLOW_NUMBA_WARM_UP"}
     env.update(XDG_CACHE_HOME=cache_home, PYVISTA_OFF_SCREEN="true")
     if not warm_up:
@@ -37,7 +52,7 @@ def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) ->
     with tempfile.TemporaryDirectory() as out:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "gaitflow", "run", diagram, "--duration", str(duration),
+        done = subprocess.run([sys.executable, "-c", _DRIVER, "run", diagram, "--duration", str(duration),
                                "--no-plots", "--quiet", "--out", out], env=env, capture_output=True, text=True,
                               timeout=600)
         wall = time.perf_counter() - start
@@ -45,7 +60,8 @@ def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) ->
     if done.returncode != 0:
         raise RuntimeError(f"{diagram}: exit {done.returncode}\n{done.stderr}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu
+    own, child = json.loads(done.stdout.strip().splitlines()[-1])
+    return wall, cpu, own, child
 
 
 def main() -> int:
@@ -60,14 +76,18 @@ def main() -> int:
     print(f"{os.cpu_count()} cores; each row: wall s / CPU s, then the 1-minute load average")
     for diagram in args.diagrams:
         figures = {kind: [] for kind in kinds}
+        critical = []   # the cold run's CPU in its busier process: its wall on two free cores
         for repeat in range(args.repeats):
             row = []
             with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as serial_cache:
                 for kind in kinds:
-                    wall, cpu = run(diagram, args.duration, serial_cache if kind == "serial" else cache,
-                                    warm_up=kind != "serial")
+                    wall, cpu, own, child = run(diagram, args.duration, serial_cache if kind == "serial" else cache,
+                                                warm_up=kind != "serial")
                     figures[kind].append((wall, cpu))
                     row.append(f"{kind} {wall:5.2f} / {cpu:5.2f}")
+                    if kind == "cold":
+                        critical.append(max(own, child))
+                        row[-1] += f" ({own:.2f} + child {child:.2f})"
             print(f"  {diagram} #{repeat + 1}: " + ",  ".join(row) + f"   load {os.getloadavg()[0]:.2f}")
         median = {kind: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
                   for kind, v in figures.items()}
@@ -82,7 +102,8 @@ def main() -> int:
         ok = extra_wall < GOAL_EXTRA_WALL
         met = met and ok
         print(f"  extra start-up: {extra_wall:.2f} s wall, {extra_cpu:.2f} s CPU "
-              f"(goal: < {GOAL_EXTRA_WALL:g} s wall): {'met' if ok else 'NOT met'}")
+              f"(goal: < {GOAL_EXTRA_WALL:g} s wall): {'met' if ok else 'NOT met'}; on two free cores "
+              f"(the busier process's CPU less the warm run's): {statistics.median(critical) - median['warm'][1]:.2f} s")
     print(f"goal {'met' if met else 'NOT met'}; load average now {os.getloadavg()[0]:.2f}")
     return 0 if met else 1
 

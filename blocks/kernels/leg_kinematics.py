@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from numba import types
 
 from gaitflow.blocks.kernels.jit import njit
 
@@ -38,7 +38,7 @@ def _square_parts(x):
     return z, ((hi * hi - z) + 2.0 * hi * lo) + lo * lo
 
 
-@njit
+@njit(signature=(types.float64, types.float64))
 def py_hypot(a, b):
     """sqrt(a^2 + b^2) exactly as CPython's math.hypot of two floats (vector_norm in
     Modules/mathmodule.c): lossless scaling, exact squares, compensated sums and a
@@ -79,6 +79,12 @@ def py_hypot(a, b):
 def _unit(x):
     """x clamped to [-1, 1] (an acos argument)."""
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+
+
+@njit
+def _clamp(v, a, b):
+    """v clamped to [a, b] (a when v < a, b when v > b)."""
+    return a if v < a else (b if v > b else v)
 
 
 @njit
@@ -146,7 +152,6 @@ def solve_legs(K, p_W, c, R, joints, points, errors):
                                                    R[2, 0], R[2, 1], R[2, 2])
     cx, cy, cz = c[0], c[1], c[2]
     width = joints.shape[1]
-    q = np.empty(5)    # one leg's angles
     for i in range(p_W.shape[0]):
         k = K[i]
         px, py, pz = p_W[i, 0], p_W[i, 1], p_W[i, 2]
@@ -198,11 +203,9 @@ def solve_legs(K, p_W, c, R, joints, points, errors):
             j3 = (a_last - j0 - j2) * (1.0 if nseg == 3 else 0.0)
             if j0 < k[LO] or j0 > k[HI]:
                 j0, j2, j3 = _hip_at_limit(j0, X, Z, k)
-        # clamped to the limits
-        q[0], q[1], q[2], q[3], q[4] = j0, rot, j2, j3, j4
-        for m in range(5):
-            v, a, b = q[m], k[LO + m], k[HI + m]
-            q[m] = a if v < a else (b if v > b else v)
+        # clamped to the limits (a tuple, not an array: nothing to allocate)
+        q = (_clamp(j0, k[LO], k[HI]), _clamp(rot, k[LO + 1], k[HI + 1]), _clamp(j2, k[LO + 2], k[HI + 2]),
+             _clamp(j3, k[LO + 3], k[HI + 3]), _clamp(j4, k[LO + 4], k[HI + 4]))
         for m in range(width):
             joints[i, m] = q[m]
 

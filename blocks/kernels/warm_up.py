@@ -4,9 +4,9 @@ this process then loads the child's from the cache instead of compiling them.
 
 The trigger is the process's first compile of a kernel (:class:`.jit.Kernel` calls
 :func:`before_compile`), normally the body plant's at its import. If the cache is cold
-(no stamp of a finished warm-up in it), writable, and ``GAITFLOW_NUMBA_WARM_UP`` is not
-``0``, numba's typing and target contexts are set up (both processes need them), the
-process forks, and each side compiles its share: :data:`CHILD` in the child, which says
+(no stamp of a finished warm-up in it), writable, the process has one thread, and
+``GAITFLOW_NUMBA_WARM_UP`` is not ``0``, numba's typing and target contexts are set up
+(both processes need them), the process forks, and each side compiles its share: :data:`CHILD` in the child, which says
 on a pipe when each item is in the cache and leaves the stamp when all are; :data:`PARENT`
 here, then whatever the run asks for. When this process needs a kernel of the child's
 share, it waits for the child's word (at most :data:`TIMEOUT` seconds), then numba loads
@@ -14,10 +14,11 @@ it from the cache. A child that fails, dies or is late is stopped and its share 
 here: the results are the same, only slower. The child writes nothing but numba's cache
 and the stamp, and is stopped when this process exits.
 
-The shares are measured (CPU s on a quiet machine, dog_trot): this process compiles the
-plant (1.4, at its import), the legs (2.3) and PARENT (0.7); the child compiles the
-force distributor's step and the rest of its helpers (4.8). An item is a kernel with a
-declared signature, compiled for it, or a plain function, called.
+The shares are measured (benchmarks/compile.py prints both processes' CPU): this process
+compiles PARENT (0.8 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
+but py_hypot (2.0); the child py_hypot (0.35), _pivot (1.0), then the force distributor's
+step with its other helpers (3.5). The child starts with what this process needs first.
+An item is a kernel with a declared signature, compiled for it, or a plain function, called.
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ import importlib
 import os
 import select
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -33,7 +35,8 @@ _MODULE = "gaitflow.blocks.kernels."
 #: This process's share beside what the run compiles: (module, kernel), compiled first.
 PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certified"))
 #: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
-CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
+CHILD = ((_MODULE + "leg_kinematics", "py_hypot"), (_MODULE + "basis_reuse", "_pivot"),
+         (_MODULE + "force_distributor", "friction_step"))
 #: Seconds this process waits for the child's next item before compiling it itself.
 TIMEOUT = 120.0
 STAMP = "warm-up-done"
@@ -48,6 +51,7 @@ class _State:
     ready: set = set()       # names the child has announced
     waiting: frozenset = frozenset()   # names of the child's share not yet announced
     buffer = b""
+    child_cpu = 0.0          # CPU seconds of the child, once it has ended
 
 
 def _cache_dir() -> Path:
@@ -86,10 +90,21 @@ def before_compile(kernel) -> None:
         if global_compiler_lock.is_locked():   # inside another compile: decide at the top
             return
         _State.decided = True
-        if os.environ.get(ENABLE, "1") != "0" and hasattr(os, "fork") and cold():
+        # (a fork copies only this thread: one that holds a lock would leave it held)
+        if (os.environ.get(ENABLE, "1") != "0" and hasattr(os, "fork") and threading.active_count() == 1
+                and cold()):
             _start()
     if _State.pid and kernel.py_func.__name__ in _State.waiting:
         _wait_for(kernel.py_func.__name__)
+
+
+def _forget() -> None:
+    """In any process forked from this one: the warm-up child is not its child."""
+    _State.pid, _State.waiting = 0, frozenset()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget)
 
 
 def _start() -> None:
@@ -112,15 +127,16 @@ def _child(read: int, write: int) -> None:
     """The forked child: compile CHILD, announce each item, leave the stamp, exit."""
     code = 1
     try:
-        _State.in_child, _State.pid = True, 0
+        _State.in_child = True
         os.close(read)
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         signal.alarm(int(TIMEOUT * len(CHILD)) + 1)   # never outlives a stuck compile
-        for item in CHILD:
+        for i, item in enumerate(CHILD):
             _compile(item)
+            if i == len(CHILD) - 1:        # the stamp before the last word: all is cached
+                (_cache_dir() / STAMP).touch()
             os.write(write, f"{item[1]}\n".encode())
-        (_cache_dir() / STAMP).touch()
         code = 0
     finally:
         os._exit(code)
@@ -145,16 +161,19 @@ def _wait_for(name: str) -> None:
 
 
 def stop() -> None:
-    """Stop the child if it still runs and forget it (idempotent)."""
+    """Stop the child if it still runs (not once it has announced all: it is ending)
+    and forget it (idempotent)."""
     pid, _State.pid = _State.pid, 0
     if not pid:
         return
+    if not _State.waiting <= _State.ready:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
     try:
-        os.kill(pid, signal.SIGTERM)
-    except ProcessLookupError:
-        pass
-    try:
-        os.waitpid(pid, 0)
+        usage = os.wait4(pid, 0)[2]
+        _State.child_cpu = usage.ru_utime + usage.ru_stime
     except ChildProcessError:
         pass
     os.close(_State.pipe)
