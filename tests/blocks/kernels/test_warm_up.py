@@ -71,12 +71,16 @@ def test_the_parent_loads_the_childs_kernels_and_a_second_run_compiles_nothing(t
 
 @pytest.mark.slow
 def test_the_declared_signatures_are_those_the_callers_use(tmp_path):
-    """Compiled from their declarations, the dual simplex's helpers and the step are
-    what the step's compile and a solve then load: nothing is compiled twice."""
+    """Compiled from their declarations, the dual simplex's helpers, the step and the legs'
+    hypot are what the step's compile, a solve and the legs' solver (for the C-ordered
+    float arrays kinematics.LegKinematics passes) then load: nothing is compiled twice."""
     record = _run(tmp_path, """
-    from gaitflow.blocks.kernels import basis_reuse, force_distributor
-    for kernel in (basis_reuse.invert, basis_reuse.certified, basis_reuse._pivot):
+    from gaitflow.blocks.kernels import basis_reuse, force_distributor, leg_kinematics
+    for kernel in (basis_reuse.invert, basis_reuse.certified, basis_reuse._pivot, leg_kinematics.py_hypot):
         kernel.compile_declared()
+    from numba import types
+    F1, F2, F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
+    leg_kinematics.solve_legs.compile((F2, F2, F1, F2, F2, F3, F1))
     force_distributor.friction_step.compile_declared()
     force_distributor.paper_step.compile_declared()
     lp_paper = ForceLP(4, "paper", f_max=500.0)
@@ -84,9 +88,10 @@ def test_the_declared_signatures_are_those_the_callers_use(tmp_path):
     forces = solve()
     record = dict(compiled=compiled)
     """, warm=False)
-    names = record["compiled"]
+    names = [name for name in record["compiled"] if name != "impl"]   # (numba's own overloads)
     assert len(names) == len(set(names)), names
-    assert names[:3] == ["invert", "certified", "_pivot"]
+    assert names[:5] == ["invert", "certified", "_pivot", "_square_parts", "py_hypot"]
+    assert "solve_legs" in names and "friction_step" in names
 
 
 @pytest.mark.slow
