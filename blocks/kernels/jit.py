@@ -100,6 +100,8 @@ def njit(function=None, *, signature=None, **options):
     options.setdefault("boundscheck", None)
 
     def make(py_func):
+        if _config.DISABLE_JIT:        # NUMBA_DISABLE_JIT=1: plain Python, as numba.njit does
+            return py_func
         kernel = Kernel(py_func=py_func, locals={}, targetoptions=options)
         if cache:
             kernel.enable_caching()
