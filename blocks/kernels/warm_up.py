@@ -15,9 +15,10 @@ here: the results are the same, only slower. The child writes nothing but numba'
 and the stamp, and is stopped when this process exits.
 
 The shares are measured (benchmarks/compile.py prints both processes' CPU): this process
-compiles PARENT (0.8 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
+compiles PARENT (0.5 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
 but py_hypot (2.0); the child py_hypot (0.35), _pivot (1.0), then the force distributor's
-step with its other helpers (3.5). The child starts with what this process needs first.
+step with its other helpers (3.8), which reaches invert after ~1 s. The child starts with
+what this process needs first. (This process has also the run's own work to do.)
 An item is a kernel with a declared signature, compiled for it, or a plain function, called.
 """
 from __future__ import annotations
@@ -33,7 +34,7 @@ from pathlib import Path
 
 _MODULE = "gaitflow.blocks.kernels."
 #: This process's share beside what the run compiles: (module, kernel), compiled first.
-PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certified"))
+PARENT = ((_MODULE + "basis_reuse", "invert"),)
 #: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
 CHILD = ((_MODULE + "leg_kinematics", "py_hypot"), (_MODULE + "basis_reuse", "_pivot"),
          (_MODULE + "force_distributor", "friction_step"))

@@ -60,8 +60,8 @@ record = dict(forces=forces, compiled=compiled, stamp=stamp, seconds=time.perf_c
 def test_the_parent_loads_the_childs_kernels_and_a_second_run_compiles_nothing(tmp_path):
     cold = _run(tmp_path, _SOLVE)
     assert cold["stamp"]
-    assert "friction_step" not in cold["compiled"] and "_pivot" not in cold["compiled"]
-    assert {"invert", "certified"} <= set(cold["compiled"])     # the parent's share
+    assert not {"friction_step", "_pivot", "certified"} & set(cold["compiled"])   # the child's
+    assert "invert" in cold["compiled"]     # the parent's share
     again = _run(tmp_path, _SOLVE)
     assert again["compiled"] == [] and again["forces"] == cold["forces"]
     serial = _run(tmp_path / "serial", _SOLVE, warm=False)     # all compiled here, no child
