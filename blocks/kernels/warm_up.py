@@ -113,9 +113,10 @@ def _start() -> None:
     cpu_target.typing_context.refresh()    # set up once, before the fork: both need them
     cpu_target.target_context.refresh()
     read, write = os.pipe()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:
-        _child(read, write)   # never returns
+        _child(read, write, parent)   # never returns
     os.close(write)
     _State.pid, _State.pipe = pid, read
     _State.waiting = frozenset(name for _, name in CHILD)
@@ -124,7 +125,7 @@ def _start() -> None:
         _compile(item)
 
 
-def _child(read: int, write: int) -> None:
+def _child(read: int, write: int, parent: int) -> None:
     """The forked child: compile CHILD, announce each item, leave the stamp, exit."""
     code = 1
     try:
@@ -133,6 +134,13 @@ def _child(read: int, write: int) -> None:
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         signal.alarm(int(TIMEOUT * len(CHILD)) + 1)   # never outlives a stuck compile
+        try:   # Linux: ends with the parent, even one killed outright (PR_SET_PDEATHSIG)
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))
+        except (OSError, AttributeError):
+            pass
+        if os.getppid() != parent:     # the parent ended before that
+            return
         for i, item in enumerate(CHILD):
             _compile(item)
             if i == len(CHILD) - 1:        # the stamp before the last word: all is cached
