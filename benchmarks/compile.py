@@ -9,10 +9,10 @@ are compiled: blocks/kernels/warm_up.py shares them with a forked child), then w
 same cache (every kernel loaded), and, unless ``--no-serial``, cold again in another fresh
 cache with the warm-up off (``GAITFLOW_NUMBA_WARM_UP=0``: all compiled in one process, as
 before). Wall time and CPU time (the process and its children, the warm-up's included) of
-each, for the cold run the CPU of the run's process and of the warm-up child apart, the
+each, for the cold run the two CPU paths (see below), the
 load average beside them; then per diagram the medians and the extra start-up (cold minus
-warm), and the extra on two free cores: the busier process's CPU less the warm run's (the
-wall time of an idle machine). Goal: less than 5 s of extra wall time for each diagram
+warm), and the extra on two free cores: the longer CPU path (the process's, or its CPU
+up to the fork plus the child's) less the warm run's CPU (the wall time of an idle machine). Goal: less than 5 s of extra wall time for each diagram
 (exit 1 when not met). A busy machine inflates wall time: read the load beside it.
 """
 from __future__ import annotations
@@ -28,8 +28,9 @@ import tempfile
 import time
 
 GOAL_EXTRA_WALL = 5.0
-# ``gaitflow run`` in-process (gaitflow.cli.main.main, what the command runs), then the
-# CPU seconds of this process and of the warm-up child (once stopped) on the last line.
+# ``gaitflow run`` in-process (gaitflow.cli.main.main, what the command runs), then on the
+# last line the CPU seconds of this process, and of this process up to the fork plus the
+# warm-up child's (once stopped): the two paths to the end on two free cores.
 _DRIVER = """
 import json, resource, sys
 from gaitflow.cli.main import main
@@ -37,14 +38,14 @@ code = main(sys.argv[1:])
 from gaitflow.blocks.kernels import warm_up
 warm_up.stop()
 usage = resource.getrusage(resource.RUSAGE_SELF)
-print(json.dumps([usage.ru_utime + usage.ru_stime, warm_up._State.child_cpu]))
+print(json.dumps([usage.ru_utime + usage.ru_stime, warm_up._State.forked_at + warm_up._State.child_cpu]))
 sys.exit(code)
 """
 
 
 def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) -> tuple[float, float, float, float]:
-    """(wall, CPU, the process's CPU, the warm-up child's CPU) seconds of one ``gaitflow run``
-    in a process of its own; CPU is the process's and its children's."""
+    """(wall, CPU, the process's CPU, its CPU to the fork + the warm-up child's) seconds of one
+    ``gaitflow run`` in a process of its own; CPU is the process's and its children's."""
     env = {k: v for k, v in os.environ.items() if "NUMBA_CACHE" not in k and k != "GAITFLOW_NUMBA_WARM_UP"}
     env.update(XDG_CACHE_HOME=cache_home, PYVISTA_OFF_SCREEN="true")
     if not warm_up:
@@ -76,7 +77,7 @@ def main() -> int:
     print(f"{os.cpu_count()} cores; each row: wall s / CPU s, then the 1-minute load average")
     for diagram in args.diagrams:
         figures = {kind: [] for kind in kinds}
-        critical = []   # the cold run's CPU in its busier process: its wall on two free cores
+        critical = []   # the cold run's longer CPU path: its wall on two free cores
         for repeat in range(args.repeats):
             row = []
             with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as serial_cache:
@@ -87,7 +88,7 @@ def main() -> int:
                     row.append(f"{kind} {wall:5.2f} / {cpu:5.2f}")
                     if kind == "cold":
                         critical.append(max(own, child))
-                        row[-1] += f" ({own:.2f} + child {child:.2f})"
+                        row[-1] += f" (process {own:.2f}, to the fork + child {child:.2f})"
             print(f"  {diagram} #{repeat + 1}: " + ",  ".join(row) + f"   load {os.getloadavg()[0]:.2f}")
         median = {kind: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
                   for kind, v in figures.items()}
@@ -103,7 +104,7 @@ def main() -> int:
         met = met and ok
         print(f"  extra start-up: {extra_wall:.2f} s wall, {extra_cpu:.2f} s CPU "
               f"(goal: < {GOAL_EXTRA_WALL:g} s wall): {'met' if ok else 'NOT met'}; on two free cores "
-              f"(the busier process's CPU less the warm run's): {statistics.median(critical) - median['warm'][1]:.2f} s")
+              f"(the longer CPU path less the warm run's CPU): {statistics.median(critical) - median['warm'][1]:.2f} s")
     print(f"goal {'met' if met else 'NOT met'}; load average now {os.getloadavg()[0]:.2f}")
     return 0 if met else 1
 

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import math
 
-from numba import types
-
 from gaitflow.blocks.kernels.jit import njit
 
 _TINY = 1e-12
@@ -38,7 +36,7 @@ def _square_parts(x):
     return z, ((hi * hi - z) + 2.0 * hi * lo) + lo * lo
 
 
-@njit(signature=(types.float64, types.float64))
+@njit
 def py_hypot(a, b):
     """sqrt(a^2 + b^2) exactly as CPython's math.hypot of two floats (vector_norm in
     Modules/mathmodule.c): lossless scaling, exact squares, compensated sums and a

@@ -15,10 +15,12 @@ here: the results are the same, only slower. The child writes nothing but numba'
 and the stamp, and is stopped when this process exits.
 
 The shares are measured (benchmarks/compile.py prints both processes' CPU): this process
-compiles PARENT (0.5 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
-but py_hypot (2.0); the child py_hypot (0.35), _pivot (1.0), then the force distributor's
-step with its other helpers (3.8), which reaches invert after ~1 s. The child starts with
-what this process needs first. (This process has also the run's own work to do.)
+compiles PARENT (0.8 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
+(2.3), and runs the diagram; the child, which starts ~1.1 s later (the imports and numba's
+set-up come first), compiles _pivot (1.0), then the force distributor's step with its
+other helpers (3.5), which reaches invert after ~1 s. Each path is ~6 s of CPU with dog_trot
+(measured side by side against other splits: py_hypot or certified in the child end ~0.3-0.6 s
+later).
 An item is a kernel with a declared signature, compiled for it, or a plain function, called.
 """
 from __future__ import annotations
@@ -34,10 +36,9 @@ from pathlib import Path
 
 _MODULE = "gaitflow.blocks.kernels."
 #: This process's share beside what the run compiles: (module, kernel), compiled first.
-PARENT = ((_MODULE + "basis_reuse", "invert"),)
+PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certified"))
 #: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
-CHILD = ((_MODULE + "leg_kinematics", "py_hypot"), (_MODULE + "basis_reuse", "_pivot"),
-         (_MODULE + "force_distributor", "friction_step"))
+CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
 #: Seconds this process waits for the child's next item before compiling it itself.
 TIMEOUT = 120.0
 STAMP = "warm-up-done"
@@ -53,6 +54,7 @@ class _State:
     waiting: frozenset = frozenset()   # names of the child's share not yet announced
     buffer = b""
     child_cpu = 0.0          # CPU seconds of the child, once it has ended
+    forked_at = 0.0          # this process's CPU seconds when it forked
 
 
 def _cache_dir() -> Path:
@@ -114,6 +116,7 @@ def _start() -> None:
     cpu_target.target_context.refresh()
     read, write = os.pipe()
     parent = os.getpid()
+    _State.forked_at = time.process_time()
     pid = os.fork()
     if pid == 0:
         _child(read, write, parent)   # never returns

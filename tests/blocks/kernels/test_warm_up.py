@@ -60,8 +60,8 @@ record = dict(forces=forces, compiled=compiled, stamp=stamp, seconds=time.perf_c
 def test_the_parent_loads_the_childs_kernels_and_a_second_run_compiles_nothing(tmp_path):
     cold = _run(tmp_path, _SOLVE)
     assert cold["stamp"]
-    assert not {"friction_step", "_pivot", "certified"} & set(cold["compiled"])   # the child's
-    assert "invert" in cold["compiled"]     # the parent's share
+    assert not {"friction_step", "_pivot"} & set(cold["compiled"])   # the child's share
+    assert {"invert", "certified"} <= set(cold["compiled"])       # the parent's
     again = _run(tmp_path, _SOLVE)
     assert again["compiled"] == [] and again["forces"] == cold["forces"]
     serial = _run(tmp_path / "serial", _SOLVE, warm=False)     # all compiled here, no child
@@ -71,16 +71,12 @@ def test_the_parent_loads_the_childs_kernels_and_a_second_run_compiles_nothing(t
 
 @pytest.mark.slow
 def test_the_declared_signatures_are_those_the_callers_use(tmp_path):
-    """Compiled from their declarations, the dual simplex's helpers, the step and the legs'
-    hypot are what the step's compile, a solve and the legs' solver (for the C-ordered
-    float arrays kinematics.LegKinematics passes) then load: nothing is compiled twice."""
+    """Compiled from their declarations, the dual simplex's helpers and the step are
+    what the step's compile and a solve then load: nothing is compiled twice."""
     record = _run(tmp_path, """
-    from gaitflow.blocks.kernels import basis_reuse, force_distributor, leg_kinematics
-    for kernel in (basis_reuse.invert, basis_reuse.certified, basis_reuse._pivot, leg_kinematics.py_hypot):
+    from gaitflow.blocks.kernels import basis_reuse, force_distributor
+    for kernel in (basis_reuse.invert, basis_reuse.certified, basis_reuse._pivot):
         kernel.compile_declared()
-    from numba import types
-    F1, F2, F3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
-    leg_kinematics.solve_legs.compile((F2, F2, F1, F2, F2, F3, F1))
     force_distributor.friction_step.compile_declared()
     force_distributor.paper_step.compile_declared()
     lp_paper = ForceLP(4, "paper", f_max=500.0)
@@ -90,8 +86,7 @@ def test_the_declared_signatures_are_those_the_callers_use(tmp_path):
     """, warm=False)
     names = [name for name in record["compiled"] if name != "impl"]   # (numba's own overloads)
     assert len(names) == len(set(names)), names
-    assert names[:5] == ["invert", "certified", "_pivot", "_square_parts", "py_hypot"]
-    assert "solve_legs" in names and "friction_step" in names
+    assert names[:3] == ["invert", "certified", "_pivot"] and "friction_step" in names
 
 
 @pytest.mark.slow
