@@ -14,14 +14,13 @@ it from the cache. A child that fails, dies or is late is stopped and its share 
 here: the results are the same, only slower. The child writes nothing but numba's cache
 and the stamp, and is stopped when this process exits.
 
-The shares are measured (benchmarks/compile.py prints both processes' CPU): this process
+The shares are measured (benchmarks/compile.py prints both CPU paths): this process
 compiles PARENT (0.8 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
 (2.3), and runs the diagram; the child, which starts ~1.1 s later (the imports and numba's
 set-up come first), compiles _pivot (1.0), then the force distributor's step with its
 other helpers (3.5), which reaches invert after ~1 s. Each path is ~6 s of CPU with dog_trot
 (measured side by side against other splits: py_hypot or certified in the child end ~0.3-0.6 s
-later).
-An item is a kernel with a declared signature, compiled for it, or a plain function, called.
+later). An item is a kernel with a declared signature, compiled for it, or a plain function, called.
 """
 from __future__ import annotations
 
