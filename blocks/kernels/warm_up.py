@@ -1,0 +1,192 @@
+"""The first run's compile on two cores (issue 16): on a cold cache, a forked child
+compiles part of the kernels into the on-disk cache while this process compiles the rest;
+this process then loads the child's from the cache instead of compiling them.
+
+The trigger is the process's first compile of a kernel (:class:`.jit.Kernel` calls
+:func:`before_compile`), normally the body plant's at its import. If the cache is cold
+(no stamp of a finished warm-up in it), writable, the process has one thread, and
+``GAITFLOW_NUMBA_WARM_UP`` is not ``0``, numba's typing and target contexts are set up
+(both processes need them), the process forks, and each side compiles its share: :data:`CHILD` in the child, which says
+on a pipe when each item is in the cache and leaves the stamp when all are; :data:`PARENT`
+here, then whatever the run asks for. When this process needs a kernel of the child's
+share, it waits for the child's word (at most :data:`TIMEOUT` seconds), then numba loads
+it from the cache. A child that fails, dies or is late is stopped and its share compiled
+here: the results are the same, only slower. The child writes nothing but numba's cache
+and the stamp, and is stopped when this process exits.
+
+The shares are measured (benchmarks/compile.py prints both CPU paths): this process
+compiles PARENT (0.8 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
+(2.3), and runs the diagram; the child, which starts ~1.1 s later (the imports and numba's
+set-up come first), compiles _pivot (1.0), then the force distributor's step with its
+other helpers (3.5), which reaches invert after ~1 s. Each path is ~6 s of CPU with dog_trot
+(measured side by side against other splits: py_hypot or certified in the child end ~0.3-0.6 s
+later). An item is a kernel with a declared signature, compiled for it, or a plain function, called.
+"""
+from __future__ import annotations
+
+import atexit
+import importlib
+import os
+import select
+import signal
+import threading
+import time
+from pathlib import Path
+
+_MODULE = "gaitflow.blocks.kernels."
+#: This process's share beside what the run compiles: (module, kernel), compiled first.
+PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certified"))
+#: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
+CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
+#: Seconds this process waits for the child's next item before compiling it itself.
+TIMEOUT = 120.0
+STAMP = "warm-up-done"
+ENABLE = "GAITFLOW_NUMBA_WARM_UP"
+
+
+class _State:
+    decided = False          # the first compile has been seen (a warm-up started or not)
+    in_child = False
+    pid = 0                  # the child's, while it may still be running
+    pipe = -1                # read end of the child's pipe
+    ready: set = set()       # names the child has announced
+    waiting: frozenset = frozenset()   # names of the child's share not yet announced
+    buffer = b""
+    child_cpu = 0.0          # CPU seconds of the child, once it has ended
+    forked_at = 0.0          # this process's CPU seconds when it forked
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ["NUMBA_CACHE_DIR"])
+
+
+def cold() -> bool:
+    """Whether a warm-up would help: no finished warm-up in a cache this process can write."""
+    folder = _cache_dir()
+    if (folder / STAMP).exists():
+        return False
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK)
+
+
+def _resolve(item):
+    module, name = item
+    return getattr(importlib.import_module(module), name)
+
+
+def _compile(item) -> None:
+    target = _resolve(item)
+    if getattr(target, "declared", None) is not None:
+        target.compile_declared()
+    else:
+        target()
+
+
+def before_compile(kernel) -> None:
+    """Called by every :class:`.jit.Kernel` before it compiles (or loads) an overload."""
+    if not _State.decided:
+        from numba.core.compiler_lock import global_compiler_lock
+        if global_compiler_lock.is_locked():   # inside another compile: decide at the top
+            return
+        _State.decided = True
+        # (a fork copies only this thread: one that holds a lock would leave it held)
+        if (os.environ.get(ENABLE, "1") != "0" and hasattr(os, "fork") and threading.active_count() == 1
+                and cold()):
+            _start()
+    if _State.pid and kernel.py_func.__name__ in _State.waiting:
+        _wait_for(kernel.py_func.__name__)
+
+
+def _forget() -> None:
+    """In any process forked from this one: the warm-up child is not its child."""
+    _State.pid, _State.waiting = 0, frozenset()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget)
+
+
+def _start() -> None:
+    from numba.core.registry import cpu_target
+    cpu_target.typing_context.refresh()    # set up once, before the fork: both need them
+    cpu_target.target_context.refresh()
+    read, write = os.pipe()
+    parent = os.getpid()
+    _State.forked_at = time.process_time()
+    pid = os.fork()
+    if pid == 0:
+        _child(read, write, parent)   # never returns
+    os.close(write)
+    _State.pid, _State.pipe = pid, read
+    _State.waiting = frozenset(name for _, name in CHILD)
+    atexit.register(stop)
+    for item in PARENT:
+        _compile(item)
+
+
+def _child(read: int, write: int, parent: int) -> None:
+    """The forked child: compile CHILD, announce each item, leave the stamp, exit."""
+    code = 1
+    try:
+        _State.in_child = True
+        os.close(read)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.alarm(int(TIMEOUT * len(CHILD)) + 1)   # never outlives a stuck compile
+        try:   # Linux: ends with the parent, even one killed outright (PR_SET_PDEATHSIG)
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))
+        except (OSError, AttributeError):
+            pass
+        if os.getppid() != parent:     # the parent ended before that
+            return
+        for i, item in enumerate(CHILD):
+            _compile(item)
+            if i == len(CHILD) - 1:        # the stamp before the last word: all is cached
+                (_cache_dir() / STAMP).touch()
+            os.write(write, f"{item[1]}\n".encode())
+        code = 0
+    finally:
+        os._exit(code)
+
+
+def _wait_for(name: str) -> None:
+    """Read the child's announcements until ``name`` is among them; on the child's end
+    or a timeout, stop it (this process then compiles what is missing)."""
+    deadline = time.monotonic() + TIMEOUT
+    while name not in _State.ready:
+        left = deadline - time.monotonic()
+        if left <= 0 or not select.select([_State.pipe], [], [], left)[0]:
+            stop()
+            return
+        chunk = os.read(_State.pipe, 4096)
+        if not chunk:            # the child has ended
+            stop()
+            return
+        deadline = time.monotonic() + TIMEOUT      # it is making progress
+        *lines, _State.buffer = (_State.buffer + chunk).split(b"\n")
+        _State.ready.update(line.decode() for line in lines)
+
+
+def stop() -> None:
+    """Stop the child if it still runs (not once it has announced all: it is ending)
+    and forget it (idempotent)."""
+    pid, _State.pid = _State.pid, 0
+    if not pid:
+        return
+    if not _State.waiting <= _State.ready:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    try:
+        usage = os.wait4(pid, 0)[2]
+        _State.child_cpu = usage.ru_utime + usage.ru_stime
+    except ChildProcessError:
+        pass
+    os.close(_State.pipe)
+    _State.pipe = -1
+    _State.waiting = frozenset()
