@@ -17,7 +17,9 @@ says so) is not taken for the user's; the child keeps the root and uses its own
 fingerprint.
 
 Kernels are :class:`Kernel` dispatchers: numba's, with the hook of :mod:`.warm_up` (a
-cold cache's first compile is shared with a forked child) before each compile.
+cold cache's first compile is shared with a forked child) before each compile. A kernel
+that only speeds a block up, beside a plain-Python twin that gives the same floats, is had
+through :func:`optional`: it never adds to a cold run's compile.
 """
 from __future__ import annotations
 
@@ -113,3 +115,19 @@ def njit(function=None, *, signature=None, **options):
         return kernel
 
     return make if function is None else make(function)
+
+
+def optional(kernel: Kernel):
+    """``kernel`` compiled for its declared signature, when that costs this process no
+    compile it would not have made anyway, else None (the caller runs its plain-Python
+    twin, which gives the same floats). None while the warm-up child (cold cache, listed
+    in warm_up.OPTIONAL) may still be compiling it: the next run loads it. Otherwise it
+    is loaded from the cache, or compiled here (the warm-up off or impossible: every kernel
+    is compiled in this process then). None too with NUMBA_DISABLE_JIT (no kernels)."""
+    if _config.DISABLE_JIT:
+        return None
+    warm_up.before_compile(kernel)      # the process's first compile decides on a warm-up
+    if warm_up.compiling(kernel.py_func.__name__):
+        return None
+    kernel.compile_declared()
+    return kernel

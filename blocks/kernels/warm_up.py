@@ -21,6 +21,13 @@ set-up come first), compiles _pivot (1.0), then the force distributor's step wit
 other helpers (3.5), which reaches invert after ~1 s. Each path is ~6 s of CPU with dog_trot
 (measured side by side against other splits: py_hypot or certified in the child end ~0.3-0.6 s
 later). An item is a kernel with a declared signature, compiled for it, or a plain function, called.
+
+Kernels a block can do without (:func:`.jit.optional`: its plain-Python twin gives the
+same floats) are :data:`OPTIONAL`: the child compiles them after its share, and this
+process never waits for them: a cold run uses the twins, the runs after it the kernels.
+Once its share is announced the child no longer ends with this process: it finishes the
+optional kernels (its standard streams closed, within its alarm) and leaves the stamp, so
+that even runs shorter than the compile leave a warm cache behind.
 """
 from __future__ import annotations
 
@@ -38,6 +45,8 @@ _MODULE = "gaitflow.blocks.kernels."
 PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certified"))
 #: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
 CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
+#: Kernels with a plain-Python twin (jit.optional), compiled by the child after CHILD; never waited for.
+OPTIONAL: tuple = ()
 #: Seconds this process waits for the child's next item before compiling it itself.
 TIMEOUT = 120.0
 STAMP = "warm-up-done"
@@ -51,6 +60,7 @@ class _State:
     pipe = -1                # read end of the child's pipe
     ready: set = set()       # names the child has announced
     waiting: frozenset = frozenset()   # names of the child's share not yet announced
+    optional: frozenset = frozenset()  # names of OPTIONAL, while the child may still compile them
     buffer = b""
     child_cpu = 0.0          # CPU seconds of the child, once it has ended
     forked_at = 0.0          # this process's CPU seconds when it forked
@@ -102,7 +112,17 @@ def before_compile(kernel) -> None:
 
 def _forget() -> None:
     """In any process forked from this one: the warm-up child is not its child."""
-    _State.pid, _State.waiting = 0, frozenset()
+    _State.pid, _State.waiting, _State.optional = 0, frozenset(), frozenset()
+
+
+def compiling(name: str) -> bool:
+    """Whether the warm-up child may still be compiling the optional kernel ``name`` (this
+    process should not compile it too, nor wait: :func:`.jit.optional`)."""
+    if not _State.pid or name not in _State.optional:
+        return False
+    if name not in _State.ready:
+        _read_ready()
+    return name not in _State.ready
 
 
 if hasattr(os, "register_at_fork"):
@@ -122,6 +142,7 @@ def _start() -> None:
     os.close(write)
     _State.pid, _State.pipe = pid, read
     _State.waiting = frozenset(name for _, name in CHILD)
+    _State.optional = frozenset(name for _, name in OPTIONAL)
     atexit.register(stop)
     for item in PARENT:
         _compile(item)
@@ -135,22 +156,47 @@ def _child(read: int, write: int, parent: int) -> None:
         os.close(read)
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        signal.alarm(int(TIMEOUT * len(CHILD)) + 1)   # never outlives a stuck compile
-        try:   # Linux: ends with the parent, even one killed outright (PR_SET_PDEATHSIG)
-            import ctypes
-            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))
-        except (OSError, AttributeError):
-            pass
+        items = CHILD + OPTIONAL
+        signal.alarm(int(TIMEOUT * len(items)) + 1)   # never outlives a stuck compile
+        _end_with_parent(True)
         if os.getppid() != parent:     # the parent ended before that
             return
-        for i, item in enumerate(CHILD):
+        for i, item in enumerate(items):
+            if i == len(CHILD):            # the share is announced: the optional kernels go on
+                _detach()                  # after the parent, for the runs after it
             _compile(item)
-            if i == len(CHILD) - 1:        # the stamp before the last word: all is cached
+            if i == len(items) - 1:        # the stamp before the last word: all is cached
                 (_cache_dir() / STAMP).touch()
-            os.write(write, f"{item[1]}\n".encode())
+            try:
+                os.write(write, f"{item[1]}\n".encode())
+            except OSError:                # the parent has ended (its end of the pipe closed)
+                pass
         code = 0
     finally:
         os._exit(code)
+
+
+def _end_with_parent(on: bool) -> None:
+    """Linux: the child gets SIGTERM when the parent ends, even one killed outright
+    (PR_SET_PDEATHSIG), or no longer."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM) if on else 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def _detach() -> None:
+    """The child from now on outlives the parent: it no longer ends with it, and its
+    standard streams are /dev/null (a caller that reads the parent's output is not kept
+    waiting for them), its interrupts ignored (a Ctrl-C to the parent's group)."""
+    signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    null = os.open(os.devnull, os.O_RDWR)
+    for fd in (0, 1, 2):
+        os.dup2(null, fd)
+    os.close(null)
+    _end_with_parent(False)
 
 
 def _wait_for(name: str) -> None:
@@ -177,11 +223,17 @@ def stop() -> None:
     pid, _State.pid = _State.pid, 0
     if not pid:
         return
+    _read_ready()
     if not _State.waiting <= _State.ready:
         try:
             os.kill(pid, signal.SIGTERM)
         except ProcessLookupError:
             pass
+    elif not _State.optional <= _State.ready:   # it goes on with the optional kernels alone
+        _State.waiting = _State.optional = frozenset()
+        os.close(_State.pipe)
+        _State.pipe = -1
+        return
     try:
         usage = os.wait4(pid, 0)[2]
         _State.child_cpu = usage.ru_utime + usage.ru_stime
@@ -189,4 +241,14 @@ def stop() -> None:
         pass
     os.close(_State.pipe)
     _State.pipe = -1
-    _State.waiting = frozenset()
+    _State.waiting = _State.optional = frozenset()
+
+
+def _read_ready() -> None:
+    """Take in what the child has announced so far, without waiting."""
+    while select.select([_State.pipe], [], [], 0)[0]:
+        chunk = os.read(_State.pipe, 4096)
+        if not chunk:
+            return
+        *lines, _State.buffer = (_State.buffer + chunk).split(b"\n")
+        _State.ready.update(line.decode() for line in lines)

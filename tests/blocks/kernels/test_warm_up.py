@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -130,3 +131,45 @@ def test_a_warm_up_only_where_it_helps(tmp_path, monkeypatch):
     (tmp_path / "file").write_text("")
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "file" / "cache"))
     assert not warm_up.cold()
+
+
+_OPTIONAL_KERNEL = '''
+from numba import types
+from gaitflow.blocks.kernels.jit import njit
+
+@njit(signature=(types.float64,))
+def twice(x):
+    return 2.0 * x
+'''
+
+_OPTIONAL = """
+sys.path.insert(0, os.environ["OPTIONAL_DIR"])
+import optional_kernel
+from gaitflow.blocks.kernels import jit
+warm_up.OPTIONAL = (("optional_kernel", "twice"),)
+forces = solve()
+kernel = jit.optional(optional_kernel.twice)
+record = dict(forces=forces, compiled=compiled, had=kernel is not None,
+              value=None if kernel is None else kernel(1.5), child=warm_up._State.pid)
+"""
+
+
+@pytest.mark.slow
+def test_an_optional_kernel_is_compiled_by_the_child_for_the_next_run(tmp_path, monkeypatch):
+    """A cold run does without the optional kernel (its twin runs) and does not compile
+    it; the child, which outlives a run shorter than its compile, leaves it in the cache
+    with the stamp; the next run loads it. With the warm-up off it is compiled here."""
+    (tmp_path / "optional_kernel.py").write_text(_OPTIONAL_KERNEL)
+    monkeypatch.setenv("OPTIONAL_DIR", str(tmp_path))
+    cold = _run(tmp_path, _OPTIONAL)
+    assert not cold["had"] and "twice" not in cold["compiled"] and cold["child"]
+    stamp = tmp_path / "cache" / "gaitflow" / "numba"
+    for _ in range(600):       # the detached child finishes after the run
+        if list(stamp.glob(f"*/{warm_up.STAMP}")):
+            break
+        time.sleep(0.1)
+    assert list(stamp.glob(f"*/{warm_up.STAMP}"))
+    again = _run(tmp_path, _OPTIONAL)
+    assert again["had"] and again["value"] == 3.0 and again["compiled"] == []
+    serial = _run(tmp_path / "serial", _OPTIONAL, warm=False)
+    assert serial["had"] and "twice" in serial["compiled"] and serial["forces"] == cold["forces"]
