@@ -34,7 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitflow.blocks.kernels.rigid_body import GRAVITY, float_list, wrap_angle
+from gaitflow.blocks.kernels.jit import jitable
+from gaitflow.blocks.kernels.rigid_body import GRAVITY, float_list, wrap_angle, wrap_float
 
 _PI = math.pi
 
@@ -214,8 +215,12 @@ class BodyControlLaw:
         gu, gw = self.gains.u, self.gains.w
         # z_dot = -2 u w z + w^2 (v^d - v) and a = w^2 e - 2 u w s_dot per axis, the products as
         # the expressions round them ((-2.0 * u) * w, w * w, (2.0 * u) * w)
-        self._kz = (-2.0 * gu[0] * gw[0], gw[0] * gw[0], -2.0 * gu[1] * gw[1], gw[1] * gw[1])
-        self._kd = tuple((gw[k] * gw[k], 2.0 * gu[k] * gw[k]) for k in (2, 3, 4, 5))
+        kz = (-2.0 * gu[0] * gw[0], gw[0] * gw[0], -2.0 * gu[1] * gw[1], gw[1] * gw[1])
+        kd = tuple(v for k in (2, 3, 4, 5) for v in (gw[k] * gw[k], 2.0 * gu[k] * gw[k]))
+        #: the constants of :func:`law_on_floats` (a tuple here, an array for the compiled law)
+        self.constants = (*kz, *kd, *self._I, mass, *self._g)
+        self.constants_array = np.array(self.constants)
+        self.constants_array.setflags(write=False)
 
     def velocity_integrator_rate(self, v_d_xy, c_dot, yaw, z_xy):
         """dz/dt of the two single-integral controllers (eq. 1's C(s) = w^2 / (s + 2 u w)
@@ -226,11 +231,7 @@ class BodyControlLaw:
 
     def z_rate(self, vdx, vdy, vx, vy, yaw, zx, zy):
         """:meth:`velocity_integrator_rate` on floats (yaw is read in the heading frame only)."""
-        if self.velocity_frame == "heading":
-            cy, sy = math.cos(yaw), math.sin(yaw)
-            vdx, vdy = cy * vdx - sy * vdy, sy * vdx + cy * vdy
-        kz0, kv0, kz1, kv1 = self._kz
-        return kz0 * zx + kv0 * (vdx - vx), kz1 * zy + kv1 * (vdy - vy)
+        return z_rate_on_floats(self.constants, self.velocity_frame == "heading", vdx, vdy, vx, vy, yaw, zx, zy)
 
     def compute(self, **inputs) -> BodyControlOutput:
         """Required force and torque for the current body state, and the intermediate
@@ -274,69 +275,97 @@ class BodyControlLaw:
         """:meth:`evaluate` on its inputs as Python floats, one argument each (the block's
         path: no conversions), in the order of evaluate's arguments; rpy_rate_d is (fr, fp,
         fy), rpy_acc_d (ar, ap, ay_)."""
-        cr, sr = math.cos(r), math.sin(r)
-        cp, sp = math.cos(p), math.sin(p)
-        cy, sy = math.cos(y), math.sin(y)
+        v = law_on_floats(self.constants, *self.flags(), vdx, vdy, yaw_d, height_d, cz, vx, vy, vz, r, p, y,
+                          w0, w1, w2, ground_height, zx, zy, roll_d, pitch_d, ground_rate, fr, fp, fy, ar, ap, ay_)
+        return v[0:3], v[3:6], v[6:8], v[8:14], v[14:17]
 
-        # --- horizontal velocities: single-integral controllers (world axes)
-        zdx, zdy = self.z_rate(vdx, vdy, vx, vy, y, zx, zy)
-        ax, ay = zx, zy
+    def flags(self) -> tuple[bool, bool, bool]:
+        """The switches of :func:`law_on_floats`: velocities in the heading frame, a
+        diagonal inertia, the gyroscopic term compensated."""
+        return self.velocity_frame == "heading", self._diagonal, self.compensate_gyroscopic
 
-        # --- height, roll, pitch, yaw: double-integral controllers, a = w^2 e - 2 u w s_dot (gains
-        # precomputed as (w * w, 2 u w): the same rounding as w * w * e - 2.0 * u * w * s_dot)
-        (kh, dh), (k3, d3), (k4, d4), (k5, d5) = self._kd
-        az = kh * (height_d - (cz - ground_height)) - dh * (vz - ground_rate)
 
-        # --- attitude: Euler rates from omega_B, then double-integral controllers
-        cpg = cp if abs(cp) >= _COS_MIN else math.copysign(_COS_MIN, cp if cp != 0.0 else 1.0)
-        yd = (sr * w1 + cr * w2) / cpg
-        pd = cr * w1 - sr * w2
-        rd = w0 + sp * yd
-        er, ep, ey = roll_d - r, pitch_d - p, yaw_d - y
-        if not (-_PI < er <= _PI):
-            er = wrap_angle(er)
-        if not (-_PI < ep <= _PI):
-            ep = wrap_angle(ep)
-        if not (-_PI < ey <= _PI):
-            ey = wrap_angle(ey)
-        rdd = k3 * er - d3 * (rd - fr) + ar
-        pdd = k4 * ep - d4 * (pd - fp) + ap
-        ydd = k5 * ey - d5 * (yd - fy) + ay_
+@jitable
+def z_rate_on_floats(k, heading, vdx, vdy, vx, vy, yaw, zx, zy):
+    """dz/dt of the two velocity controllers (eq. 1's C(s) = w^2 / (s + 2 u w)); k:
+    :attr:`BodyControlLaw.constants` (its first four: -2 u w and w^2 per axis); yaw is
+    read in the heading frame only."""
+    if heading:
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        vdx, vdy = cy * vdx - sy * vdy, sy * vdx + cy * vdy
+    return k[0] * zx + k[1] * (vdx - vx), k[2] * zy + k[3] * (vdy - vy)
 
-        # --- alpha_B = E_B theta_ddot + E_B_dot theta_dot
-        a0 = rdd - sp * ydd - cp * pd * yd
-        a1 = cr * pdd + sr * cp * ydd - sr * rd * pd + (cr * cp * rd - sr * sp * pd) * yd
-        a2 = -sr * pdd + cr * cp * ydd - cr * rd * pd - (sr * cp * rd + cr * sp * pd) * yd
 
-        # --- tau_B = I_B alpha_B (+ omega x I_B omega), T_W = R tau_B
-        I00, I01, I02, I10, I11, I12, I20, I21, I22 = self._I
-        if self._diagonal:      # the products with the zeros left out (the same sums: x + 0.0 = x)
-            t0, t1, t2 = I00 * a0, I11 * a1, I22 * a2
-            if self.compensate_gyroscopic:
-                L0, L1, L2 = I00 * w0, I11 * w1, I22 * w2
-                t0 += w1 * L2 - w2 * L1
-                t1 += w2 * L0 - w0 * L2
-                t2 += w0 * L1 - w1 * L0
-        else:
-            t0 = I00 * a0 + I01 * a1 + I02 * a2
-            t1 = I10 * a0 + I11 * a1 + I12 * a2
-            t2 = I20 * a0 + I21 * a1 + I22 * a2
-            if self.compensate_gyroscopic:
-                L0 = I00 * w0 + I01 * w1 + I02 * w2
-                L1 = I10 * w0 + I11 * w1 + I12 * w2
-                L2 = I20 * w0 + I21 * w1 + I22 * w2
-                t0 += w1 * L2 - w2 * L1
-                t1 += w2 * L0 - w0 * L2
-                t2 += w0 * L1 - w1 * L0
-        # R = Rz(y) Ry(p) Rx(r)
-        T0 = cy * cp * t0 + (cy * sp * sr - sy * cr) * t1 + (cy * sp * cr + sy * sr) * t2
-        T1 = sy * cp * t0 + (sy * sp * sr + cy * cr) * t1 + (sy * sp * cr - cy * sr) * t2
-        T2 = -sp * t0 + cp * sr * t1 + cp * cr * t2
+@jitable
+def law_on_floats(k, heading, diagonal, gyroscopic, vdx, vdy, yaw_d, height_d, cz, vx, vy, vz, r, p, y, w0, w1,
+                  w2, ground_height, zx, zy, roll_d, pitch_d, ground_rate, fr, fp, fy, ar, ap, ay_):
+    """The body control law of :class:`BodyControlLaw` on floats, its one home (plain Python
+    here, compiled in kernels.body_control: the same floats): force_W (3), torque_W (3),
+    z_dot (2), accel (6), omega_dot_B (3) in one tuple of 17. k:
+    :attr:`BodyControlLaw.constants`; the switches: :meth:`BodyControlLaw.flags`."""
+    cr, sr = math.cos(r), math.sin(r)
+    cp, sp = math.cos(p), math.sin(p)
+    cy, sy = math.cos(y), math.sin(y)
 
-        m = self.mass
-        g0, g1, g2 = self._g
-        return ((m * (ax - g0), m * (ay - g1), m * (az - g2)), (T0, T1, T2), (zdx, zdy),
-                (ax, ay, az, rdd, pdd, ydd), (a0, a1, a2))
+    # --- horizontal velocities: single-integral controllers (world axes)
+    zdx, zdy = z_rate_on_floats(k, heading, vdx, vdy, vx, vy, y, zx, zy)
+    ax, ay = zx, zy
+
+    # --- height, roll, pitch, yaw: double-integral controllers, a = w^2 e - 2 u w s_dot (gains
+    # precomputed as (w * w, 2 u w): the same rounding as w * w * e - 2.0 * u * w * s_dot)
+    kh, dh, k3, d3, k4, d4, k5, d5 = k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11]
+    az = kh * (height_d - (cz - ground_height)) - dh * (vz - ground_rate)
+
+    # --- attitude: Euler rates from omega_B, then double-integral controllers
+    cpg = cp if abs(cp) >= _COS_MIN else math.copysign(_COS_MIN, cp if cp != 0.0 else 1.0)
+    yd = (sr * w1 + cr * w2) / cpg
+    pd = cr * w1 - sr * w2
+    rd = w0 + sp * yd
+    er, ep, ey = roll_d - r, pitch_d - p, yaw_d - y
+    if not (-_PI < er <= _PI):
+        er = wrap_float(er)
+    if not (-_PI < ep <= _PI):
+        ep = wrap_float(ep)
+    if not (-_PI < ey <= _PI):
+        ey = wrap_float(ey)
+    rdd = k3 * er - d3 * (rd - fr) + ar
+    pdd = k4 * ep - d4 * (pd - fp) + ap
+    ydd = k5 * ey - d5 * (yd - fy) + ay_
+
+    # --- alpha_B = E_B theta_ddot + E_B_dot theta_dot
+    a0 = rdd - sp * ydd - cp * pd * yd
+    a1 = cr * pdd + sr * cp * ydd - sr * rd * pd + (cr * cp * rd - sr * sp * pd) * yd
+    a2 = -sr * pdd + cr * cp * ydd - cr * rd * pd - (sr * cp * rd + cr * sp * pd) * yd
+
+    # --- tau_B = I_B alpha_B (+ omega x I_B omega), T_W = R tau_B
+    I00, I01, I02, I10, I11, I12 = k[12], k[13], k[14], k[15], k[16], k[17]
+    I20, I21, I22 = k[18], k[19], k[20]
+    if diagonal:      # the products with the zeros left out (the same sums: x + 0.0 = x)
+        t0, t1, t2 = I00 * a0, I11 * a1, I22 * a2
+        if gyroscopic:
+            L0, L1, L2 = I00 * w0, I11 * w1, I22 * w2
+            t0 += w1 * L2 - w2 * L1
+            t1 += w2 * L0 - w0 * L2
+            t2 += w0 * L1 - w1 * L0
+    else:
+        t0 = I00 * a0 + I01 * a1 + I02 * a2
+        t1 = I10 * a0 + I11 * a1 + I12 * a2
+        t2 = I20 * a0 + I21 * a1 + I22 * a2
+        if gyroscopic:
+            L0 = I00 * w0 + I01 * w1 + I02 * w2
+            L1 = I10 * w0 + I11 * w1 + I12 * w2
+            L2 = I20 * w0 + I21 * w1 + I22 * w2
+            t0 += w1 * L2 - w2 * L1
+            t1 += w2 * L0 - w0 * L2
+            t2 += w0 * L1 - w1 * L0
+    # R = Rz(y) Ry(p) Rx(r)
+    T0 = cy * cp * t0 + (cy * sp * sr - sy * cr) * t1 + (cy * sp * cr + sy * sr) * t2
+    T1 = sy * cp * t0 + (sy * sp * sr + cy * cr) * t1 + (sy * sp * cr - cy * sr) * t2
+    T2 = -sp * t0 + cp * sr * t1 + cp * cr * t2
+
+    m, g0, g1, g2 = k[21], k[22], k[23], k[24]
+    return (m * (ax - g0), m * (ay - g1), m * (az - g2), T0, T1, T2, zdx, zdy,
+            ax, ay, az, rdd, pdd, ydd, a0, a1, a2)
 
 
 def body_control(*, v_d_xy, yaw_d, height_d, c, c_dot, rpy, omega_B, ground_height, mass,

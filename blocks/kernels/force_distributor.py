@@ -30,7 +30,7 @@ from gaitflow.blocks.kernels.force_program import (
     net_wrench,
     stance_bounds,
 )
-from gaitflow.blocks.kernels.jit import njit
+from gaitflow.blocks.kernels.jit import entry, njit
 
 _OPTIMAL = highspy.HighsModelStatus.kOptimal
 _STATUS = {
@@ -156,12 +156,13 @@ class ForceLP:
         artificial = np.zeros(n_cols + n_rows, dtype=np.int8)
         basis = self._basis = Basis(n_cols, n_rows)
         if self._friction:
-            self._step = friction_step
+            self._kernel = friction_step
             params = np.array([float(f_max), float(tangential_weight), float(balance_weight),
                                *self.weights])
         else:
-            self._step = paper_step
+            self._kernel = paper_step
             params = np.array([*self._f_max_axes, *self.weights])
+        self._step = self._kernel   # jit.entry once compiled: the arguments are these arrays
         self._step_args = (K, program, artificial, basis.basic, basis.status, basis.vectors,
                            basis.square, request, ground, params, out, self._contact_in,
                            max_pivots)
@@ -220,6 +221,8 @@ class ForceLP:
                 _stage(self._normals_in, normals)
                 given |= GIVEN_NORMALS
         code, pivots = self._step(*self._step_args, given)
+        if self._step is self._kernel:   # the first solve (compiled or loaded): from now on its entry point
+            self._step = entry(self._kernel)
         if code == basis_reuse.OPTIMAL:
             if mu is not None:
                 self._mu_object = mu

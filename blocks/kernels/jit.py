@@ -64,6 +64,7 @@ os.environ["NUMBA_CACHE_DIR"] = os.environ[_SET_DIR] = str(cache_dir())
 from numba.core import config as _config  # noqa: E402  (numba after NUMBA_CACHE_DIR is set)
 from numba.core import typeinfer as _typeinfer  # noqa: E402
 from numba.core.registry import CPUDispatcher as _CPUDispatcher  # noqa: E402
+from numba.extending import register_jitable as jitable  # noqa: E402,F401  (a plain function kernels may call)
 
 if _config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:  # numba was imported before this module
     _config.reload_config()
@@ -131,3 +132,15 @@ def optional(kernel: Kernel):
         return None
     kernel.compile_declared()
     return kernel
+
+
+def entry(kernel: Kernel):
+    """The compiled entry point of ``kernel``'s one overload (compiled or loaded already):
+    a call without numba's type dispatch, which costs 0.1-0.2 us an argument (2 us on the
+    force distributor's 14). The entry does not check its arguments' types: only for a
+    caller that passes arrays it made itself, of the declared types. The kernel itself
+    when it has no single overload (or with NUMBA_DISABLE_JIT)."""
+    overloads = getattr(kernel, "overloads", None)
+    if not overloads or len(overloads) != 1:
+        return kernel
+    return next(iter(overloads.values())).entry_point

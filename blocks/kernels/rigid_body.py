@@ -55,6 +55,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from gaitflow.blocks.kernels.jit import jitable
+
 __all__ = [
     "GRAVITY",
     "GIMBAL_LOCK",
@@ -480,6 +482,13 @@ def rpy_to_rotmat(roll, pitch, yaw) -> np.ndarray:
     return R
 
 
+@jitable
+def wrap_float(a: float) -> float:
+    """:func:`wrap_angle` of a float outside (-pi, pi] (also in compiled kernels)."""
+    r = _PI - ((_PI - a) % _TWO_PI)
+    return r + _TWO_PI if r <= -_PI else r
+
+
 def wrap_angle(a):
     """Wrap an angle (a number or an array) to (-pi, pi]: pi -> pi, -pi -> pi, 3 pi -> pi.
     The one angle wrap of the package: errors of heading and attitude, bearings, yaw commands."""
@@ -487,8 +496,7 @@ def wrap_angle(a):
         a = float(a)
         if -_PI < a <= _PI:
             return a                 # exact for angles already in range (no rounding of small ones)
-        r = _PI - ((_PI - a) % _TWO_PI)
-        return r + _TWO_PI if r <= -_PI else r
+        return wrap_float(a)
     a = np.asarray(a, dtype=float)
     r = _PI - np.mod(_PI - a, _TWO_PI)
     r = np.where(r <= -_PI, r + _TWO_PI, r)

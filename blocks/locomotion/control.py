@@ -11,7 +11,8 @@ import numpy as np
 from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
-from gaitflow.blocks.kernels.controllers import BodyControlLaw, ControllerGains
+from gaitflow.blocks.kernels import body_control, jit
+from gaitflow.blocks.kernels.controllers import BodyControlLaw, ControllerGains, law_on_floats
 from gaitflow.blocks.kernels.rigid_body import float_list, wrap_angle
 
 _U = Param("u", "float", 0.707, "damping ratio of the closed loop (eq. 3)", bounds=(0.0, None))
@@ -126,6 +127,11 @@ class BodyController(Block):
                                                  compensate_gyroscopic=p.compensate_gyroscopic)
         except ValueError as exc:
             raise ParamError(str(exc)) from None
+        # the law compiled (its entry point: the arguments are floats and the law's own
+        # constants), else the plain-Python law (a cold cache: the same floats)
+        compiled = jit.optional(body_control.law)
+        self._law = law_on_floats if compiled is None else jit.entry(compiled)
+        self._law_constants = self._kernel.constants if compiled is None else self._kernel.constants_array
         super().__init__(name, p)
 
     def sample_time(self):
@@ -157,16 +163,16 @@ class BodyController(Block):
         z = s.d["z"] if x is None else x
         zx, zy = z.tolist() if z.__class__ is np.ndarray else z
         law = self._kernel
-        (fx, fy, fz), torque, z_dot = law.on_floats(
-            vdx, vdy, u.yaw_d, u.height_d, cz, vx, vy, vz, r, p, y, w0, w1, w2, u.ground_height, zx, zy,
-            u.roll_d, u.pitch_d, 0.0, 0.0, 0.0, u.yaw_rate_d, 0.0, 0.0, 0.0)[:3]
+        fx, fy, fz, T0, T1, T2, zdx, zdy = self._law(
+            self._law_constants, *law.flags(), vdx, vdy, u.yaw_d, u.height_d, cz, vx, vy, vz, r, p, y, w0, w1, w2,
+            u.ground_height, zx, zy, u.roll_d, u.pitch_d, 0.0, 0.0, 0.0, u.yaw_rate_d, 0.0, 0.0, 0.0)[:8]
         cache = s.cache
         if cache is not None:
-            cache[0], cache[1], cache[2] = u, z, z_dot
+            cache[0], cache[1], cache[2] = u, z, (zdx, zdy)
         a_d = u.a_d
         a_x, a_y = a_d.tolist() if a_d.__class__ is np.ndarray else float_list(a_d)
         m = law.mass
-        return np.array((fx + m * a_x, fy + m * a_y, fz)), np.array(torque)
+        return np.array((fx + m * a_x, fy + m * a_y, fz)), np.array((T0, T1, T2))
 
     def _z_dot(self, u, z):
         (vdx, vdy), (vx, vy, _) = float_list(u.v_d), float_list(u.c_dot)

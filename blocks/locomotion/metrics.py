@@ -112,6 +112,14 @@ def _lift_offs(contact: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(down[:, leg]) + 1 for leg in range(contact.shape[1])]
 
 
+def _most_common(values: np.ndarray) -> int:
+    """The most frequent of the integers ``values``; of equally frequent ones the first
+    to occur (Counter.most_common's choice)."""
+    kinds, first, counts = np.unique(values, return_index=True, return_counts=True)
+    tied = np.flatnonzero(counts == counts.max())
+    return int(kinds[tied[np.argmin(first[tied])]])
+
+
 # ---- the metric ----------------------------------------------------------------------------
 @register_metric("locomotion")
 def locomotion(result, gait: str = "gait", body: str = "body", command: str = "command",
@@ -241,8 +249,7 @@ def locomotion(result, gait: str = "gait", body: str = "body", command: str = "c
             by_gait[gait_name(int(g))] = float(np.mean(support_mask(c_a[idx, :2], feet[idx, :, :2], c_on[idx])))
         if by_gait:
             out["static_stability"] = by_gait
-            counts = Counter(gait_name(int(g)) for g in in_gait[steady])
-            main = "walk" if "walk" in by_gait else counts.most_common(1)[0][0]
+            main = "walk" if "walk" in by_gait else gait_name(_most_common(in_gait[steady]))
             out["static_stability_fraction"] = by_gait[main]
         else:
             notes.append("no samples in the steady window: no static stability")
