@@ -51,8 +51,12 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels import head_pose, jit
+from gaitflow.blocks.kernels.head_pose import SIZE
 from gaitflow.blocks.kernels.leg_kinematics import N_CONSTANTS, solve_legs
 from gaitflow.blocks.locomotion.creature import Creature, parse_creature
+
+_F8 = np.dtype(float)
 
 _CREATURE = Param("creature", "any", doc="the creature: the plain mapping of a creature file (see blocks.creature)")
 
@@ -329,6 +333,11 @@ class HeadNeckTail(Block):
         self._a_noise = math.exp(-p.period / p.head_noise_time)
         self._s_noise = p.head_noise * math.sqrt(max(0.0, 1.0 - self._a_noise ** 2))
         self._b_look = 1.0 if p.look_time == 0 else 1.0 - math.exp(-p.period / p.look_time)
+        compiled = jit.optional(head_pose.pose)     # its entry point: the arguments are checked in output
+        self._pose = head_pose.head_pose_into if compiled is None else jit.entry(compiled)
+        if compiled is not None:
+            self._shape = np.array(self._shape)
+            self._shape.setflags(write=False)
         super().__init__(name, p)
 
     def sample_time(self):
@@ -356,36 +365,17 @@ class HeadNeckTail(Block):
         return {"noise": noise, "look_angles": (p0 + b * (w0 - p0), p1 + b * (w1 - p1))}
 
     def output(self, t, u, x, s):
-        """Angles, eyes, gaze and points on plain floats, written out (a few 3-vectors:
-        numpy's per-call cost would dominate): a point q of the body is c + R q. The four
+        """Angles, eyes, gaze and points (kernels.head_pose, compiled or plain): the four
         outputs are views of one array (one made a call, not four)."""
         R, c = u.R, u.c
-        if R.__class__ is not np.ndarray or c.__class__ is not np.ndarray:
+        if R.__class__ is not np.ndarray or R.dtype is not _F8 or c.__class__ is not np.ndarray or c.dtype is not _F8:
             R, c = np.asarray(R, float), np.asarray(c, float)
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-        cx, cy, cz = c.tolist()
-        (n0, n1, n2, p0, p1, p2, b0, b1, b2, head_l, eye_l, tail_l, ctp, stp, w_tail, amp,
-         lim, neck_pitch, tail_pitch) = self._shape
+        if R.shape != (3, 3) or c.shape != (3,):     # (the compiled pose reads them unchecked)
+            raise ValueError(f"expected c (3,) and R (3, 3), got {c.shape} and {R.shape}")
         d = s.d
         look0, hp = d["look_angles"]
-        hy = look0 + float(d["noise"])
-        hy = -lim if hy < -lim else (lim if hy > lim else hy)
-        ty = amp * math.sin(w_tail * t)
-        chp = math.cos(hp)
-        g0, g1, g2 = chp * math.cos(hy), chp * math.sin(hy), math.sin(hp)       # the gaze, body frame
-        t0, t1, t2 = -ctp * math.cos(ty), -ctp * math.sin(ty), stp            # the tail, body frame
-        x0, x1, x2 = p0 + head_l * g0, p1 + head_l * g1, p2 + head_l * g2     # the nose
-        e0, e1, e2 = p0 + eye_l * g0, p1 + eye_l * g1, p2 + eye_l * g2        # the eyes
-        q0, q1, q2 = b0 + tail_l * t0, b1 + tail_l * t1, b2 + tail_l * t2     # the tail's tip
-        out = np.array((
-            neck_pitch, hy, hp, ty, tail_pitch,
-            cx + r00 * e0 + r01 * e1 + r02 * e2, cy + r10 * e0 + r11 * e1 + r12 * e2, cz + r20 * e0 + r21 * e1 + r22 * e2,
-            r00 * g0 + r01 * g1 + r02 * g2, r10 * g0 + r11 * g1 + r12 * g2, r20 * g0 + r21 * g1 + r22 * g2,
-            cx + r00 * n0 + r01 * n1 + r02 * n2, cy + r10 * n0 + r11 * n1 + r12 * n2, cz + r20 * n0 + r21 * n1 + r22 * n2,
-            cx + r00 * p0 + r01 * p1 + r02 * p2, cy + r10 * p0 + r11 * p1 + r12 * p2, cz + r20 * p0 + r21 * p1 + r22 * p2,
-            cx + r00 * x0 + r01 * x1 + r02 * x2, cy + r10 * x0 + r11 * x1 + r12 * x2, cz + r20 * x0 + r21 * x1 + r22 * x2,
-            cx + r00 * b0 + r01 * b1 + r02 * b2, cy + r10 * b0 + r11 * b1 + r12 * b2, cz + r20 * b0 + r21 * b1 + r22 * b2,
-            cx + r00 * q0 + r01 * q1 + r02 * q2, cy + r10 * q0 + r11 * q1 + r12 * q2, cz + r20 * q0 + r21 * q1 + r22 * q2))
+        out = np.empty(SIZE)
+        self._pose(self._shape, R, c, float(look0), float(d["noise"]), float(hp), float(t), out)
         return out[:5], out[5:8], out[8:11], out[11:].reshape(5, 3)     # angles, eyes, gaze, points
 
 
