@@ -27,7 +27,8 @@ same floats) are :data:`OPTIONAL`: the child compiles them after its share, and 
 process never waits for them: a cold run uses the twins, the runs after it the kernels.
 Once its share is announced the child no longer ends with this process: it finishes the
 optional kernels (its standard streams closed, within its alarm) and leaves the stamp, so
-that even runs shorter than the compile leave a warm cache behind.
+that even runs shorter than the compile leave a warm cache behind; one child at a time
+(the cache's lock): another process's child that finds it taken ends after its share.
 """
 from __future__ import annotations
 
@@ -50,6 +51,7 @@ OPTIONAL: tuple = ((_MODULE + "body_control", "law"), (_MODULE + "head_pose", "p
 #: Seconds this process waits for the child's next item before compiling it itself.
 TIMEOUT = 120.0
 STAMP = "warm-up-done"
+LOCK = "warm-up-lock"
 ENABLE = "GAITFLOW_NUMBA_WARM_UP"
 
 
@@ -163,7 +165,9 @@ def _child(read: int, write: int, parent: int) -> None:
             return
         for i, item in enumerate(items):
             if i == len(CHILD):            # the share is announced: the optional kernels go on
-                _detach()                  # after the parent, for the runs after it
+                if not _lock():            # after the parent, for the runs after it, unless
+                    break                  # another process's warm-up compiles them now
+                _detach()
             _compile(item)
             if i == len(items) - 1:        # the stamp before the last word: all is cached
                 (_cache_dir() / STAMP).touch()
@@ -174,6 +178,20 @@ def _child(read: int, write: int, parent: int) -> None:
         code = 0
     finally:
         os._exit(code)
+
+
+def _lock() -> bool:
+    """Take the cache's warm-up lock (held until this process ends), or False when another
+    process holds it: one child at a time compiles the optional kernels (a test suite's
+    many short cold runs would each start one)."""
+    import fcntl
+    fd = os.open(_cache_dir() / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    return True
 
 
 def _end_with_parent(on: bool) -> None:
@@ -223,13 +241,13 @@ def stop() -> None:
     pid, _State.pid = _State.pid, 0
     if not pid:
         return
-    _read_ready()
+    ended = _read_ready()
     if not _State.waiting <= _State.ready:
         try:
             os.kill(pid, signal.SIGTERM)
         except ProcessLookupError:
             pass
-    elif not _State.optional <= _State.ready:   # it goes on with the optional kernels alone
+    elif not ended and not _State.optional <= _State.ready:   # it goes on with the optional kernels alone
         _State.waiting = _State.optional = frozenset()
         os.close(_State.pipe)
         _State.pipe = -1
@@ -244,11 +262,12 @@ def stop() -> None:
     _State.waiting = _State.optional = frozenset()
 
 
-def _read_ready() -> None:
-    """Take in what the child has announced so far, without waiting."""
+def _read_ready() -> bool:
+    """Take in what the child has announced so far, without waiting; whether it has ended."""
     while select.select([_State.pipe], [], [], 0)[0]:
         chunk = os.read(_State.pipe, 4096)
         if not chunk:
-            return
+            return True
         *lines, _State.buffer = (_State.buffer + chunk).split(b"\n")
         _State.ready.update(line.decode() for line in lines)
+    return False

@@ -48,6 +48,18 @@ def _run(tmp_path, body, warm=True, timeout=300):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def _stamped(tmp_path, seconds: float = 120.0) -> bool:
+    """Whether the warm-up's stamp is in the cache, waiting for it at most ``seconds``
+    (the child finishes the optional kernels after its parent has ended)."""
+    root = tmp_path / "cache" / "gaitflow" / "numba"
+    deadline = time.monotonic() + seconds
+    while not list(root.glob(f"*/{warm_up.STAMP}")):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.1)
+    return True
+
+
 _SOLVE = """
 start = time.perf_counter()
 forces = solve()
@@ -60,7 +72,7 @@ record = dict(forces=forces, compiled=compiled, stamp=stamp, seconds=time.perf_c
 @pytest.mark.slow
 def test_the_parent_loads_the_childs_kernels_and_a_second_run_compiles_nothing(tmp_path):
     cold = _run(tmp_path, _SOLVE)
-    assert cold["stamp"]
+    assert _stamped(tmp_path)          # once the child has compiled the optional kernels too
     assert not {"friction_step", "_pivot"} & set(cold["compiled"])   # the child's share
     assert {"invert", "certified"} <= set(cold["compiled"])       # the parent's
     again = _run(tmp_path, _SOLVE)
@@ -163,13 +175,15 @@ def test_an_optional_kernel_is_compiled_by_the_child_for_the_next_run(tmp_path, 
     monkeypatch.setenv("OPTIONAL_DIR", str(tmp_path))
     cold = _run(tmp_path, _OPTIONAL)
     assert not cold["had"] and "twice" not in cold["compiled"] and cold["child"]
-    stamp = tmp_path / "cache" / "gaitflow" / "numba"
-    for _ in range(600):       # the detached child finishes after the run
-        if list(stamp.glob(f"*/{warm_up.STAMP}")):
-            break
-        time.sleep(0.1)
-    assert list(stamp.glob(f"*/{warm_up.STAMP}"))
+    assert _stamped(tmp_path)       # the detached child finishes after the run
     again = _run(tmp_path, _OPTIONAL)
     assert again["had"] and again["value"] == 3.0 and again["compiled"] == []
     serial = _run(tmp_path / "serial", _OPTIONAL, warm=False)
     assert serial["had"] and "twice" in serial["compiled"] and serial["forces"] == cold["forces"]
+
+
+def test_one_child_at_a_time_compiles_the_optional_kernels(tmp_path, monkeypatch):
+    """The cache's warm-up lock: taken by the first, refused to the next while held."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert warm_up._lock()
+    assert not warm_up._lock()
