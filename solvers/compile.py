@@ -523,6 +523,24 @@ class CompiledSystem:
         lines.append(f"    return [{', '.join(items)}]")
         return lines
 
+    def own_step(self, solver: str):
+        """``step(t, X, h, k1, S, H) -> X_next``: the diagram's one block with continuous
+        state stepping itself (Block.fused_step), where that is all of ``solver``'s step:
+        the block owns all of X, its derivative is called on inputs held over the step (a
+        stage slot of H), ``deriv`` evaluates it alone, and no block has zero-crossing
+        events. None otherwise: the integrator steps ``deriv``."""
+        owners = [i for i, sl in enumerate(self.state_slices) if sl is not None]
+        if len(owners) != 1 or self.event_blocks:
+            return None
+        i = owners[0]
+        if self.state_slices[i] != (0, self.n_x) or i not in self.stage_slots or self.minor_blocks != [i]:
+            return None
+        step = self.blocks[i].fused_step(solver)
+        if step is None:
+            return None
+        slot = self.stage_slots[i]
+        return lambda t, X, h, k1, S, H: step(t, X, h, k1, H[slot], S[i])
+
     # ---- contexts -----------------------------------------------------------------
     def new_context(self, seed: int | None = None) -> Context:
         seed = self.diagram.settings.seed if seed is None else int(seed)

@@ -20,6 +20,8 @@ class FixedStep:
 
     name = ""
     order = 0
+    #: calls of f a step makes (what a block's own step, Block.fused_step, counts in nfev)
+    stages = 0
 
     def __init__(self, position_mask: np.ndarray | None = None):
         self.nfev = 0
@@ -51,6 +53,7 @@ class SemiImplicitEuler(FixedStep):
         pos = np.zeros(0, bool) if position_mask is None else np.asarray(position_mask, bool)
         self._pos = np.flatnonzero(pos)
         self._vel = np.flatnonzero(~pos)
+        self.stages = 1 if self._pos.size else 0
 
     def step(self, f, t, x, h, k1):
         if not self._pos.size:
@@ -77,7 +80,7 @@ class RK4(FixedStep):
     the plain expressions (in place is slower there: 73-90 against 49-60 us a step, timeit
     on the machine at load 19)."""
 
-    name, order = "rk4", 4
+    name, order, stages = "rk4", 4, 3
 
     def __init__(self, position_mask=None):
         super().__init__(position_mask)

@@ -256,6 +256,7 @@ class Stepper:
         self.system, self.solver, self.log_every, self.check_every = system, solver, int(log_every), check_every
         self.seed = system.diagram.settings.seed if seed is None else int(seed)
         self.integ = FIXED_STEP[solver](system.position_mask)
+        self.own = system.own_step(solver)   # the block's own step instead of the integrator's, or None
         self.hits = HitTable(system)
         self.ctx = system.new_context(self.seed)
         self.events = EventTracker(system, self.ctx) if system.event_blocks else None
@@ -276,6 +277,7 @@ class Stepper:
         if self.status != "ok":
             return
         system, ctx, integ, events, h = self.system, self.ctx, self.integ, self.events, self.system.step
+        own, owned = self.own, 0   # the steps own made: integ.stages calls of f each
         log_every, check_every, log = self.log_every, self.check_every, self.log
         add, pending = log.add, log.pending
         deriv, S, H = system.deriv, ctx.states, ctx.held
@@ -292,7 +294,10 @@ class Stepper:
                     events.start(0.0, x)
             t = n * h
             while n < n_end:
-                if events is None:
+                if own is not None:
+                    x_next = own(t, x, h, k1, S, H)
+                    owned += 1
+                elif events is None:
                     x_next = step(f, t, x, h, k1)
                 else:
                     x_next = events.step(f, integ, t, x, h, k1)
@@ -335,6 +340,7 @@ class Stepper:
             self.message = f"block '{block}', t = {n * h:.6g} s: {type(exc).__name__}: {exc}"
         finally:
             self.n, self.rows, self.k1 = n, rows, k1
+            integ.nfev += integ.stages * owned
 
     def rebind(self, system: CompiledSystem) -> None:
         """Go on with ``system`` (the same diagram with other parameters, laid out alike)
@@ -350,6 +356,7 @@ class Stepper:
             tracker.log, tracker.last = self.events.log, self.events.last
             self.events = tracker
         self.system = system
+        self.own = system.own_step(self.solver)
         self.hits = HitTable(system)
         self.refresh()
 

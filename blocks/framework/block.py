@@ -19,6 +19,8 @@ Method contract (all optional but ``output``):
   happens when one crosses zero (``event_names``, ``event_directions``).
 * ``emit_output`` / ``emit_derivative``: optional source-code templates the
   compiler inlines instead of calling the method (see solvers.compile).
+* ``fused_step(solver)``: a compiled step of the block's own continuous state, which the
+  executor takes instead of the integrator's stages where it gives the same bits.
 
 Values are never changed in place. A block must not mutate an input it is handed,
 nor an output after it has returned it: the executor hands the *same object* to every
@@ -252,6 +254,20 @@ class Block:
 
     def make_cache(self) -> Any:
         """A per-run solver cache (e.g. a persistent LP model); not simulation state."""
+        return None
+
+    def fused_step(self, solver: str):
+        """A fixed step of this block's continuous state made by the block itself, or None
+        (the default: the integrator steps the diagram's ``deriv``). ``step(t, x, h, k1, u,
+        s) -> x_next``, a fresh array: x advanced over [t, t + h] exactly as the fixed-step
+        integrator named ``solver`` (solvers/integrators.py) advances it with this block's
+        ``derivative`` as f and its inputs ``u`` held over the step, to the last bit; ``k1``
+        is dx/dt at (t, x), from the major step. One compiled call instead of a derivative
+        call per stage and the integrator's array arithmetic (body.RigidBody: RK4).
+        The executor takes it only where it is all of the step: this is the diagram's one
+        block with continuous state, every input of its derivative is held over the step
+        (from sampled or constant blocks, or a default), and no block has zero-crossing
+        events (solvers.compile.CompiledSystem.own_step)."""
         return None
 
     def feeds_through(self, out_index: int) -> tuple[int, ...]:

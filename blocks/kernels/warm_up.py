@@ -47,7 +47,8 @@ PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certif
 #: The child's share, in order: its kernels are loaded here, never compiled (unless it fails).
 CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
 #: Kernels with a plain-Python twin (jit.optional), compiled by the child after CHILD; never waited for.
-OPTIONAL: tuple = ((_MODULE + "body_control", "law"), (_MODULE + "head_pose", "pose"))
+OPTIONAL: tuple = ((_MODULE + "body_control", "law"), (_MODULE + "head_pose", "pose"),
+                  (_MODULE + "fused_step", "body_rk4"))
 #: Seconds this process waits for the child's next item before compiling it itself.
 TIMEOUT = 120.0
 STAMP = "warm-up-done"

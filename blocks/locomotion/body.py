@@ -7,11 +7,15 @@ gimbal lock (docs/design.md §2).
 """
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from gaitflow.blocks.framework.block import Block, Port
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels.fused_step import body_rk4
+from gaitflow.blocks.kernels.jit import optional
 from gaitflow.blocks.kernels.plant import body_derivative, body_readout, feet_wrench
 from gaitflow.blocks.kernels.rigid_body import RigidBodyDynamics, rotmat_to_rpy, rpy_to_quat
 
@@ -83,12 +87,31 @@ class RigidBody(Block):
         return _WrenchMemo()
 
     def derivative(self, t, u, x, s):
-        last = s.cache.last
-        if u.f_feet is not last[0] or u.p_feet is not last[1] or u.f_ext is not last[2] or u.t_ext is not last[3]:
-            last = s.cache.remember(u.f_feet, u.p_feet, u.f_ext, u.t_ext)
         dx = np.empty(13)
-        body_derivative(x, last[4], self._constants, dx)
+        body_derivative(x, s.cache.wrench(u), self._constants, dx)
         return dx
+
+    def fused_step(self, solver):
+        """RK4 (integrators.RK4) of the 13 states with the wrench held over the step:
+        kernels.plant.body_rk4, once it is compiled (None before: the integrator's step,
+        the same bits)."""
+        kernel = _rk4_kernel() if solver == "rk4" else None
+        if kernel is None:
+            return None
+        constants, empty = self._constants, np.empty
+
+        def step(t, x, h, k1, u, s):
+            out = empty(13)
+            kernel(x, s.cache.wrench(u), constants, h, k1, out)
+            return out
+        return step
+
+
+@cache
+def _rk4_kernel():
+    """kernels.plant.body_rk4 when this process may have it without compiling it (jit.optional),
+    asked once: every run of the process steps the same way."""
+    return optional(body_rk4)
 
 
 class _WrenchMemo:
@@ -103,6 +126,13 @@ class _WrenchMemo:
 
     def __init__(self):
         self.last = (None,) * 5
+
+    def wrench(self, u) -> np.ndarray:
+        """The wrench of the body's inputs u, remembered while they are the same arrays."""
+        last = self.last
+        if u.f_feet is not last[0] or u.p_feet is not last[1] or u.f_ext is not last[2] or u.t_ext is not last[3]:
+            last = self.remember(u.f_feet, u.p_feet, u.f_ext, u.t_ext)
+        return last[4]
 
     def remember(self, f, p, f_ext, t_ext) -> tuple:
         """(f, p, f_ext, t_ext, wrench), remembered (one assignment: never half of it)."""
