@@ -74,3 +74,60 @@ def test_the_derivative_takes_integer_and_strided_feet_arrays():
     for f_in, p_in in ((f.astype(int), p), (f, wide[:, ::2]), (np.asfortranarray(f), p)):
         fresh = BlockState(None, blk.make_cache(), None)
         np.testing.assert_array_equal(blk.derivative(0.0, blk.Inputs(f_in, p_in, zero, zero), x, fresh), want)
+
+
+# ---- the body's own RK4 step (Block.fused_step, kernels.fused_step) -----------------------
+def _paths(monkeypatch, compiled: bool):
+    """The body's step compiled (the kernel, compiled here if the cache lacks it) or not
+    (as on a cold cache: the integrator's step)."""
+    from gaitflow.blocks.kernels import fused_step
+    from gaitflow.blocks.locomotion import body
+    kernel = fused_step.body_rk4
+    if compiled:
+        kernel.compile_declared()
+    monkeypatch.setattr(body, "_rk4_kernel", lambda: kernel if compiled else None)
+
+
+def _run(name, monkeypatch, compiled, duration):
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.compile import CompiledSystem
+    from gaitflow.solvers.simulate import simulate
+    _paths(monkeypatch, compiled)
+    diagram = load_diagram(name)
+    system = CompiledSystem(diagram)
+    assert (system.own_step("rk4") is not None) == compiled
+    return simulate(diagram, duration=duration, system=system, progress=False)
+
+
+def _same(a, b):
+    assert a.status == b.status == "ok", (a.message, b.message)
+    assert set(a.signals) == set(b.signals)
+    for key in a.signals:
+        if not key.endswith("solve_time"):    # a wall-clock reading
+            assert a[key].tobytes() == b[key].tobytes(), key
+    assert (a.steps, a.nfev, a.block_evaluations) == (b.steps, b.nfev, b.block_evaluations)
+
+
+@pytest.mark.parametrize("name", ["dog_trot", "dog_pursuit"])
+def test_a_run_with_the_compiled_step_is_the_run_without_it_to_the_bit(name, monkeypatch):
+    _same(_run(name, monkeypatch, True, 1.5), _run(name, monkeypatch, False, 1.5))
+
+
+def test_a_steered_session_with_the_compiled_step_is_the_one_without_it(monkeypatch):
+    """In slices, with a command and the body's mass changed between them (the new body's
+    step from then on)."""
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.session import Session
+    runs = []
+    for compiled in (True, False):
+        _paths(monkeypatch, compiled)
+        s = Session(load_diagram("dog_live"))
+        assert (s.stepper.own is not None) == compiled
+        s.advance_to(0.3)
+        s.set_input("command.throttle", 1.0)
+        s.advance_to(0.8)
+        s.set("body.mass", 33.0)
+        assert (s.stepper.own is not None) == compiled
+        s.advance_to(1.3)
+        runs.append(s.result())
+    _same(*runs)
