@@ -15,7 +15,7 @@ from gaitflow.blocks.framework.block import Block, Port
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.kernels.fused_step import body_rk4
-from gaitflow.blocks.kernels.jit import optional
+from gaitflow.blocks.kernels.jit import entry, optional
 from gaitflow.blocks.kernels.plant import body_derivative, body_readout, feet_wrench
 from gaitflow.blocks.kernels.rigid_body import RigidBodyDynamics, rotmat_to_rpy, rpy_to_quat
 
@@ -109,9 +109,13 @@ class RigidBody(Block):
 
 @cache
 def _rk4_kernel():
-    """kernels.plant.body_rk4 when this process may have it without compiling it (jit.optional),
-    asked once: every run of the process steps the same way."""
-    return optional(body_rk4)
+    """kernels.fused_step.body_rk4 when this process may have it without compiling it
+    (jit.optional), asked once: every run of the process steps the same way. Its entry
+    point (no type dispatch: 0.6 against 0.9 us a call): it is handed the executor's state
+    and dX/dt at it (float vectors of 13, the executor's and this block's own) and this
+    block's wrench and constants."""
+    kernel = optional(body_rk4)
+    return None if kernel is None else entry(kernel)
 
 
 class _WrenchMemo:
