@@ -23,7 +23,9 @@ costs tens of nanoseconds a block instead of a Python method call each. The text
 compiled is made here from fixed templates, never from a diagram's strings.
 
 Solvers see only ``deriv``, the state vector and the sample hits: they know nothing
-about blocks.
+about blocks. The one exception is a block's own step (``own_step``, Block.fused_step):
+where the diagram's one block with state has its inputs held over the step, it may take
+the whole step itself, in one compiled call, with the integrator's bits.
 """
 from __future__ import annotations
 

@@ -245,7 +245,9 @@ class Stepper:
 
     Each major step t_n: every output (discrete blocks at their hits, held between), the
     log row (every ``log_every`` steps), the discrete updates due; then the continuous
-    state over [t_n, t_n + h] (zero-crossing events located within the step). Between
+    state over [t_n, t_n + h] (zero-crossing events located within the step), by the
+    integrator or, where that is all of the step, by the one block with state itself
+    (``own``: CompiledSystem.own_step, the same bits). Between
     calls the major step at ``t = n h`` is done and its dX/dt kept (``k1``), so a
     :meth:`result` at any time holds the row at t. A NaN, a block that stops the run or
     an exception in a block ends it: ``status`` and ``message`` say which, where and when.

@@ -7,8 +7,6 @@ gimbal lock (docs/design.md §2).
 """
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 
 from gaitflow.blocks.framework.block import Block, Port
@@ -93,7 +91,7 @@ class RigidBody(Block):
 
     def fused_step(self, solver):
         """RK4 (integrators.RK4) of the 13 states with the wrench held over the step:
-        kernels.plant.body_rk4, once it is compiled (None before: the integrator's step,
+        kernels.fused_step.body_rk4, once it is compiled (None before: the integrator's step,
         the same bits)."""
         kernel = _rk4_kernel() if solver == "rk4" else None
         if kernel is None:
@@ -107,13 +105,13 @@ class RigidBody(Block):
         return step
 
 
-@cache
 def _rk4_kernel():
     """kernels.fused_step.body_rk4 when this process may have it without compiling it
-    (jit.optional), asked once: every run of the process steps the same way. Its entry
-    point (no type dispatch: 0.6 against 0.9 us a call): it is handed the executor's state
-    and dX/dt at it (float vectors of 13, the executor's and this block's own) and this
-    block's wrench and constants."""
+    (jit.optional; asked per compiled system: a long-lived process takes it up once the
+    warm-up has cached it, the same bits), as its entry point (no type dispatch: 0.6
+    against 0.9 us a call): it is handed the executor's state and dX/dt at it (float
+    vectors of 13, the executor's and this block's own) and this block's wrench and
+    constants."""
     kernel = optional(body_rk4)
     return None if kernel is None else entry(kernel)
 
