@@ -23,7 +23,9 @@ costs tens of nanoseconds a block instead of a Python method call each. The text
 compiled is made here from fixed templates, never from a diagram's strings.
 
 Solvers see only ``deriv``, the state vector and the sample hits: they know nothing
-about blocks.
+about blocks. The one exception is a block's own step (``own_step``, Block.fused_step):
+where the diagram's one block with state has its inputs held over the step, it may take
+the whole step itself, in one compiled call, with the integrator's bits.
 """
 from __future__ import annotations
 
@@ -522,6 +524,24 @@ class CompiledSystem:
             items.append(f"(_E{i}(t, _u{k}, {xe}, S[{i}]), _u{k})")
         lines.append(f"    return [{', '.join(items)}]")
         return lines
+
+    def own_step(self, solver: str):
+        """``step(t, X, h, k1, S, H) -> X_next``: the diagram's one block with continuous
+        state stepping itself (Block.fused_step), where that is all of ``solver``'s step:
+        the block owns all of X, its derivative is called on inputs held over the step (a
+        stage slot of H), ``deriv`` evaluates it alone, and no block has zero-crossing
+        events. None otherwise: the integrator steps ``deriv``."""
+        owners = [i for i, sl in enumerate(self.state_slices) if sl is not None]
+        if len(owners) != 1 or self.event_blocks:
+            return None
+        i = owners[0]
+        if self.state_slices[i] != (0, self.n_x) or i not in self.stage_slots or self.minor_blocks != [i]:
+            return None
+        step = self.blocks[i].fused_step(solver)
+        if step is None:
+            return None
+        slot = self.stage_slots[i]
+        return lambda t, X, h, k1, S, H: step(t, X, h, k1, H[slot], S[i])
 
     # ---- contexts -----------------------------------------------------------------
     def new_context(self, seed: int | None = None) -> Context:
