@@ -6,7 +6,9 @@
 Each repeat gets a fresh, empty cache (its own XDG_CACHE_HOME) and runs, as separate
 processes, ``gaitflow run NAME --duration D --no-plots``: first cold (the compiled kernels
 are compiled: blocks/kernels/warm_up.py shares them with a forked child), then warm in the
-same cache (every kernel loaded), and, unless ``--no-serial``, cold again in another fresh
+same cache (every kernel loaded: once the warm-up child, which goes on after the cold run
+with the optional kernels, has left its stamp; the seconds that took are printed), and,
+unless ``--no-serial``, cold again in another fresh
 cache with the warm-up off (``GAITFLOW_NUMBA_WARM_UP=0``: all compiled in one process, as
 before). Wall time and CPU time (the process and its children, the warm-up's included) of
 each, for the cold run the two CPU paths (see below), the
@@ -65,6 +67,20 @@ def run(diagram: str, duration: float, cache_home: str, warm_up: bool = True) ->
     return wall, cpu, own, child
 
 
+def _stamped(cache_home: str, limit: float = 120.0) -> float | None:
+    """Seconds until the warm-up's stamp is in the cache (the child compiles the optional
+    kernels, jit.optional, after the cold run has ended: the warm run and the next
+    measurement start once it has), or None after ``limit``."""
+    from pathlib import Path
+    root = Path(cache_home) / "gaitflow" / "numba"
+    start = time.perf_counter()
+    while not list(root.glob("*/warm-up-done")):
+        if time.perf_counter() - start > limit:
+            return None
+        time.sleep(0.05)
+    return time.perf_counter() - start
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--diagrams", nargs="+", default=["dog_trot", "dog_pursuit"])
@@ -88,7 +104,10 @@ def main() -> int:
                     row.append(f"{kind} {wall:5.2f} / {cpu:5.2f}")
                     if kind == "cold":
                         critical.append(max(own, child))
-                        row[-1] += f" (process {own:.2f}, to the fork + child {child:.2f})"
+                        row[-1] += f" (process {own:.2f}, to the fork + child {child:.2f}"
+                        complete = _stamped(cache)
+                        row[-1] += (f"; the cache complete {complete:.1f} s after the run)" if complete is not None
+                                    else "; the cache NOT complete within 120 s)")
             print(f"  {diagram} #{repeat + 1}: " + ",  ".join(row) + f"   load {os.getloadavg()[0]:.2f}")
         median = {kind: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
                   for kind, v in figures.items()}
