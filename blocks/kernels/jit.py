@@ -127,8 +127,11 @@ def optional(kernel: Kernel):
     is compiled in this process then). None too with NUMBA_DISABLE_JIT (no kernels)."""
     if _config.DISABLE_JIT:
         return None
+    name = warm_up.optional_name(kernel)
+    if name is None:
+        raise ValueError(f"{kernel.py_func.__name__}: an optional kernel must be listed in warm_up.OPTIONAL")
     warm_up.before_compile(kernel)      # the process's first compile decides on a warm-up
-    if warm_up.compiling(kernel.py_func.__name__):
+    if warm_up.compiling(name):
         return None
     kernel.compile_declared()
     return kernel

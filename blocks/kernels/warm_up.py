@@ -118,6 +118,16 @@ def _forget() -> None:
     _State.pid, _State.waiting, _State.optional = 0, frozenset(), frozenset()
 
 
+def optional_name(kernel) -> str | None:
+    """The name ``kernel`` has in :data:`OPTIONAL` (the one the child announces), or None
+    when it is not listed there."""
+    import sys
+    for module, name in OPTIONAL:
+        if getattr(sys.modules.get(module), name, None) is kernel:
+            return name
+    return None
+
+
 def compiling(name: str) -> bool:
     """Whether the warm-up child may still be compiling the optional kernel ``name`` (this
     process should not compile it too, nor wait: :func:`.jit.optional`)."""

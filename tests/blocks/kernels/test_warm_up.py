@@ -187,3 +187,18 @@ def test_one_child_at_a_time_compiles_the_optional_kernels(tmp_path, monkeypatch
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     assert warm_up._lock()
     assert not warm_up._lock()
+
+
+@pytest.mark.slow
+def test_a_cold_run_of_the_dog_compiles_no_optional_kernel(tmp_path):
+    """dog_trot on a cold cache: the optional kernels (the body controller's law, the head's
+    pose, the body's own step, ...) are the child's; the run uses their twins."""
+    record = _run(tmp_path, """
+    from gaitflow.diagrams.model.loader import load_diagram
+    from gaitflow.solvers.simulate import simulate
+    result = simulate(load_diagram("dog_trot"), duration=0.2, progress=False)
+    optional = [warm_up._resolve(item).py_func.__name__ for item in warm_up.OPTIONAL]
+    record = dict(compiled=compiled, optional=optional, status=result.status)
+    """)
+    assert record["status"] == "ok" and len(record["optional"]) >= 3
+    assert not set(record["optional"]) & set(record["compiled"]), record["compiled"]
