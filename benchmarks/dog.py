@@ -8,7 +8,8 @@ The real-time factor is simulated seconds per second of process CPU time (a busy
 inflates wall time much more than CPU time), the median of ``--repeats`` runs. Each repeat
 runs, one after the other (interleaved, so a change of load hits them alike):
 
-* gaitflow: ``simulate(diagram)`` of the diagram at its own rates (the compile excluded);
+* gaitflow: ``simulate(diagram)`` of the diagram at its own rates (the compile excluded: on a
+  cold cache the warm-up's child first compiles every kernel, the optional ones too);
 * when dm_control is installed (a benchmark peer only, never a dependency: ``pip install
   dm_control``): ``suite.load("dog", "walk")`` (MuJoCo, a 38-actuator musculoskeletal dog)
   and ``suite.load("quadruped", "walk")``, ``env.step`` with a zero (or seeded random)
@@ -332,6 +333,8 @@ def main(argv=None) -> int:
                     help="only the executor's own CPU cost per step, the blocks replayed (with --versus: both)")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    from gaitflow.blocks.kernels import plant, warm_up  # noqa: F401  (a cold cache: the warm-up starts)
+    warm_up.finish()    # every kernel compiled: the figures are the kernels', not their plain twins'
     if args.child and args.executor:
         print(json.dumps({"executor": executor_cost(args.diagram, args.duration, args.repeats)}))
         return 0

@@ -128,6 +128,15 @@ def optional_name(kernel) -> str | None:
     return None
 
 
+def finish() -> None:
+    """Wait until the warm-up child has compiled everything, the optional kernels too (at
+    most :data:`TIMEOUT` seconds an item): a benchmark measures the kernels, not their
+    twins. Nothing to wait for without a warm-up."""
+    for name in sorted(_State.waiting | _State.optional):
+        if _State.pid:
+            _wait_for(name)
+
+
 def compiling(name: str) -> bool:
     """Whether the warm-up child may still be compiling the optional kernel ``name`` (this
     process should not compile it too, nor wait: :func:`.jit.optional`)."""
