@@ -48,7 +48,7 @@ PARENT = ((_MODULE + "basis_reuse", "invert"), (_MODULE + "basis_reuse", "certif
 CHILD = ((_MODULE + "basis_reuse", "_pivot"), (_MODULE + "force_distributor", "friction_step"))
 #: Kernels with a plain-Python twin (jit.optional), compiled by the child after CHILD; never waited for.
 OPTIONAL: tuple = ((_MODULE + "body_control", "law"), (_MODULE + "head_pose", "pose"),
-                  (_MODULE + "fused_step", "body_rk4"))
+                  (_MODULE + "fused_step", "body_rk4"), (_MODULE + "gait_step", "gait_step"))
 #: Seconds this process waits for the child's next item before compiling it itself.
 TIMEOUT = 120.0
 STAMP = "warm-up-done"

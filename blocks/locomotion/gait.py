@@ -27,6 +27,7 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels import gait_step as _step
 from gaitflow.blocks.kernels.balance import (
     capture_offsets,
     lip_frequency,
@@ -40,7 +41,7 @@ from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
-_F8 = np.dtype(float)
+_ND = np.ndarray
 #: The forward speed error is integrated only within this share of the command (not the start).
 INTEGRATE_BAND = 0.5
 _CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
@@ -55,6 +56,53 @@ def creature_param(p) -> Creature:
 
 def _wrap_phase(d):
     return (d + 0.5) % 1.0 - 0.5
+
+
+_COMPILED: list = []     # the compiled step once asked for (None: the plain-Python twin)
+
+
+def compiled_step():
+    """kernels.gait_step.gait_step compiled (:func:`.jit.optional`), asked for once per
+    process; None when a cold cache's warm-up is still compiling it (or without numba's
+    JIT): the plain-Python update runs then, with the same floats."""
+    if not _COMPILED:
+        from gaitflow.blocks.kernels import jit
+        kernel = jit.optional(_step.gait_step)
+        if kernel is not None:
+            kernel.disable_compile()    # inputs of other types raise TypeError: the twin takes them
+        _COMPILED.append(kernel)
+    return _COMPILED[0]
+
+
+#: Rows of outputs the compiled step writes, allocated at a time (one row a step)
+POOL_ROWS = 64
+
+
+class _Memo:
+    """A run's solver cache of the gait controller, not state: what a discrete state (a
+    dict, never changed in place: a state copied or set from outside is another) was
+    made from, for the dicts the compiled step made.
+
+    For the output: the arrays of the automaton states and v_body last output and the
+    lists they were made from; ``out``, the whole output of the state ``d_out``, which
+    the compiled step made. For the compiled step: its buffer ``buf``
+    (kernels.gait_step.layout: made anew every POOL_ROWS steps, one row of outputs a
+    step, ``row`` the next) with the two halves of the legs' swing state (``work``), each
+    with the state it holds (``held``: a dict), ``side`` the one the last step wrote; the
+    arrays of the rows of outputs (``feet_rows``, ``psi_rows``, ``v_rows``); ``python``:
+    the inputs are none it takes (the plain-Python update for the run)."""
+
+    __slots__ = ("state", "leg_state", "contact", "v", "v_body", "out", "d_out",
+                 "buf", "work", "held", "side", "feet_rows", "psi_rows", "v_rows", "row", "python")
+
+    def __init__(self):
+        self.state = self.leg_state = self.contact = self.v = self.v_body = self.out = self.d_out = None
+        self.buf = self.work = self.feet_rows = self.psi_rows = self.v_rows = None
+        self.held, self.side = [None, None], 0
+        self.row, self.python = POOL_ROWS, False
+
+
+_ALL_CHANGED = _step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED
 
 
 @register("gait.GaitController")
@@ -168,6 +216,8 @@ class GaitController(Block):
         self._offsets_B = np.array([[leg.hip_B[0] + leg.stance_offset[0], leg.hip_B[1] + leg.stance_offset[1]]
                                     for leg in c.legs])
         self._reach_list = [leg.reach for leg in c.legs]
+        self._n = c.n_legs
+        self._n_shape = (c.n_legs,)
         self._offsets_list = self._offsets_B.tolist()
         self._phases = [list(map(float, g.phase)) for g in c.gaits]
         self._duties = [float(g.duty) for g in c.gaits]
@@ -192,6 +242,20 @@ class GaitController(Block):
         self._stands = p.stand_speed > 0.0
         self._capture = p.balance == "capture"
         self._flat_z = float(self._terrain.z0) if type(self._terrain) is Flat else None
+        #: flat ground and balance off: the compiled step (kernels.gait_step) and its constants
+        self._compiled = self._flat_z is not None and not self._capture and compiled_step() is not None
+        par = [p.period, self._blend_step, p.k_velocity, p.slide_speed, p.stand_speed, p.k_sway,
+               p.jam_recovery_time, c.swing_height, self._flat_z or 0.0]
+        rows = [par] + [[ox, oy, *geometry] for (ox, oy), geometry in zip(self._offsets_list, self._leg_geometry)]
+        rows += [[duty, *keep, *band, *ab, *phases] for duty, keep, band, ab, phases in
+                 zip(self._duties, self._keep_gait, self._bands, self._frequencies, self._phases)]
+        width = max(map(len, rows))
+        #: the step's buffer up to its swing state: its header and the constants
+        self._layout = _step.layout(c.n_legs, len(c.gaits), width, POOL_ROWS)
+        self._prefix = np.zeros(self._layout[_step.AT_WORK])
+        self._prefix[:_step.AT_CONST] = self._layout
+        for i, row in enumerate(rows):
+            self._prefix[_step.AT_CONST + i * width:_step.AT_CONST + i * width + len(row)] = row
         super().__init__(name, p)
 
     def dim(self, name):
@@ -267,37 +331,145 @@ class GaitController(Block):
                 "speed_int": 0.0, "waited": 0.0}
 
     def make_cache(self):
-        """The automaton states and v_body last output and their (read-only) arrays: made
-        anew only when they change (they change at a few steps of a stride)."""
-        return [None, None, None, None, None]
+        return _Memo()
 
     def output(self, t, u, x, s):
-        d, cache = s.d, s.cache
+        """The compiled step's output for the state it made; else the state's arrays,
+        the automaton states' and v_body's made anew only when they changed (at a few
+        steps of a stride). All read-only: kept."""
+        d, m = s.d, s.cache
+        if d is m.d_out:
+            return m.out
         state, v = d["state"], d["v_body"]
-        if type(state) is not list or type(v) is not list:   # set from outside (linearize, a session)
-            cache = None
-        if cache is not None and cache[0] == state:
-            leg_state, contact = cache[1], cache[2]
+        if type(state) is list and m.state == state:
+            leg_state, contact = m.leg_state, m.contact
         else:
-            leg_state = np.array(state, dtype=np.int64)
-            contact = leg_state == STANCE
-            leg_state.setflags(write=False)     # kept: a reader must not change them
-            contact.setflags(write=False)
-            if cache is not None:
-                cache[0], cache[1], cache[2] = state, leg_state, contact
-        if cache is not None and cache[3] == v:
-            v_body = cache[4]
+            leg_state, contact = self._state_arrays(state, m)
+        if type(v) is list and m.v == v:
+            v_body = m.v_body
         else:
             v_body = np.array(v, dtype=float)
             v_body.setflags(write=False)
-            if cache is not None:
-                cache[3], cache[4] = v, v_body
-        feet, psi = np.array(d["foot"]), np.array(d["psi"])    # (floats: numpy's dtype argument costs more
-        if feet.dtype is not _F8 or psi.dtype is not _F8:        # than this check)
-            feet, psi = feet.astype(float), psi.astype(float)
+            if type(v) is list:                 # (not one set from outside: linearize)
+                m.v, m.v_body = v, v_body
+        feet, psi = np.array(d["foot"], dtype=float), np.array(d["psi"], dtype=float)
+        feet.setflags(write=False)
+        psi.setflags(write=False)
         return contact, feet, leg_state, psi, d["beta"], d["freq"], int(d["jam_count"]), v_body
 
+    @staticmethod
+    def _state_arrays(state, m):
+        """leg_state and contact of the automaton states (kept in m for a list)."""
+        leg_state = np.array(state, dtype=np.int64)
+        contact = leg_state == STANCE
+        leg_state.setflags(write=False)     # kept: a reader must not change them
+        contact.setflags(write=False)
+        if type(state) is list:             # (not one set from outside: linearize, a session)
+            m.state, m.leg_state, m.contact = state, leg_state, contact
+        return leg_state, contact
+
     def update(self, t, u, x, s):
+        """One step of the phase clock and of every leg's automaton: compiled
+        (kernels.gait_step) on flat ground with balance off, from the memo's swing state
+        (read anew from a state no step made: the first, a copy, one set from outside),
+        the new state's lists and the outputs made from what it wrote. Else (or when the
+        kernel is not compiled yet, or the inputs are of types it does not take)
+        :meth:`_update_python`."""
+        d, m = s.d, s.cache
+        if not self._compiled or m.python:
+            return self._update_python(t, u, x, s)
+        side = m.side
+        changed = 0
+        if d is not m.held[side]:
+            side = 1 - side             # a step again from the state before (a replay)?
+            if d is not m.held[side]:
+                if not self._load(d, m, side):
+                    return self._update_python(t, u, x, s)
+                changed = _ALL_CHANGED
+        row = m.row
+        if row == POOL_ROWS:
+            self._new_buffer(m)
+            row = 0
+        try:
+            phi, beta, target, freq, jams, vx, vy, flags = _COMPILED[0](
+                u.c, u.c_dot, u.rpy, u.omega, u.v_d, u.slip, u.f_cmd, m.buf, side,
+                d["phi"], d["beta"], d["target"], d["jam_count"], row)
+        except TypeError:                   # inputs of types the kernel does not take
+            m.python = True
+            return self._update_python(t, u, x, s)
+        except BaseException:
+            m.held[1 - side] = None         # half written
+            raise
+        if flags < 0:                       # of sizes it does not take
+            m.python = True
+            return self._update_python(t, u, x, s)
+        m.row, m.side = row + 1, 1 - side
+        feet, psi = m.feet_rows[row], m.psi_rows[row]
+        state, start, mid, jam_left = d["state"], d["start"], d["mid"], d["jam_left"]
+        flags |= changed
+        if flags:
+            work = m.work[1 - side]
+            if flags & _step.STATE_CHANGED:
+                state = [int(q) if q.is_integer() else q for q in work[:, _step.STATE].tolist()]
+            if flags & _step.START_CHANGED:
+                start = work[:, _step.START:_step.START + 3].tolist()
+            if flags & _step.MID_CHANGED:
+                mid = work[:, _step.MID:_step.MID + 3].tolist()
+            if flags & _step.JAM_CHANGED:
+                jam_left = work[:, _step.JAM_LEFT].tolist()
+            jammed = flags >> _step.JAMMED_LEGS
+            if jammed:
+                s.note(t, "jammed: " + ", ".join(name for i, name in enumerate(self.creature.leg_names)
+                                                 if jammed >> i & 1))
+        if state is not m.state:
+            self._state_arrays(state, m)
+        v = [vx, vy]
+        if v == m.v:
+            v, v_body = m.v, m.v_body
+        else:
+            m.v, m.v_body = v, v_body = v, m.v_rows[row]
+        m.out = (m.contact, feet, m.leg_state, psi, beta, freq, int(jams), v_body)
+        m.held[1 - side] = m.d_out = new = {
+            "phi": phi, "beta": beta, "target": target, "state": state, "foot": feet.tolist(), "start": start,
+            "mid": mid, "jam_left": jam_left, "jam_count": jams, "freq": freq, "psi": psi.tolist(),
+            "v_body": v, "speed_int": d["speed_int"], "waited": 0.0}
+        return new
+
+    def _load(self, d, m, side) -> bool:
+        """Half ``side`` of the compiled step's swing state from the discrete state d;
+        False when it cannot be made (the plain-Python update then)."""
+        if m.buf is None:
+            self._new_buffer(m)
+        work = m.work[side]
+        try:
+            work[:, _step.START:_step.START + 3] = d["start"]
+            work[:, _step.MID:_step.MID + 3] = d["mid"]
+            work[:, _step.JAM_LEFT] = d["jam_left"]
+            work[:, _step.STATE] = d["state"]
+            work[:, _step.FOOT:_step.FOOT + 3] = d["foot"]
+        except (TypeError, ValueError):
+            m.held[side] = None
+            return False
+        m.held[side] = d
+        return True
+
+    def _new_buffer(self, m) -> None:
+        """The compiled step's buffer anew (the swing state carried over), its POOL_ROWS
+        rows of outputs to write, one a step, and their read-only arrays (views: each row
+        stays as it was written)."""
+        n, (at_work, at_out, end) = self._n, self._layout[_step.AT_WORK:]
+        buf = np.empty(end)
+        buf[:at_work] = self._prefix
+        if m.buf is not None:
+            buf[at_work:at_out] = m.buf[at_work:at_out]
+        m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n, _step.N_WORK), 0
+        rows = buf[at_out:].reshape(POOL_ROWS, 4 * n + 2)
+        rows.setflags(write=False)
+        m.feet_rows = list(rows[:, :3 * n].reshape(POOL_ROWS, n, 3))
+        m.psi_rows = list(rows[:, 3 * n:4 * n])
+        m.v_rows = rows[:, 4 * n:]
+
+    def _update_python(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
         with four to six legs that is several times faster than numpy on tiny arrays;
         per-leg constants precomputed, entries of the lists replaced, never changed). A
@@ -637,14 +809,14 @@ class GaitController(Block):
             across = (qx - cx) * ux + (qy - cy) * uy          # across the support only: along
             ox, oy = across * ux, across * uy                 # it the body keeps v_d
         else:            # sway: toward the next support's centroid (swing feet at their set-down points)
-            xs, ys = [], []
+            sx = sy = 0.0       # (summed left to right, as kernels.gait_step does)
             for i, st in enumerate(state):
                 if i != next_lift:
                     q = foot[i] if st == STANCE else set_down[i]
-                    xs.append(q[0])
-                    ys.append(q[1])
-            ox = sum(xs) / len(xs) - cx
-            oy = sum(ys) / len(ys) - cy
+                    sx += q[0]
+                    sy += q[1]
+            ox = sx / (len(state) - 1) - cx
+            oy = sy / (len(state) - 1) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
         return [vdx - syaw * lateral, vdy + cyaw * lateral]
 
