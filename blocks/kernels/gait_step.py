@@ -39,47 +39,53 @@ GAIT = DUTY, KEEP_LO, KEEP_HI, BAND_LO, BAND_HI, FREQ_A, FREQ_B, PHASES = range(
 WORK = START, MID, JAM_LEFT, STATE, FOOT, SET_DOWN, N_WORK = 0, 3, 6, 7, 8, 11, 13
 #: Bits of the step's flags: which parts of the swing state changed; the legs that
 #: jammed at this step are the bits from JAMMED_LEGS up (leg i: 1 << (JAMMED_LEGS + i)).
-STATE_CHANGED, START_CHANGED, MID_CHANGED, JAM_CHANGED, JAMMED_LEGS = 1, 2, 4, 8, 4
+STATE_CHANGED, START_CHANGED, MID_CHANGED, JAM_CHANGED, V_CHANGED, JAMMED_LEGS = 1, 2, 4, 8, 16, 5
 
 #: The first entries of the step's buffer (:func:`layout`): the legs, the gaits, the
 #: constants' row width, the rows of outputs, where the swing state, the rows of outputs
-#: and the buffer end; the constants follow.
-HEADER = N_LEGS, N_GAITS, WIDTH, N_ROWS, AT_WORK, AT_OUT, END = range(7)
+#: and the buffer end; the half of the swing state to step from and the row of outputs
+#: to write (the step sets them to the next); the constants follow.
+HEADER = N_LEGS, N_GAITS, WIDTH, N_ROWS, AT_WORK, AT_OUT, END, SIDE, ROW = range(9)
 AT_CONST = len(HEADER)
+#: Columns of the row after the legs' in a half of the swing state: the clock's and the
+#: gait's state, and v_body.
+CLOCK = PHI, BETA, TARGET, JAM_COUNT, VX, VY = range(6)
 
 _IN1 = types.Array(types.float64, 1, "A", readonly=True)
-#: c, c_dot, rpy, omega, v_d, slip, f_cmd, buffer, side, phi, beta, target, jams, row
+#: c, c_dot, rpy, omega, v_d, slip, f_cmd, buffer
 SIGNATURE = (_IN1, _IN1, _IN1, _IN1, _IN1, types.Array(types.boolean, 1, "A", readonly=True),
-             types.Array(types.float64, 2, "A", readonly=True), types.float64[::1], types.int64, types.float64,
-             types.float64, types.float64, types.float64, types.int64)
+             types.Array(types.float64, 2, "A", readonly=True), types.float64[::1])
 
 
 def layout(n_legs: int, n_gaits: int, width: int, n_rows: int) -> list[int]:
-    """The step's buffer's :data:`HEADER`: after it the constants (1 + n_legs + n_gaits rows
-    of width), the swing state (two halves of (n_legs, N_WORK)) and the rows of outputs
-    (n_rows of 4 n_legs + 2)."""
+    """The step's buffer's :data:`HEADER` (side and row 0): after it the constants (1 +
+    n_legs + n_gaits rows of width), the swing state (two halves of n_legs + 1 rows of
+    N_WORK: the legs', the clock's) and the rows of outputs (n_rows of 4 n_legs + 2)."""
     work = AT_CONST + (1 + n_legs + n_gaits) * width
-    out = work + 2 * n_legs * N_WORK
-    return [n_legs, n_gaits, width, n_rows, work, out, out + n_rows * (4 * n_legs + 2)]
+    out = work + 2 * (n_legs + 1) * N_WORK
+    return [n_legs, n_gaits, width, n_rows, work, out, out + n_rows * (4 * n_legs + 2), 0, 0]
 
 
 @njit(signature=SIGNATURE)
-def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf, side, phi0, beta, target_f, jams, row):
+def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
     """One step of the gait controller in the buffer ``buf`` (:func:`layout`: its
     constants, the swing state ``work`` and the rows of outputs ``out``): from the swing
-    state ``work[side]`` (n, N_WORK) and the clock's and the gait's (phi, beta, target,
-    jam count) into ``work[1 - side]``; into ``out[row]``: the feet (3 n, leg by leg), the
-    legs' phases (n), v_body (2). Returns (phi, beta, target, freq, jam count, v_body x,
-    v_body y, flags: :data:`STATE_CHANGED` ..., the legs that jammed; -1 for inputs of
-    other sizes than the legs', nothing done)."""
+    state ``work[side]`` (the legs' rows :data:`WORK`, the clock's :data:`CLOCK`) into
+    ``work[1 - side]``; into ``out[row]``: the feet (3 n, leg by leg), the legs' phases
+    (n), v_body (2). Returns (phi, beta, target, freq, jam count, v_body x, v_body y,
+    flags: :data:`STATE_CHANGED` ..., the legs that jammed; -1 for inputs of other sizes
+    than the legs', nothing done)."""
     n, n_gaits, width, n_rows = int(buf[N_LEGS]), int(buf[N_GAITS]), int(buf[WIDTH]), int(buf[N_ROWS])
     at_work, at_out, end = int(buf[AT_WORK]), int(buf[AT_OUT]), int(buf[END])
+    side, row = int(buf[SIDE]), int(buf[ROW])
     const = buf[AT_CONST:at_work].reshape((1 + n + n_gaits, width))
-    work = buf[at_work:at_out].reshape((2, n, N_WORK))
+    work = buf[at_work:at_out].reshape((2, n + 1, N_WORK))
     out = buf[at_out:end].reshape((n_rows, 4 * n + 2))
     old, new = work[side], work[1 - side]
+    phi0, beta, target_f, jams = old[n, PHI], old[n, BETA], old[n, TARGET], old[n, JAM_COUNT]
     if (slip.shape[0] != n or f_cmd.shape[0] != n or f_cmd.shape[1] != 3 or c.shape[0] != 3 or c_dot.shape[0] != 3
-            or rpy.shape[0] != 3 or omega.shape[0] != 3 or v_d.shape[0] != 2 or buf.shape[0] != end):
+            or rpy.shape[0] != 3 or omega.shape[0] != 3 or v_d.shape[0] != 2 or buf.shape[0] != end
+            or row >= n_rows):
         return phi0, beta, target_f, 0.0, jams, 0.0, 0.0, -1
     par, legs, gaits = const[0], const[1:1 + n], const[1 + n:]
     new[:, :] = old
@@ -279,4 +285,9 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf, side, phi0, beta, tar
             lateral = weight * (-syaw * ox + cyaw * oy)
             v_x, v_y = vdx - syaw * lateral, vdy + cyaw * lateral
     out[row, 4 * n], out[row, 4 * n + 1] = v_x, v_y
+    new[n, PHI], new[n, BETA], new[n, TARGET], new[n, JAM_COUNT] = phi, beta, target, jams
+    if not (v_x == old[n, VX] and v_y == old[n, VY]):
+        flags |= V_CHANGED
+    new[n, VX], new[n, VY] = v_x, v_y
+    buf[SIDE], buf[ROW] = 1 - side, row + 1
     return phi, beta, float(target), freq, jams, v_x, v_y, flags

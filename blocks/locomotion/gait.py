@@ -75,7 +75,7 @@ def compiled_step():
 
 
 #: Rows of outputs the compiled step writes, allocated at a time (one row a step)
-POOL_ROWS = 64
+POOL_ROWS = 256
 
 
 class _Memo:
@@ -84,25 +84,28 @@ class _Memo:
     made from, for the dicts the compiled step made.
 
     For the output: the arrays of the automaton states and v_body last output and the
-    lists they were made from; ``out``, the whole output of the state ``d_out``, which
-    the compiled step made. For the compiled step: its buffer ``buf``
-    (kernels.gait_step.layout: made anew every POOL_ROWS steps, one row of outputs a
-    step, ``row`` the next) with the two halves of the legs' swing state (``work``), each
-    with the state it holds (``held``: a dict), ``side`` the one the last step wrote; the
-    arrays of the rows of outputs (``feet_rows``, ``psi_rows``, ``v_rows``); ``python``:
-    the inputs are none it takes (the plain-Python update for the run)."""
+    lists they were made from (``states``: the arrays of the automaton states seen, by
+    their tuple); ``out``, the whole output of the state ``d_out``, which the compiled
+    step made. For the compiled step: its buffer ``buf`` (kernels.gait_step.layout: made
+    anew every POOL_ROWS steps, one row of outputs a step, ``row`` the next) with the two
+    halves of the legs' swing state (``work``), each with the state it holds (``held``: a
+    dict; ``values``: its entries the step does not make each time, and the arrays of
+    its automaton states; ``v_bodies``: its v_body and array), ``side`` the one the last step
+    wrote; the arrays of the rows of outputs (``feet_rows``, ``psi_rows``, ``v_rows``);
+    ``python``: the inputs are none it takes (the plain-Python update for the run)."""
 
-    __slots__ = ("state", "leg_state", "contact", "v", "v_body", "out", "d_out",
-                 "buf", "work", "held", "side", "feet_rows", "psi_rows", "v_rows", "row", "python")
+    __slots__ = ("state", "leg_state", "contact", "states", "v", "v_body", "out", "d_out",
+                 "buf", "work", "held", "values", "v_bodies", "side", "feet_rows", "psi_rows", "v_rows", "row", "python")
 
     def __init__(self):
         self.state = self.leg_state = self.contact = self.v = self.v_body = self.out = self.d_out = None
+        self.states = {}
         self.buf = self.work = self.feet_rows = self.psi_rows = self.v_rows = None
-        self.held, self.side = [None, None], 0
+        self.held, self.values, self.v_bodies, self.side = [None, None], [None, None], [None, None], 0
         self.row, self.python = POOL_ROWS, False
 
 
-_ALL_CHANGED = _step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED
+_ALL_CHANGED = _step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED | _step.V_CHANGED
 
 
 @register("gait.GaitController")
@@ -359,14 +362,21 @@ class GaitController(Block):
 
     @staticmethod
     def _state_arrays(state, m):
-        """leg_state and contact of the automaton states (kept in m for a list)."""
-        leg_state = np.array(state, dtype=np.int64)
-        contact = leg_state == STANCE
-        leg_state.setflags(write=False)     # kept: a reader must not change them
-        contact.setflags(write=False)
-        if type(state) is list:             # (not one set from outside: linearize, a session)
-            m.state, m.leg_state, m.contact = state, leg_state, contact
-        return leg_state, contact
+        """leg_state and contact of the automaton states (kept in m for a list: a stride
+        goes through a few combinations, whose arrays are made once)."""
+        key = tuple(state) if type(state) is list else None     # (not one set from outside)
+        arrays = m.states.get(key)
+        if arrays is None:
+            leg_state = np.array(state, dtype=np.int64)
+            contact = leg_state == STANCE
+            leg_state.setflags(write=False)     # kept: a reader must not change them
+            contact.setflags(write=False)
+            arrays = leg_state, contact
+            if key is not None:
+                m.states[key] = arrays
+        if key is not None:
+            m.state, (m.leg_state, m.contact) = state, arrays
+        return arrays
 
     def update(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton: compiled
@@ -386,14 +396,14 @@ class GaitController(Block):
                 if not self._load(d, m, side):
                     return self._update_python(t, u, x, s)
                 changed = _ALL_CHANGED
+            m.buf[_step.SIDE] = side
         row = m.row
         if row == POOL_ROWS:
-            self._new_buffer(m)
+            self._new_buffer(m, side)
             row = 0
         try:
             phi, beta, target, freq, jams, vx, vy, flags = _COMPILED[0](
-                u.c, u.c_dot, u.rpy, u.omega, u.v_d, u.slip, u.f_cmd, m.buf, side,
-                d["phi"], d["beta"], d["target"], d["jam_count"], row)
+                u.c, u.c_dot, u.rpy, u.omega, u.v_d, u.slip, u.f_cmd, m.buf)
         except TypeError:                   # inputs of types the kernel does not take
             m.python = True
             return self._update_python(t, u, x, s)
@@ -405,64 +415,71 @@ class GaitController(Block):
             return self._update_python(t, u, x, s)
         m.row, m.side = row + 1, 1 - side
         feet, psi = m.feet_rows[row], m.psi_rows[row]
-        state, start, mid, jam_left = d["state"], d["start"], d["mid"], d["jam_left"]
+        values, v_body = m.values[side], m.v_bodies[side]
         flags |= changed
-        if flags:
-            work = m.work[1 - side]
-            if flags & _step.STATE_CHANGED:
-                state = [int(q) if q.is_integer() else q for q in work[:, _step.STATE].tolist()]
-            if flags & _step.START_CHANGED:
-                start = work[:, _step.START:_step.START + 3].tolist()
-            if flags & _step.MID_CHANGED:
-                mid = work[:, _step.MID:_step.MID + 3].tolist()
-            if flags & _step.JAM_CHANGED:
-                jam_left = work[:, _step.JAM_LEFT].tolist()
-            jammed = flags >> _step.JAMMED_LEGS
-            if jammed:
-                s.note(t, "jammed: " + ", ".join(name for i, name in enumerate(self.creature.leg_names)
-                                                 if jammed >> i & 1))
-        if state is not m.state:
-            self._state_arrays(state, m)
-        v = [vx, vy]
-        if v == m.v:
-            v, v_body = m.v, m.v_body
-        else:
-            m.v, m.v_body = v, v_body = v, m.v_rows[row]
-        m.out = (m.contact, feet, m.leg_state, psi, beta, freq, int(jams), v_body)
+        if flags & _step.V_CHANGED:
+            v_body = [vx, vy], m.v_rows[row]
+        if flags & ~_step.V_CHANGED:
+            values = self._changed(t, s, m, m.work[1 - side, :self._n], flags, values)
+        m.values[1 - side], m.v_bodies[1 - side] = values, v_body
+        (state, start, mid, jam_left, speed_int, leg_state, contact), (v, v_body) = values, v_body
+        m.out = (contact, feet, leg_state, psi, beta, freq, int(jams), v_body)
         m.held[1 - side] = m.d_out = new = {
             "phi": phi, "beta": beta, "target": target, "state": state, "foot": feet.tolist(), "start": start,
             "mid": mid, "jam_left": jam_left, "jam_count": jams, "freq": freq, "psi": psi.tolist(),
-            "v_body": v, "speed_int": d["speed_int"], "waited": 0.0}
+            "v_body": v, "speed_int": speed_int, "waited": 0.0}
         return new
+
+    def _changed(self, t, s, m, work, flags, values) -> tuple:
+        """The entries of the new state (and their arrays) that the compiled step changed,
+        from its swing state ``work`` (the legs' rows) and its ``flags``; the jams'
+        message."""
+        state, start, mid, jam_left, speed_int, leg_state, contact = values
+        if flags & _step.STATE_CHANGED:
+            state = [int(q) if q.is_integer() else q for q in work[:, _step.STATE].tolist()]
+            leg_state, contact = self._state_arrays(state, m)
+        if flags & _step.START_CHANGED:
+            start = work[:, _step.START:_step.START + 3].tolist()
+        if flags & _step.MID_CHANGED:
+            mid = work[:, _step.MID:_step.MID + 3].tolist()
+        if flags & _step.JAM_CHANGED:
+            jam_left = work[:, _step.JAM_LEFT].tolist()
+        jammed = flags >> _step.JAMMED_LEGS
+        if jammed:
+            s.note(t, "jammed: " + ", ".join(name for i, name in enumerate(self.creature.leg_names) if jammed >> i & 1))
+        return state, start, mid, jam_left, speed_int, leg_state, contact
 
     def _load(self, d, m, side) -> bool:
         """Half ``side`` of the compiled step's swing state from the discrete state d;
         False when it cannot be made (the plain-Python update then)."""
         if m.buf is None:
-            self._new_buffer(m)
-        work = m.work[side]
+            self._new_buffer(m, side)
+        work, n = m.work[side], self._n
         try:
-            work[:, _step.START:_step.START + 3] = d["start"]
-            work[:, _step.MID:_step.MID + 3] = d["mid"]
-            work[:, _step.JAM_LEFT] = d["jam_left"]
-            work[:, _step.STATE] = d["state"]
-            work[:, _step.FOOT:_step.FOOT + 3] = d["foot"]
+            work[:n, _step.START:_step.START + 3] = d["start"]
+            work[:n, _step.MID:_step.MID + 3] = d["mid"]
+            work[:n, _step.JAM_LEFT] = d["jam_left"]
+            work[:n, _step.STATE] = d["state"]
+            work[:n, _step.FOOT:_step.FOOT + 3] = d["foot"]
+            work[n, :len(_step.CLOCK)] = d["phi"], d["beta"], d["target"], d["jam_count"], np.nan, np.nan
         except (TypeError, ValueError):
             m.held[side] = None
             return False
         m.held[side] = d
+        m.values[side] = (d["state"], d["start"], d["mid"], d["jam_left"], d["speed_int"], None, None)
         return True
 
-    def _new_buffer(self, m) -> None:
-        """The compiled step's buffer anew (the swing state carried over), its POOL_ROWS
-        rows of outputs to write, one a step, and their read-only arrays (views: each row
-        stays as it was written)."""
-        n, (at_work, at_out, end) = self._n, self._layout[_step.AT_WORK:]
+    def _new_buffer(self, m, side) -> None:
+        """The compiled step's buffer anew (the swing state carried over, its half
+        ``side`` to step from), its POOL_ROWS rows of outputs to write, one a step, and
+        their read-only arrays (views: each row stays as it was written)."""
+        n, (at_work, at_out, end) = self._n, self._layout[_step.AT_WORK:_step.END + 1]
         buf = np.empty(end)
         buf[:at_work] = self._prefix
+        buf[_step.SIDE] = side
         if m.buf is not None:
             buf[at_work:at_out] = m.buf[at_work:at_out]
-        m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n, _step.N_WORK), 0
+        m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n + 1, _step.N_WORK), 0
         rows = buf[at_out:].reshape(POOL_ROWS, 4 * n + 2)
         rows.setflags(write=False)
         m.feet_rows = list(rows[:, :3 * n].reshape(POOL_ROWS, n, 3))
