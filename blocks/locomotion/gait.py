@@ -89,20 +89,21 @@ class _Memo:
     step made. For the compiled step: its buffer ``buf`` (kernels.gait_step.layout: made
     anew every POOL_ROWS steps, one row of outputs a step, ``row`` the next) with the two
     halves of the legs' swing state (``work``), each with the state it holds (``held``: a
-    dict; ``values``: its entries the step does not make each time, and the arrays of
-    its automaton states; ``v_bodies``: its v_body and array), ``side`` the one the last step
+    dict; ``arrays``: its leg_state, contact, jam count and v_body as output), ``side``
+    the one the last step
     wrote; the arrays of the rows of outputs (``feet_rows``, ``psi_rows``, ``v_rows``);
-    ``python``: the inputs are none it takes (the plain-Python update for the run)."""
+    ``python``: the plain-Python update for the run (no compiled step, or inputs it does
+    not take)."""
 
     __slots__ = ("state", "leg_state", "contact", "states", "v", "v_body", "out", "d_out",
-                 "buf", "work", "held", "values", "v_bodies", "side", "feet_rows", "psi_rows", "v_rows", "row", "python")
+                 "buf", "work", "held", "arrays", "side", "feet_rows", "psi_rows", "v_rows", "row", "python")
 
-    def __init__(self):
+    def __init__(self, python: bool):
         self.state = self.leg_state = self.contact = self.v = self.v_body = self.out = self.d_out = None
         self.states = {}
         self.buf = self.work = self.feet_rows = self.psi_rows = self.v_rows = None
-        self.held, self.values, self.v_bodies, self.side = [None, None], [None, None], [None, None], 0
-        self.row, self.python = POOL_ROWS, False
+        self.held, self.arrays, self.side = [None, None], [None, None], 0
+        self.row, self.python = POOL_ROWS, python
 
 
 _ALL_CHANGED = _step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED | _step.V_CHANGED
@@ -334,7 +335,7 @@ class GaitController(Block):
                 "speed_int": 0.0, "waited": 0.0}
 
     def make_cache(self):
-        return _Memo()
+        return _Memo(not self._compiled)
 
     def output(self, t, u, x, s):
         """The compiled step's output for the state it made; else the state's arrays,
@@ -386,7 +387,7 @@ class GaitController(Block):
         kernel is not compiled yet, or the inputs are of types it does not take)
         :meth:`_update_python`."""
         d, m = s.d, s.cache
-        if not self._compiled or m.python:
+        if m.python:
             return self._update_python(t, u, x, s)
         side = m.side
         changed = 0
@@ -402,8 +403,7 @@ class GaitController(Block):
             self._new_buffer(m, side)
             row = 0
         try:
-            phi, beta, target, freq, jams, vx, vy, flags = _COMPILED[0](
-                u.c, u.c_dot, u.rpy, u.omega, u.v_d, u.slip, u.f_cmd, m.buf)
+            phi, beta, target, freq, jams, vx, vy, flags = _COMPILED[0](*u, m.buf)   # (the inputs in order)
         except TypeError:                   # inputs of types the kernel does not take
             m.python = True
             return self._update_python(t, u, x, s)
@@ -415,39 +415,36 @@ class GaitController(Block):
             return self._update_python(t, u, x, s)
         m.row, m.side = row + 1, 1 - side
         feet, psi = m.feet_rows[row], m.psi_rows[row]
-        values, v_body = m.values[side], m.v_bodies[side]
+        new = d.copy()      # (the entries not changed: the state's a step never changes in place)
+        new["phi"], new["beta"], new["target"], new["jam_count"], new["freq"] = phi, beta, target, jams, freq
+        new["foot"], new["psi"] = feet.tolist(), psi.tolist()
+        leg_state, contact, jam_count, v_body = m.arrays[side]
         flags |= changed
         if flags & _step.V_CHANGED:
-            v_body = [vx, vy], m.v_rows[row]
+            new["v_body"], v_body = [vx, vy], m.v_rows[row]
         if flags & ~_step.V_CHANGED:
-            values = self._changed(t, s, m, m.work[1 - side, :self._n], flags, values)
-        m.values[1 - side], m.v_bodies[1 - side] = values, v_body
-        (state, start, mid, jam_left, speed_int, leg_state, contact), (v, v_body) = values, v_body
-        m.out = (contact, feet, leg_state, psi, beta, freq, int(jams), v_body)
-        m.held[1 - side] = m.d_out = new = {
-            "phi": phi, "beta": beta, "target": target, "state": state, "foot": feet.tolist(), "start": start,
-            "mid": mid, "jam_left": jam_left, "jam_count": jams, "freq": freq, "psi": psi.tolist(),
-            "v_body": v, "speed_int": speed_int, "waited": 0.0}
+            leg_state, contact, jam_count = self._changed(t, s, m, m.work[1 - side, :self._n], flags, new)
+        m.arrays[1 - side] = leg_state, contact, jam_count, v_body
+        m.out = (contact, feet, leg_state, psi, beta, freq, jam_count, v_body)
+        m.held[1 - side] = m.d_out = new
         return new
 
-    def _changed(self, t, s, m, work, flags, values) -> tuple:
-        """The entries of the new state (and their arrays) that the compiled step changed,
-        from its swing state ``work`` (the legs' rows) and its ``flags``; the jams'
-        message."""
-        state, start, mid, jam_left, speed_int, leg_state, contact = values
+    def _changed(self, t, s, m, work, flags, new) -> tuple:
+        """The entries of the new state ``new`` that the compiled step changed, from its
+        swing state ``work`` (the legs' rows) and its ``flags``; the jams' message. Returns
+        the arrays of the automaton states and the jam count."""
         if flags & _step.STATE_CHANGED:
-            state = [int(q) if q.is_integer() else q for q in work[:, _step.STATE].tolist()]
-            leg_state, contact = self._state_arrays(state, m)
+            new["state"] = [int(q) if q.is_integer() else q for q in work[:, _step.STATE].tolist()]
         if flags & _step.START_CHANGED:
-            start = work[:, _step.START:_step.START + 3].tolist()
+            new["start"] = work[:, _step.START:_step.START + 3].tolist()
         if flags & _step.MID_CHANGED:
-            mid = work[:, _step.MID:_step.MID + 3].tolist()
+            new["mid"] = work[:, _step.MID:_step.MID + 3].tolist()
         if flags & _step.JAM_CHANGED:
-            jam_left = work[:, _step.JAM_LEFT].tolist()
+            new["jam_left"] = work[:, _step.JAM_LEFT].tolist()
         jammed = flags >> _step.JAMMED_LEGS
         if jammed:
             s.note(t, "jammed: " + ", ".join(name for i, name in enumerate(self.creature.leg_names) if jammed >> i & 1))
-        return state, start, mid, jam_left, speed_int, leg_state, contact
+        return (*self._state_arrays(new["state"], m), int(new["jam_count"]))
 
     def _load(self, d, m, side) -> bool:
         """Half ``side`` of the compiled step's swing state from the discrete state d;
@@ -466,7 +463,7 @@ class GaitController(Block):
             m.held[side] = None
             return False
         m.held[side] = d
-        m.values[side] = (d["state"], d["start"], d["mid"], d["jam_left"], d["speed_int"], None, None)
+        m.arrays[side] = None, None, None, None
         return True
 
     def _new_buffer(self, m, side) -> None:
