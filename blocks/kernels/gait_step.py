@@ -37,9 +37,10 @@ GAIT = DUTY, KEEP_LO, KEEP_HI, BAND_LO, BAND_HI, FREQ_A, FREQ_B, PHASES = range(
 #: swing (3), the time a jam still recovers, its automaton state (Figure 4's number), its
 #: foot (3); then the step's scratch: the set-down point (2).
 WORK = START, MID, JAM_LEFT, STATE, FOOT, SET_DOWN, N_WORK = 0, 3, 6, 7, 8, 11, 13
-#: Bits of the step's flags: which parts of the swing state changed; the legs that
-#: jammed at this step are the bits from JAMMED_LEGS up (leg i: 1 << (JAMMED_LEGS + i)).
-STATE_CHANGED, START_CHANGED, MID_CHANGED, JAM_CHANGED, V_CHANGED, JAMMED_LEGS = 1, 2, 4, 8, 16, 5
+#: Bits of the step's flags: which parts of the state changed (the legs' automaton states,
+#: start, mid, jam_left; v_body; beta, target or the jam count); the legs that jammed at
+#: this step are the bits from JAMMED_LEGS up (leg i: 1 << (JAMMED_LEGS + i)).
+STATE_CHANGED, START_CHANGED, MID_CHANGED, JAM_CHANGED, V_CHANGED, GAIT_CHANGED, JAMMED_LEGS = 1, 2, 4, 8, 16, 32, 6
 
 #: The first entries of the step's buffer (:func:`layout`): the legs, the gaits, the
 #: constants' row width, the rows of outputs, where the swing state, the rows of outputs
@@ -72,9 +73,9 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
     constants, the swing state ``work`` and the rows of outputs ``out``): from the swing
     state ``work[side]`` (the legs' rows :data:`WORK`, the clock's :data:`CLOCK`) into
     ``work[1 - side]``; into ``out[row]``: the feet (3 n, leg by leg), the legs' phases
-    (n), v_body (2). Returns (phi, beta, target, freq, jam count, v_body x, v_body y,
-    flags: :data:`STATE_CHANGED` ..., the legs that jammed; -1 for inputs of other sizes
-    than the legs', nothing done)."""
+    (n), v_body (2). Returns (phi, freq, flags: :data:`STATE_CHANGED` ..., the legs that
+    jammed; -1 for inputs of other sizes than the legs', nothing done): what else changed
+    is read from the buffer."""
     n, n_gaits, width, n_rows = int(buf[N_LEGS]), int(buf[N_GAITS]), int(buf[WIDTH]), int(buf[N_ROWS])
     at_work, at_out, end = int(buf[AT_WORK]), int(buf[AT_OUT]), int(buf[END])
     side, row = int(buf[SIDE]), int(buf[ROW])
@@ -86,7 +87,7 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
     if (slip.shape[0] != n or f_cmd.shape[0] != n or f_cmd.shape[1] != 3 or c.shape[0] != 3 or c_dot.shape[0] != 3
             or rpy.shape[0] != 3 or omega.shape[0] != 3 or v_d.shape[0] != 2 or buf.shape[0] != end
             or row >= n_rows):
-        return phi0, beta, target_f, 0.0, jams, 0.0, 0.0, -1
+        return phi0, 0.0, -1
     par, legs, gaits = const[0], const[1:1 + n], const[1 + n:]
     new[:, :] = old
     h = par[H]
@@ -285,9 +286,11 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
             lateral = weight * (-syaw * ox + cyaw * oy)
             v_x, v_y = vdx - syaw * lateral, vdy + cyaw * lateral
     out[row, 4 * n], out[row, 4 * n + 1] = v_x, v_y
+    if not (beta == old[n, BETA] and target == old[n, TARGET] and jams == old[n, JAM_COUNT]):
+        flags |= GAIT_CHANGED
     new[n, PHI], new[n, BETA], new[n, TARGET], new[n, JAM_COUNT] = phi, beta, target, jams
     if not (v_x == old[n, VX] and v_y == old[n, VY]):
         flags |= V_CHANGED
     new[n, VX], new[n, VY] = v_x, v_y
     buf[SIDE], buf[ROW] = 1 - side, row + 1
-    return phi, beta, float(target), freq, jams, v_x, v_y, flags
+    return phi, freq, flags

@@ -89,8 +89,8 @@ class _Memo:
     step made. For the compiled step: its buffer ``buf`` (kernels.gait_step.layout: made
     anew every POOL_ROWS steps, one row of outputs a step, ``row`` the next) with the two
     halves of the legs' swing state (``work``), each with the state it holds (``held``: a
-    dict; ``arrays``: its leg_state, contact, jam count and v_body as output), ``side``
-    the one the last step
+    dict; ``arrays``: its leg_state, contact, beta, jam count and v_body as output),
+    ``side`` the one the last step
     wrote; the arrays of the rows of outputs (``feet_rows``, ``psi_rows``, ``v_rows``);
     ``python``: the plain-Python update for the run (no compiled step, or inputs it does
     not take)."""
@@ -106,7 +106,8 @@ class _Memo:
         self.row, self.python = POOL_ROWS, python
 
 
-_ALL_CHANGED = _step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED | _step.V_CHANGED
+_ALL_CHANGED = (_step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED | _step.V_CHANGED
+                | _step.GAIT_CHANGED)
 
 
 @register("gait.GaitController")
@@ -403,7 +404,7 @@ class GaitController(Block):
             self._new_buffer(m, side)
             row = 0
         try:
-            phi, beta, target, freq, jams, vx, vy, flags = _COMPILED[0](*u, m.buf)   # (the inputs in order)
+            phi, freq, flags = _COMPILED[0](*u, m.buf)   # (the inputs in order)
         except TypeError:                   # inputs of types the kernel does not take
             m.python = True
             return self._update_python(t, u, x, s)
@@ -415,36 +416,49 @@ class GaitController(Block):
             return self._update_python(t, u, x, s)
         m.row, m.side = row + 1, 1 - side
         feet, psi = m.feet_rows[row], m.psi_rows[row]
-        new = d.copy()      # (the entries not changed: the state's a step never changes in place)
-        new["phi"], new["beta"], new["target"], new["jam_count"], new["freq"] = phi, beta, target, jams, freq
-        new["foot"], new["psi"] = feet.tolist(), psi.tolist()
-        leg_state, contact, jam_count, v_body = m.arrays[side]
+        new = d.copy()      # (the entries not changed: a step's state is never changed in place)
+        new["phi"], new["freq"], new["foot"], new["psi"] = phi, freq, feet.tolist(), psi.tolist()
+        arrays = m.arrays[side]
         flags |= changed
-        if flags & _step.V_CHANGED:
-            new["v_body"], v_body = [vx, vy], m.v_rows[row]
-        if flags & ~_step.V_CHANGED:
-            leg_state, contact, jam_count = self._changed(t, s, m, m.work[1 - side, :self._n], flags, new)
-        m.arrays[1 - side] = leg_state, contact, jam_count, v_body
+        if flags == _step.V_CHANGED:        # (the sway of a static gait: at every step)
+            v_body = m.v_rows[row]
+            new["v_body"], arrays = v_body.tolist(), (*arrays[:4], v_body)
+        elif flags:
+            arrays = self._changed(t, s, m, m.work[1 - side], flags, new, arrays, row, changed)
+        m.arrays[1 - side] = arrays
+        leg_state, contact, beta, jam_count, v_body = arrays
         m.out = (contact, feet, leg_state, psi, beta, freq, jam_count, v_body)
         m.held[1 - side] = m.d_out = new
         return new
 
-    def _changed(self, t, s, m, work, flags, new) -> tuple:
+    def _changed(self, t, s, m, work, flags, new, arrays, row, loaded) -> tuple:
         """The entries of the new state ``new`` that the compiled step changed, from its
-        swing state ``work`` (the legs' rows) and its ``flags``; the jams' message. Returns
-        the arrays of the automaton states and the jam count."""
+        swing state ``work`` and its ``flags`` (all, and ``waited``, for a state
+        ``loaded``); the jams' message. Returns the output's arrays of the automaton
+        states, beta, the jam count and v_body (``arrays`` those of the old state)."""
+        leg_state, contact, beta, jam_count, v_body = arrays
+        n = self._n
+        if flags & _step.V_CHANGED:
+            v_body = m.v_rows[row]
+            new["v_body"] = v_body.tolist()
+        if flags & _step.GAIT_CHANGED:
+            beta, target, jams = work[n, _step.BETA:_step.JAM_COUNT + 1].tolist()
+            new["beta"], new["target"], new["jam_count"], jam_count = beta, target, jams, int(jams)
+        if loaded:
+            new["waited"] = 0.0
         if flags & _step.STATE_CHANGED:
-            new["state"] = [int(q) if q.is_integer() else q for q in work[:, _step.STATE].tolist()]
+            new["state"] = [int(q) if q.is_integer() else q for q in work[:n, _step.STATE].tolist()]
+            leg_state, contact = self._state_arrays(new["state"], m)
         if flags & _step.START_CHANGED:
-            new["start"] = work[:, _step.START:_step.START + 3].tolist()
+            new["start"] = work[:n, _step.START:_step.START + 3].tolist()
         if flags & _step.MID_CHANGED:
-            new["mid"] = work[:, _step.MID:_step.MID + 3].tolist()
+            new["mid"] = work[:n, _step.MID:_step.MID + 3].tolist()
         if flags & _step.JAM_CHANGED:
-            new["jam_left"] = work[:, _step.JAM_LEFT].tolist()
+            new["jam_left"] = work[:n, _step.JAM_LEFT].tolist()
         jammed = flags >> _step.JAMMED_LEGS
         if jammed:
             s.note(t, "jammed: " + ", ".join(name for i, name in enumerate(self.creature.leg_names) if jammed >> i & 1))
-        return (*self._state_arrays(new["state"], m), int(new["jam_count"]))
+        return leg_state, contact, beta, jam_count, v_body
 
     def _load(self, d, m, side) -> bool:
         """Half ``side`` of the compiled step's swing state from the discrete state d;
@@ -463,7 +477,7 @@ class GaitController(Block):
             m.held[side] = None
             return False
         m.held[side] = d
-        m.arrays[side] = None, None, None, None
+        m.arrays[side] = None, None, None, None, None
         return True
 
     def _new_buffer(self, m, side) -> None:
