@@ -41,7 +41,6 @@ from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
-_ND = np.ndarray
 #: The forward speed error is integrated only within this share of the command (not the start).
 INTEGRATE_BAND = 0.5
 _CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
@@ -58,18 +57,20 @@ def _wrap_phase(d):
     return (d + 0.5) % 1.0 - 0.5
 
 
-_COMPILED: list = []     # the compiled step once asked for (None: the plain-Python twin)
+_COMPILED: list = []     # [the compiled step] once asked for (None: the plain-Python update)
 
 
 def compiled_step():
-    """kernels.gait_step.gait_step compiled (:func:`.jit.optional`), asked for once per
-    process; None when a cold cache's warm-up is still compiling it (or without numba's
-    JIT): the plain-Python update runs then, with the same floats."""
+    """kernels.gait_step.gait_step compiled (:func:`.jit.optional`, unless this process has
+    it already), asked for once per process; None when a cold cache's warm-up is still
+    compiling it (or without numba's JIT): the plain-Python update runs then, with the
+    same floats. It compiles nothing more: numba would compile a call of other argument
+    types than the declared (even of other layouts), which raises TypeError instead."""
     if not _COMPILED:
         from gaitflow.blocks.kernels import jit
-        kernel = jit.optional(_step.gait_step)
+        kernel = _step.gait_step if _step.gait_step.signatures else jit.optional(_step.gait_step)
         if kernel is not None:
-            kernel.disable_compile()    # inputs of other types raise TypeError: the twin takes them
+            kernel.disable_compile()
         _COMPILED.append(kernel)
     return _COMPILED[0]
 
@@ -79,31 +80,37 @@ POOL_ROWS = 256
 
 
 class _Memo:
-    """A run's solver cache of the gait controller, not state: what a discrete state (a
-    dict, never changed in place: a state copied or set from outside is another) was
-    made from, for the dicts the compiled step made.
+    """A run's solver cache of the gait controller, not state: what the discrete states
+    (dicts, never changed in place: a state copied or set from outside is another dict)
+    were made from.
 
-    For the output: the arrays of the automaton states and v_body last output and the
-    lists they were made from (``states``: the arrays of the automaton states seen, by
-    their tuple); ``out``, the whole output of the state ``d_out``, which the compiled
-    step made. For the compiled step: its buffer ``buf`` (kernels.gait_step.layout: made
-    anew every POOL_ROWS steps, one row of outputs a step, ``row`` the next) with the two
-    halves of the legs' swing state (``work``), each with the state it holds (``held``: a
-    dict; ``arrays``: its leg_state, contact, beta, jam count and v_body as output),
-    ``side`` the one the last step
-    wrote; the arrays of the rows of outputs (``feet_rows``, ``psi_rows``, ``v_rows``);
-    ``python``: the plain-Python update for the run (no compiled step, or inputs it does
-    not take)."""
+    For the output: the arrays of the automaton states and of v_body last output, with
+    the lists they were made from (``states``: the automaton states' arrays by their
+    tuple, made once: a stride goes through a few); ``out``, the whole output of the
+    state ``d_out``, which the compiled step made.
+
+    For the compiled step: its buffer ``buf`` (kernels.gait_step.layout, made anew every
+    POOL_ROWS steps: a row of outputs a step, ``row`` the next), whose two halves of the
+    swing state (``work``) each hold a state (``held``: the dict; ``arrays``: its
+    leg_state, contact, beta, jam count and v_body as output), ``side`` the one the last
+    step wrote; the read-only arrays of the rows (``feet_rows``, ``psi_rows``,
+    ``v_rows``); ``kernel``, the step. ``python``: the plain-Python update for the run (no
+    compiled step, or inputs it does not take)."""
 
     __slots__ = ("state", "leg_state", "contact", "states", "v", "v_body", "out", "d_out",
-                 "buf", "work", "held", "arrays", "side", "feet_rows", "psi_rows", "v_rows", "row", "python")
+                 "buf", "work", "held", "arrays", "side", "feet_rows", "psi_rows", "v_rows", "kernel", "row",
+                 "python")
 
-    def __init__(self, python: bool):
+    def __init__(self, kernel):
         self.state = self.leg_state = self.contact = self.v = self.v_body = self.out = self.d_out = None
         self.states = {}
         self.buf = self.work = self.feet_rows = self.psi_rows = self.v_rows = None
         self.held, self.arrays, self.side = [None, None], [None, None], 0
-        self.row, self.python = POOL_ROWS, python
+        self.kernel, self.row, self.python = kernel, POOL_ROWS, kernel is None
+
+    def __deepcopy__(self, memo):
+        """A copy starts empty (its arrays are views of its buffer: a cache is made anew)."""
+        return _Memo(self.kernel)
 
 
 _ALL_CHANGED = (_step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED | _step.V_CHANGED
@@ -148,6 +155,9 @@ class GaitController(Block):
     stands (a walk at zero speed would step in place, its long stances carrying the body
     out of the hips' reach). When either is faster the clock goes on from where it
     stopped: the leg that was due lifts first.
+
+    On flat ground with balance off the step is compiled (kernels.gait_step, once its
+    kernel is in the compile cache), to the same floats as the plain-Python update.
     """
 
     params = (_CREATURE, TERRAIN,
@@ -336,7 +346,7 @@ class GaitController(Block):
                 "speed_int": 0.0, "waited": 0.0}
 
     def make_cache(self):
-        return _Memo(not self._compiled)
+        return _Memo(compiled_step() if self._compiled else None)
 
     def output(self, t, u, x, s):
         """The compiled step's output for the state it made; else the state's arrays,
@@ -404,7 +414,7 @@ class GaitController(Block):
             self._new_buffer(m, side)
             row = 0
         try:
-            phi, freq, flags = _COMPILED[0](*u, m.buf)   # (the inputs in order)
+            phi, freq, flags = m.kernel(*u, m.buf)   # (the inputs in order)
         except TypeError:                   # inputs of types the kernel does not take
             m.python = True
             return self._update_python(t, u, x, s)
@@ -520,7 +530,7 @@ class GaitController(Block):
             target = self._next_gait(target, speed, speed_cmd)
         beta = d["beta"]
         step = self._blend_step
-        beta = min(beta + step, target) if target > beta else max(beta - step, target)
+        beta = float(min(beta + step, target) if target > beta else max(beta - step, target))   # (a float index)
         in_gait = self._in_gait.get(beta)
         duty, offsets = self._blend(beta) if in_gait is None else in_gait
         # world yaw rate: third row of R (Z-Y-X) times omega_B
