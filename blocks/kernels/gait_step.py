@@ -8,10 +8,10 @@ operation for operation, in the same order, so that the floats are the same to t
 bit: Python's ``min``/``max`` are written out as the comparisons they make, sums left to
 right, ``math.hypot`` is CPython's (:func:`.leg_kinematics.py_hypot`).
 
-The block packs its constants once into the rows of one array: the parameters
-(:data:`PAR`), a row per leg (:data:`LEG`), a row per gait (:data:`GAIT`). The legs'
-swing state (:data:`WORK` columns per leg) is in two halves: a step reads one and
-writes the other, so a state can be stepped from again.
+Everything the step reads and writes but its inputs is in the rows of one array (few
+arguments: numba's call costs per argument), :data:`HEADER`: the constants, the swing
+state in two halves (a step reads one and writes the other, so that a state can be
+stepped from again) and the rows of outputs the block hands on, one a step.
 """
 from __future__ import annotations
 
@@ -23,14 +23,13 @@ from gaitflow.blocks.kernels.jit import njit
 from gaitflow.blocks.kernels.leg_kinematics import py_hypot
 
 STANCE, LIFT, PLACE, JAMMED = 4.0, 1.0, 2.0, 3.0
-#: Entries of the constants' first row: sample period, blend step, k_velocity,
+#: Entries of the parameters' row: sample period, blend step, k_velocity,
 #: slide_speed, stand_speed, k_sway, jam_recovery_time, swing_height, the ground's height.
 PAR = H, BLEND_STEP, K_VELOCITY, SLIDE_SPEED, STAND_SPEED, K_SWAY, RECOVERY, SWING_HEIGHT, FLAT_Z = range(9)
-#: Columns of a leg's row (the n rows after the first): the stance offset's (x, y) in the
-#: body frame, the set-down point's bounds (90 % of the reach) and the operational range
+#: Columns of a leg's row of constants: the stance offset's (x, y) in the body frame, the set-down point's bounds (90 % of the reach) and the operational range
 #: (forward, backward as a negative number, sideways).
 LEG = OX, OY, FWD_LO, FWD_HI, LAT_LO, LAT_HI, REACH_FWD, BACK, REACH_LAT = range(9)
-#: Columns of a gait's row (the last rows): duty factor, the speeds it is kept between,
+#: Columns of a gait's row: duty factor, the speeds it is kept between,
 #: its speed band, the stride frequency's a and b (a + b speed), the legs' phase offsets.
 GAIT = DUTY, KEEP_LO, KEEP_HI, BAND_LO, BAND_HI, FREQ_A, FREQ_B, PHASES = range(8)
 #: Columns of a leg's swing state: where it left the ground (3), the centre of its
@@ -42,12 +41,13 @@ WORK = START, MID, JAM_LEFT, STATE, FOOT, SET_DOWN, N_WORK = 0, 3, 6, 7, 8, 11, 
 #: this step are the bits from JAMMED_LEGS up (leg i: 1 << (JAMMED_LEGS + i)).
 STATE_CHANGED, START_CHANGED, MID_CHANGED, JAM_CHANGED, V_CHANGED, GAIT_CHANGED, JAMMED_LEGS = 1, 2, 4, 8, 16, 32, 6
 
-#: The first entries of the step's buffer (:func:`layout`): the legs, the gaits, the
-#: constants' row width, the rows of outputs, where the swing state, the rows of outputs
-#: and the buffer end; the half of the swing state to step from and the row of outputs
-#: to write (the step sets them to the next); the constants follow.
-HEADER = N_LEGS, N_GAITS, WIDTH, N_ROWS, AT_WORK, AT_OUT, END, SIDE, ROW = range(9)
-AT_CONST = len(HEADER)
+#: The first row of the step's buffer (:func:`layout`): the legs, the gaits, the rows of
+#: outputs, the first rows of the swing state and of the outputs, the buffer's rows; the
+#: half of the swing state to step from and the row of outputs to write (the step sets
+#: them to the next ones). Then a row of parameters (:data:`PAR`), a row per leg
+#: (:data:`LEG`), a row per gait (:data:`GAIT`), the two halves of the swing state (a row
+#: per leg, :data:`WORK`, and one of :data:`CLOCK`), the rows of outputs.
+HEADER = N_LEGS, N_GAITS, N_ROWS, AT_WORK, AT_OUT, END, SIDE, ROW = range(8)
 #: Columns of the row after the legs' in a half of the swing state: the clock's and the
 #: gait's state, and v_body.
 CLOCK = PHI, BETA, TARGET, JAM_COUNT, VX, VY = range(6)
@@ -55,41 +55,42 @@ CLOCK = PHI, BETA, TARGET, JAM_COUNT, VX, VY = range(6)
 _IN1 = types.Array(types.float64, 1, "A", readonly=True)
 #: c, c_dot, rpy, omega, v_d, slip, f_cmd, buffer
 SIGNATURE = (_IN1, _IN1, _IN1, _IN1, _IN1, types.Array(types.boolean, 1, "A", readonly=True),
-             types.Array(types.float64, 2, "A", readonly=True), types.float64[::1])
+             types.Array(types.float64, 2, "A", readonly=True), types.float64[:, ::1])
 
 
-def layout(n_legs: int, n_gaits: int, width: int, n_rows: int) -> list[int]:
-    """The step's buffer's :data:`HEADER` (side and row 0): after it the constants (1 +
-    n_legs + n_gaits rows of width), the swing state (two halves of n_legs + 1 rows of
-    N_WORK: the legs', the clock's) and the rows of outputs (n_rows of 4 n_legs + 2)."""
-    work = AT_CONST + (1 + n_legs + n_gaits) * width
-    out = work + 2 * (n_legs + 1) * N_WORK
-    return [n_legs, n_gaits, width, n_rows, work, out, out + n_rows * (4 * n_legs + 2), 0, 0]
+def layout(n_legs: int, n_gaits: int, n_rows: int) -> tuple[list[int], int]:
+    """The step's buffer's first row (:data:`HEADER`, side and row 0) and its width: rows
+    of constants, the two halves of the swing state (n_legs + 1 rows each) and n_rows
+    rows of outputs (the feet, 3 n_legs, the phases, n_legs, v_body, 2)."""
+    work = 2 + n_legs + n_gaits
+    out = work + 2 * (n_legs + 1)
+    width = max(len(HEADER), len(PAR), len(LEG), PHASES + n_legs, N_WORK, 4 * n_legs + 2)
+    return [n_legs, n_gaits, n_rows, work, out, out + n_rows, 0, 0], width
 
 
 @njit(signature=SIGNATURE)
 def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
-    """One step of the gait controller in the buffer ``buf`` (:func:`layout`: its
-    constants, the swing state ``work`` and the rows of outputs ``out``): from the swing
-    state ``work[side]`` (the legs' rows :data:`WORK`, the clock's :data:`CLOCK`) into
-    ``work[1 - side]``; into ``out[row]``: the feet (3 n, leg by leg), the legs' phases
-    (n), v_body (2). Returns (phi, freq, flags: :data:`STATE_CHANGED` ..., the legs that
-    jammed; -1 for inputs of other sizes than the legs', nothing done): what else changed
-    is read from the buffer."""
-    n, n_gaits, width, n_rows = int(buf[N_LEGS]), int(buf[N_GAITS]), int(buf[WIDTH]), int(buf[N_ROWS])
-    at_work, at_out, end = int(buf[AT_WORK]), int(buf[AT_OUT]), int(buf[END])
-    side, row = int(buf[SIDE]), int(buf[ROW])
-    const = buf[AT_CONST:at_work].reshape((1 + n + n_gaits, width))
-    work = buf[at_work:at_out].reshape((2, n + 1, N_WORK))
-    out = buf[at_out:end].reshape((n_rows, 4 * n + 2))
-    old, new = work[side], work[1 - side]
-    phi0, beta, target_f, jams = old[n, PHI], old[n, BETA], old[n, TARGET], old[n, JAM_COUNT]
+    """One step of the gait controller in the buffer ``buf`` (:data:`HEADER`): from the
+    swing state's half ``side`` (the legs' rows :data:`WORK`, the clock's :data:`CLOCK`)
+    into the other; into the output row ``row``: the feet (3 n, leg by leg), the legs'
+    phases (n), v_body (2). Returns (phi, freq, flags: :data:`STATE_CHANGED` ..., the legs
+    that jammed; -1 for inputs of other sizes than the legs', nothing done): what else
+    changed is read from the buffer."""
+    n, n_gaits, n_rows = int(buf[0, N_LEGS]), int(buf[0, N_GAITS]), int(buf[0, N_ROWS])
+    at_work, at_out, end = int(buf[0, AT_WORK]), int(buf[0, AT_OUT]), int(buf[0, END])
+    side, row = int(buf[0, SIDE]), int(buf[0, ROW])
     if (slip.shape[0] != n or f_cmd.shape[0] != n or f_cmd.shape[1] != 3 or c.shape[0] != 3 or c_dot.shape[0] != 3
             or rpy.shape[0] != 3 or omega.shape[0] != 3 or v_d.shape[0] != 2 or buf.shape[0] != end
-            or row >= n_rows):
-        return phi0, 0.0, -1
-    par, legs, gaits = const[0], const[1:1 + n], const[1 + n:]
-    new[:, :] = old
+            or row >= n_rows or buf.shape[1] < 4 * n + 2):
+        return 0.0, 0.0, -1
+    par, legs, gaits = buf[1], buf[2:2 + n], buf[2 + n:at_work]
+    old = buf[at_work + side * (n + 1):at_work + (side + 1) * (n + 1)]
+    new = buf[at_work + (1 - side) * (n + 1):at_work + (2 - side) * (n + 1)]
+    out = buf[at_out + row]
+    phi0, beta, target_f, jams = old[n, PHI], old[n, BETA], old[n, TARGET], old[n, JAM_COUNT]
+    for k in range(n + 1):          # (loops: numba's slice assignment costs seconds of compile)
+        for col in range(N_WORK):
+            new[k, col] = old[k, col]
     h = par[H]
     cx, cy = c[0], c[1]
     vx, vy = c_dot[0], c_dot[1]
@@ -164,7 +165,7 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
             p_i, p_j = gaits[i, PHASES + k], gaits[j, PHASES + k]
             offset = (p_i + a * ((p_j - p_i + 0.5) % 1.0 - 0.5)) % 1.0
         q = (phi - offset) % 1.0
-        out[row, 3 * n + k] = q
+        out[3 * n + k] = q
         ox, oy = legs[k, OX], legs[k, OY]
         ax, ay = cyaw * ox - syaw * oy, syaw * ox + cyaw * oy
         hx, hy = vx - wz * ay, vy + wz * ax
@@ -261,7 +262,7 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
             flags |= STATE_CHANGED
             new[k, STATE] = st
     for k in range(n):
-        out[row, 3 * k], out[row, 3 * k + 1], out[row, 3 * k + 2] = new[k, FOOT], new[k, FOOT + 1], new[k, FOOT + 2]
+        out[3 * k], out[3 * k + 1], out[3 * k + 2] = new[k, FOOT], new[k, FOOT + 1], new[k, FOOT + 2]
     v_x, v_y = vdx, vdy
     if duty > 0.5 and par[K_SWAY] > 0.0:       # else none (a trot balances dynamically)
         weight = (duty - 0.5) / 0.25
@@ -270,8 +271,8 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
         weight = weight * par[K_SWAY]
         next_lift, latest = -1, 0.0         # the stance foot latest in its stride (the first of equals)
         for k in range(n):
-            if new[k, STATE] == STANCE and (next_lift < 0 or out[row, 3 * n + k] > latest):
-                next_lift, latest = k, out[row, 3 * n + k]
+            if new[k, STATE] == STANCE and (next_lift < 0 or out[3 * n + k] > latest):
+                next_lift, latest = k, out[3 * n + k]
         if weight != 0.0 and next_lift >= 0:
             # toward the centroid of the next support (swing feet at their set-down points)
             sum_x, sum_y = 0.0, 0.0
@@ -285,12 +286,12 @@ def gait_step(c, c_dot, rpy, omega, v_d, slip, f_cmd, buf):
             oy = sum_y / (n - 1) - cy
             lateral = weight * (-syaw * ox + cyaw * oy)
             v_x, v_y = vdx - syaw * lateral, vdy + cyaw * lateral
-    out[row, 4 * n], out[row, 4 * n + 1] = v_x, v_y
+    out[4 * n], out[4 * n + 1] = v_x, v_y
     if not (beta == old[n, BETA] and target == old[n, TARGET] and jams == old[n, JAM_COUNT]):
         flags |= GAIT_CHANGED
     new[n, PHI], new[n, BETA], new[n, TARGET], new[n, JAM_COUNT] = phi, beta, target, jams
     if not (v_x == old[n, VX] and v_y == old[n, VY]):
         flags |= V_CHANGED
     new[n, VX], new[n, VY] = v_x, v_y
-    buf[SIDE], buf[ROW] = 1 - side, row + 1
+    buf[0, SIDE], buf[0, ROW] = 1 - side, row + 1
     return phi, freq, flags

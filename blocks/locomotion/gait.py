@@ -264,13 +264,11 @@ class GaitController(Block):
         rows = [par] + [[ox, oy, *geometry] for (ox, oy), geometry in zip(self._offsets_list, self._leg_geometry)]
         rows += [[duty, *keep, *band, *ab, *phases] for duty, keep, band, ab, phases in
                  zip(self._duties, self._keep_gait, self._bands, self._frequencies, self._phases)]
-        width = max(map(len, rows))
-        #: the step's buffer up to its swing state: its header and the constants
-        self._layout = _step.layout(c.n_legs, len(c.gaits), width, POOL_ROWS)
-        self._prefix = np.zeros(self._layout[_step.AT_WORK])
-        self._prefix[:_step.AT_CONST] = self._layout
-        for i, row in enumerate(rows):
-            self._prefix[_step.AT_CONST + i * width:_step.AT_CONST + i * width + len(row)] = row
+        #: the step's buffer up to its swing state: its first row and the constants
+        self._header, width = _step.layout(c.n_legs, len(c.gaits), POOL_ROWS)
+        self._prefix = np.zeros((self._header[_step.AT_WORK], width))
+        for i, row in enumerate([self._header] + rows):
+            self._prefix[i, :len(row)] = row
         super().__init__(name, p)
 
     def dim(self, name):
@@ -408,7 +406,7 @@ class GaitController(Block):
                 if not self._load(d, m, side):
                     return self._update_python(t, u, x, s)
                 changed = _ALL_CHANGED
-            m.buf[_step.SIDE] = side
+            m.buf[0, _step.SIDE] = side
         row = m.row
         if row == POOL_ROWS:
             self._new_buffer(m, side)
@@ -494,18 +492,18 @@ class GaitController(Block):
         """The compiled step's buffer anew (the swing state carried over, its half
         ``side`` to step from), its POOL_ROWS rows of outputs to write, one a step, and
         their read-only arrays (views: each row stays as it was written)."""
-        n, (at_work, at_out, end) = self._n, self._layout[_step.AT_WORK:_step.END + 1]
-        buf = np.empty(end)
+        n, (at_work, at_out, end) = self._n, self._header[_step.AT_WORK:_step.END + 1]
+        buf = np.empty((end, self._prefix.shape[1]))
         buf[:at_work] = self._prefix
-        buf[_step.SIDE] = side
+        buf[0, _step.SIDE] = side
         if m.buf is not None:
             buf[at_work:at_out] = m.buf[at_work:at_out]
-        m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n + 1, _step.N_WORK), 0
-        rows = buf[at_out:].reshape(POOL_ROWS, 4 * n + 2)
+        m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n + 1, -1), 0
+        rows = buf[at_out:]
         rows.setflags(write=False)
         m.feet_rows = list(rows[:, :3 * n].reshape(POOL_ROWS, n, 3))
         m.psi_rows = list(rows[:, 3 * n:4 * n])
-        m.v_rows = rows[:, 4 * n:]
+        m.v_rows = rows[:, 4 * n:4 * n + 2]
 
     def _update_python(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
