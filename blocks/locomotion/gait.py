@@ -57,22 +57,20 @@ def _wrap_phase(d):
     return (d + 0.5) % 1.0 - 0.5
 
 
-_COMPILED: list = []     # [the compiled step] once asked for (None: the plain-Python update)
-
-
 def compiled_step():
-    """kernels.gait_step.gait_step compiled (:func:`.jit.optional`, unless this process has
-    it already), asked for once per process; None when a cold cache's warm-up is still
-    compiling it (or without numba's JIT): the plain-Python update runs then, with the
-    same floats. It compiles nothing more: numba would compile a call of other argument
-    types than the declared (even of other layouts), which raises TypeError instead."""
-    if not _COMPILED:
+    """kernels.gait_step.gait_step compiled when this process may have it without
+    compiling it (:func:`.jit.optional`; asked per run: a long-lived process takes it up
+    once the warm-up has cached it), else None (a cold cache, or no numba JIT): the
+    plain-Python update runs then, with the same floats. Compiling is off once it is had:
+    numba would compile a call of other argument types or layouts than the declared
+    rather than convert them (such a call raises TypeError instead)."""
+    kernel = _step.gait_step
+    if not getattr(kernel, "signatures", None):
         from gaitflow.blocks.kernels import jit
-        kernel = _step.gait_step if _step.gait_step.signatures else jit.optional(_step.gait_step)
-        if kernel is not None:
-            kernel.disable_compile()
-        _COMPILED.append(kernel)
-    return _COMPILED[0]
+        kernel = jit.optional(kernel)
+    if kernel is not None:
+        kernel.disable_compile()
+    return kernel
 
 
 #: Rows of outputs the compiled step writes, allocated at a time (one row a step)
@@ -257,8 +255,8 @@ class GaitController(Block):
         self._stands = p.stand_speed > 0.0
         self._capture = p.balance == "capture"
         self._flat_z = float(self._terrain.z0) if type(self._terrain) is Flat else None
-        #: flat ground and balance off: the compiled step (kernels.gait_step) and its constants
-        self._compiled = self._flat_z is not None and not self._capture and compiled_step() is not None
+        #: flat ground and balance off: the compiled step (kernels.gait_step), and its constants
+        self._compiles = self._flat_z is not None and not self._capture
         par = [p.period, self._blend_step, p.k_velocity, p.slide_speed, p.stand_speed, p.k_sway,
                p.jam_recovery_time, c.swing_height, self._flat_z or 0.0]
         rows = [par] + [[ox, oy, *geometry] for (ox, oy), geometry in zip(self._offsets_list, self._leg_geometry)]
@@ -344,7 +342,7 @@ class GaitController(Block):
                 "speed_int": 0.0, "waited": 0.0}
 
     def make_cache(self):
-        return _Memo(compiled_step() if self._compiled else None)
+        return _Memo(compiled_step() if self._compiles else None)
 
     def output(self, t, u, x, s):
         """The compiled step's output for the state it made; else the state's arrays,

@@ -47,7 +47,7 @@ def paths(kernel, monkeypatch):
     """make(compiled, build, ...): build(...) (a block, a diagram) with the compiled step
     or without it (as on a cold cache)."""
     def make(compiled, build, *args, **kw):
-        monkeypatch.setattr(gait, "_COMPILED", [kernel if compiled else None])
+        monkeypatch.setattr(gait, "compiled_step", (lambda: kernel) if compiled else (lambda: None))
         return build(*args, **kw)
     return make
 
@@ -101,7 +101,7 @@ def test_step_by_step_the_compiled_step_is_its_twin_to_the_bit(blocks, paths, na
     n = len(legs["legs"])
     fast, twin = (paths(compiled, stepper, blocks, still(n), creature=legs, jam_recovery_time=32 * H, **params)
                   for compiled in (True, False))
-    assert fast.block._compiled and not twin.block._compiled
+    assert not fast.state.cache.python and twin.state.cache.python
     rng_inputs = np.random.default_rng(5)
     c = np.array([0.0, 0.0, 0.5])
     seen, betas = set(), set()
@@ -202,12 +202,11 @@ def test_inputs_the_kernel_does_not_take_go_to_the_twin(blocks, paths):
         assert fast.state.cache.python
 
 
-def test_the_kernel_is_optional_and_compiled_for_what_the_block_gives_it(blocks, kernel, monkeypatch):
+def test_the_kernel_is_optional_and_compiled_for_what_the_block_gives_it(blocks, kernel):
     """The warm-up compiles it for the next run (a cold run uses the twin); the declared
     signature is the one the block's calls take (compiling is off once it is had: a call
     of other types would go to the twin)."""
     assert ("gaitflow.blocks.kernels.gait_step", "gait_step") in warm_up.OPTIONAL
-    monkeypatch.setattr(gait, "_COMPILED", [])
     assert gait.compiled_step() is kernel and gait.compiled_step() is kernel
     dog = stepper(blocks, still(4), creature=creature("dog"))
     for _ in range(10):
