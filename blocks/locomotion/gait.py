@@ -230,7 +230,6 @@ class GaitController(Block):
                                     for leg in c.legs])
         self._reach_list = [leg.reach for leg in c.legs]
         self._n = c.n_legs
-        self._n_shape = (c.n_legs,)
         self._offsets_list = self._offsets_B.tolist()
         self._phases = [list(map(float, g.phase)) for g in c.gaits]
         self._duties = [float(g.duty) for g in c.gaits]
