@@ -91,8 +91,8 @@ class _Memo:
     POOL_ROWS steps: a row of outputs a step, ``row`` the next), whose two halves of the
     swing state (``work``) each hold a state (``held``: the dict; ``arrays``: its
     leg_state, contact, beta, jam count and v_body as output), ``side`` the one the last
-    step wrote; the read-only arrays of the rows (``feet_rows``, ``psi_rows``,
-    ``v_rows``); ``kernel``, the step. ``python``: the plain-Python update for the run (no
+    step wrote; the arrays of the rows (``feet_rows``, ``psi_rows``, ``v_rows``);
+    ``kernel``, the step. ``python``: the plain-Python update for the run (no
     compiled step, or inputs it does not take)."""
 
     __slots__ = ("state", "leg_state", "contact", "states", "v", "v_body", "out", "d_out",
@@ -345,8 +345,9 @@ class GaitController(Block):
 
     def output(self, t, u, x, s):
         """The compiled step's output for the state it made; else the state's arrays,
-        the automaton states' and v_body's made anew only when they changed (at a few
-        steps of a stride). All read-only: kept."""
+        the automaton states' and v_body's (read-only: kept) made anew only when they
+        changed (at a few steps of a stride). The feet and phases are writable, as a new
+        array's (their readers' kernels are compiled for those)."""
         d, m = s.d, s.cache
         if d is m.d_out:
             return m.out
@@ -363,8 +364,6 @@ class GaitController(Block):
             if type(v) is list:                 # (not one set from outside: linearize)
                 m.v, m.v_body = v, v_body
         feet, psi = np.array(d["foot"], dtype=float), np.array(d["psi"], dtype=float)
-        feet.setflags(write=False)
-        psi.setflags(write=False)
         return contact, feet, leg_state, psi, d["beta"], d["freq"], int(d["jam_count"]), v_body
 
     @staticmethod
@@ -488,7 +487,8 @@ class GaitController(Block):
     def _new_buffer(self, m, side) -> None:
         """The compiled step's buffer anew (the swing state carried over, its half
         ``side`` to step from), its POOL_ROWS rows of outputs to write, one a step, and
-        their read-only arrays (views: each row stays as it was written)."""
+        their arrays (views: each row stays as it was written; the feet and phases
+        writable, as the plain-Python output's, v_body read-only)."""
         n, (at_work, at_out, end) = self._n, self._header[_step.AT_WORK:_step.END + 1]
         buf = np.empty((end, self._prefix.shape[1]))
         buf[:at_work] = self._prefix
@@ -497,10 +497,10 @@ class GaitController(Block):
             buf[at_work:at_out] = m.buf[at_work:at_out]
         m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n + 1, -1), 0
         rows = buf[at_out:]
-        rows.setflags(write=False)
         m.feet_rows = list(rows[:, :3 * n].reshape(POOL_ROWS, n, 3))
         m.psi_rows = list(rows[:, 3 * n:4 * n])
-        m.v_rows = rows[:, 4 * n:4 * n + 2]
+        m.v_rows = rows[:, 4 * n:4 * n + 2].view()
+        m.v_rows.setflags(write=False)
 
     def _update_python(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
