@@ -27,6 +27,7 @@ from gaitflow.blocks.framework.block import Block, Port, SampleTime, State
 from gaitflow.blocks.framework.errors import GaitflowError
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
+from gaitflow.blocks.kernels import gait_step as _step
 from gaitflow.blocks.kernels.balance import (
     capture_offsets,
     lip_frequency,
@@ -40,7 +41,6 @@ from gaitflow.blocks.locomotion.creature import Creature, parse_creature
 from gaitflow.blocks.locomotion.ground import TERRAIN, make_terrain
 
 STANCE, LIFT, PLACE, JAMMED = 4, 1, 2, 3
-_F8 = np.dtype(float)
 #: The forward speed error is integrated only within this share of the command (not the start).
 INTEGRATE_BAND = 0.5
 _CREATURE = Param("creature", "any", doc="the creature (the mapping of a creature file; use ${creature})")
@@ -55,6 +55,64 @@ def creature_param(p) -> Creature:
 
 def _wrap_phase(d):
     return (d + 0.5) % 1.0 - 0.5
+
+
+def compiled_step():
+    """kernels.gait_step.gait_step compiled when this process may have it without
+    compiling it (:func:`.jit.optional`; asked per run: a long-lived process takes it up
+    once the warm-up has cached it), else None (a cold cache, or no numba JIT): the
+    plain-Python update runs then, with the same floats. Compiling is off once it is had:
+    numba would compile a call of other argument types or layouts than the declared
+    rather than convert them (such a call raises TypeError instead)."""
+    kernel = _step.gait_step
+    if not getattr(kernel, "signatures", None):
+        from gaitflow.blocks.kernels import jit
+        kernel = jit.optional(kernel)
+    if kernel is not None:
+        kernel.disable_compile()
+    return kernel
+
+
+#: Rows of outputs the compiled step writes, allocated at a time (one row a step)
+POOL_ROWS = 256
+
+
+class _Memo:
+    """A run's solver cache of the gait controller, not state: what the discrete states
+    (dicts, never changed in place: a state copied or set from outside is another dict)
+    were made from.
+
+    For the output: the arrays of the automaton states and of v_body last output, with
+    the lists they were made from (``states``: the automaton states' arrays by their
+    tuple, made once: a stride goes through a few); ``out``, the whole output of the
+    state ``d_out``, which the compiled step made.
+
+    For the compiled step: its buffer ``buf`` (kernels.gait_step.layout, made anew every
+    POOL_ROWS steps: a row of outputs a step, ``row`` the next), whose two halves of the
+    swing state (``work``) each hold a state (``held``: the dict; ``arrays``: its
+    leg_state, contact, beta, jam count and v_body as output), ``side`` the one the last
+    step wrote; the arrays of the rows (``feet_rows``, ``psi_rows``, ``v_rows``);
+    ``kernel``, the step. ``python``: the plain-Python update for the run (no
+    compiled step, or inputs it does not take)."""
+
+    __slots__ = ("state", "leg_state", "contact", "states", "v", "v_body", "out", "d_out",
+                 "buf", "work", "held", "arrays", "side", "feet_rows", "psi_rows", "v_rows", "kernel", "row",
+                 "python")
+
+    def __init__(self, kernel):
+        self.state = self.leg_state = self.contact = self.v = self.v_body = self.out = self.d_out = None
+        self.states = {}
+        self.buf = self.work = self.feet_rows = self.psi_rows = self.v_rows = None
+        self.held, self.arrays, self.side = [None, None], [None, None], 0
+        self.kernel, self.row, self.python = kernel, POOL_ROWS, kernel is None
+
+    def __deepcopy__(self, memo):
+        """A copy starts empty (its arrays are views of its buffer: a cache is made anew)."""
+        return _Memo(self.kernel)
+
+
+_ALL_CHANGED = (_step.STATE_CHANGED | _step.START_CHANGED | _step.MID_CHANGED | _step.JAM_CHANGED | _step.V_CHANGED
+                | _step.GAIT_CHANGED)
 
 
 @register("gait.GaitController")
@@ -95,6 +153,9 @@ class GaitController(Block):
     stands (a walk at zero speed would step in place, its long stances carrying the body
     out of the hips' reach). When either is faster the clock goes on from where it
     stopped: the leg that was due lifts first.
+
+    On flat ground with balance off the step is compiled (kernels.gait_step, once its
+    kernel is in the compile cache), to the same floats as the plain-Python update.
     """
 
     params = (_CREATURE, TERRAIN,
@@ -168,6 +229,7 @@ class GaitController(Block):
         self._offsets_B = np.array([[leg.hip_B[0] + leg.stance_offset[0], leg.hip_B[1] + leg.stance_offset[1]]
                                     for leg in c.legs])
         self._reach_list = [leg.reach for leg in c.legs]
+        self._n = c.n_legs
         self._offsets_list = self._offsets_B.tolist()
         self._phases = [list(map(float, g.phase)) for g in c.gaits]
         self._duties = [float(g.duty) for g in c.gaits]
@@ -192,6 +254,18 @@ class GaitController(Block):
         self._stands = p.stand_speed > 0.0
         self._capture = p.balance == "capture"
         self._flat_z = float(self._terrain.z0) if type(self._terrain) is Flat else None
+        #: flat ground and balance off: the compiled step (kernels.gait_step), and its constants
+        self._compiles = self._flat_z is not None and not self._capture
+        par = [p.period, self._blend_step, p.k_velocity, p.slide_speed, p.stand_speed, p.k_sway,
+               p.jam_recovery_time, c.swing_height, self._flat_z or 0.0]
+        rows = [par] + [[ox, oy, *geometry] for (ox, oy), geometry in zip(self._offsets_list, self._leg_geometry)]
+        rows += [[duty, *keep, *band, *ab, *phases] for duty, keep, band, ab, phases in
+                 zip(self._duties, self._keep_gait, self._bands, self._frequencies, self._phases)]
+        #: the step's buffer up to its swing state: its first row and the constants
+        self._header, width = _step.layout(c.n_legs, len(c.gaits), POOL_ROWS)
+        self._prefix = np.zeros((self._header[_step.AT_WORK], width))
+        for i, row in enumerate([self._header] + rows):
+            self._prefix[i, :len(row)] = row
         super().__init__(name, p)
 
     def dim(self, name):
@@ -267,37 +341,168 @@ class GaitController(Block):
                 "speed_int": 0.0, "waited": 0.0}
 
     def make_cache(self):
-        """The automaton states and v_body last output and their (read-only) arrays: made
-        anew only when they change (they change at a few steps of a stride)."""
-        return [None, None, None, None, None]
+        return _Memo(compiled_step() if self._compiles else None)
 
     def output(self, t, u, x, s):
-        d, cache = s.d, s.cache
+        """The compiled step's output for the state it made; else the state's arrays,
+        the automaton states' and v_body's (read-only: kept) made anew only when they
+        changed (at a few steps of a stride). The feet and phases are writable, as a new
+        array's (their readers' kernels are compiled for those)."""
+        d, m = s.d, s.cache
+        if d is m.d_out:
+            return m.out
         state, v = d["state"], d["v_body"]
-        if type(state) is not list or type(v) is not list:   # set from outside (linearize, a session)
-            cache = None
-        if cache is not None and cache[0] == state:
-            leg_state, contact = cache[1], cache[2]
+        if type(state) is list and m.state == state:
+            leg_state, contact = m.leg_state, m.contact
         else:
+            leg_state, contact = self._state_arrays(state, m)
+        if type(v) is list and m.v == v:
+            v_body = m.v_body
+        else:
+            v_body = np.array(v, dtype=float)
+            v_body.setflags(write=False)
+            if type(v) is list:                 # (not one set from outside: linearize)
+                m.v, m.v_body = v, v_body
+        feet, psi = np.array(d["foot"], dtype=float), np.array(d["psi"], dtype=float)
+        return contact, feet, leg_state, psi, d["beta"], d["freq"], int(d["jam_count"]), v_body
+
+    @staticmethod
+    def _state_arrays(state, m):
+        """leg_state and contact of the automaton states (kept in m for a list: a stride
+        goes through a few combinations, whose arrays are made once)."""
+        key = tuple(state) if type(state) is list else None     # (not one set from outside)
+        arrays = m.states.get(key)
+        if arrays is None:
             leg_state = np.array(state, dtype=np.int64)
             contact = leg_state == STANCE
             leg_state.setflags(write=False)     # kept: a reader must not change them
             contact.setflags(write=False)
-            if cache is not None:
-                cache[0], cache[1], cache[2] = state, leg_state, contact
-        if cache is not None and cache[3] == v:
-            v_body = cache[4]
-        else:
-            v_body = np.array(v, dtype=float)
-            v_body.setflags(write=False)
-            if cache is not None:
-                cache[3], cache[4] = v, v_body
-        feet, psi = np.array(d["foot"]), np.array(d["psi"])    # (floats: numpy's dtype argument costs more
-        if feet.dtype is not _F8 or psi.dtype is not _F8:        # than this check)
-            feet, psi = feet.astype(float), psi.astype(float)
-        return contact, feet, leg_state, psi, d["beta"], d["freq"], int(d["jam_count"]), v_body
+            arrays = leg_state, contact
+            if key is not None:
+                m.states[key] = arrays
+        if key is not None:
+            m.state, (m.leg_state, m.contact) = state, arrays
+        return arrays
 
     def update(self, t, u, x, s):
+        """One step of the phase clock and of every leg's automaton: compiled
+        (kernels.gait_step) on flat ground with balance off, from the memo's swing state
+        (read anew from a state no step made: the first, a copy, one set from outside),
+        the new state's lists and the outputs made from what it wrote. Else (or when the
+        kernel is not compiled yet, or the inputs are of types it does not take)
+        :meth:`_update_python`."""
+        d, m = s.d, s.cache
+        if m.python:
+            return self._update_python(t, u, x, s)
+        side = m.side
+        changed = 0
+        if d is not m.held[side]:
+            side = 1 - side             # a step again from the state before (a replay)?
+            if d is not m.held[side]:
+                if not self._load(d, m, side):
+                    return self._update_python(t, u, x, s)
+                changed = _ALL_CHANGED
+            m.buf[0, _step.SIDE] = side
+        row = m.row
+        if row == POOL_ROWS:
+            self._new_buffer(m, side)
+            row = 0
+        try:
+            phi, freq, flags = m.kernel(*u, m.buf)   # (the inputs in order)
+        except TypeError:                   # inputs of types the kernel does not take
+            m.python = True
+            return self._update_python(t, u, x, s)
+        except BaseException:
+            m.held[1 - side] = None         # half written
+            raise
+        if flags < 0:                       # of sizes it does not take
+            m.python = True
+            return self._update_python(t, u, x, s)
+        m.row, m.side = row + 1, 1 - side
+        feet, psi = m.feet_rows[row], m.psi_rows[row]
+        new = d.copy()      # (the entries not changed: a step's state is never changed in place)
+        new["phi"], new["freq"], new["foot"], new["psi"] = phi, freq, feet.tolist(), psi.tolist()
+        arrays = m.arrays[side]
+        flags |= changed
+        if flags == _step.V_CHANGED:        # (the sway of a static gait: at every step)
+            v_body = m.v_rows[row]
+            new["v_body"], arrays = v_body.tolist(), (*arrays[:4], v_body)
+        elif flags:
+            arrays = self._changed(t, s, m, m.work[1 - side], flags, new, arrays, row, changed)
+        m.arrays[1 - side] = arrays
+        leg_state, contact, beta, jam_count, v_body = arrays
+        m.out = (contact, feet, leg_state, psi, beta, freq, jam_count, v_body)
+        m.held[1 - side] = m.d_out = new
+        return new
+
+    def _changed(self, t, s, m, work, flags, new, arrays, row, loaded) -> tuple:
+        """The entries of the new state ``new`` that the compiled step changed, from its
+        swing state ``work`` and its ``flags`` (all, and ``waited``, for a state
+        ``loaded``); the jams' message. Returns the output's arrays of the automaton
+        states, beta, the jam count and v_body (``arrays`` those of the old state)."""
+        leg_state, contact, beta, jam_count, v_body = arrays
+        n = self._n
+        if flags & _step.V_CHANGED:
+            v_body = m.v_rows[row]
+            new["v_body"] = v_body.tolist()
+        if flags & _step.GAIT_CHANGED:
+            beta, target, jams = work[n, _step.BETA:_step.JAM_COUNT + 1].tolist()
+            new["beta"], new["target"], new["jam_count"], jam_count = beta, target, jams, int(jams)
+        if loaded:
+            new["waited"] = 0.0
+        if flags & _step.STATE_CHANGED:
+            new["state"] = [int(q) if q.is_integer() else q for q in work[:n, _step.STATE].tolist()]
+            leg_state, contact = self._state_arrays(new["state"], m)
+        if flags & _step.START_CHANGED:
+            new["start"] = work[:n, _step.START:_step.START + 3].tolist()
+        if flags & _step.MID_CHANGED:
+            new["mid"] = work[:n, _step.MID:_step.MID + 3].tolist()
+        if flags & _step.JAM_CHANGED:
+            new["jam_left"] = work[:n, _step.JAM_LEFT].tolist()
+        jammed = flags >> _step.JAMMED_LEGS
+        if jammed:
+            s.note(t, "jammed: " + ", ".join(name for i, name in enumerate(self.creature.leg_names) if jammed >> i & 1))
+        return leg_state, contact, beta, jam_count, v_body
+
+    def _load(self, d, m, side) -> bool:
+        """Half ``side`` of the compiled step's swing state from the discrete state d;
+        False when it cannot be made (the plain-Python update then)."""
+        if m.buf is None:
+            self._new_buffer(m, side)
+        work, n = m.work[side], self._n
+        try:
+            work[:n, _step.START:_step.START + 3] = d["start"]
+            work[:n, _step.MID:_step.MID + 3] = d["mid"]
+            work[:n, _step.JAM_LEFT] = d["jam_left"]
+            work[:n, _step.STATE] = d["state"]
+            work[:n, _step.FOOT:_step.FOOT + 3] = d["foot"]
+            work[n, :len(_step.CLOCK)] = d["phi"], d["beta"], d["target"], d["jam_count"], np.nan, np.nan
+        except (TypeError, ValueError):
+            m.held[side] = None
+            return False
+        m.held[side] = d
+        m.arrays[side] = None, None, None, None, None
+        return True
+
+    def _new_buffer(self, m, side) -> None:
+        """The compiled step's buffer anew (the swing state carried over, its half
+        ``side`` to step from), its POOL_ROWS rows of outputs to write, one a step, and
+        their arrays (views: each row stays as it was written; the feet and phases
+        writable, as the plain-Python output's, v_body read-only)."""
+        n, (at_work, at_out, end) = self._n, self._header[_step.AT_WORK:_step.END + 1]
+        buf = np.empty((end, self._prefix.shape[1]))
+        buf[:at_work] = self._prefix
+        buf[0, _step.SIDE] = side
+        if m.buf is not None:
+            buf[at_work:at_out] = m.buf[at_work:at_out]
+        m.buf, m.work, m.row = buf, buf[at_work:at_out].reshape(2, n + 1, -1), 0
+        rows = buf[at_out:]
+        m.feet_rows = list(rows[:, :3 * n].reshape(POOL_ROWS, n, 3))
+        m.psi_rows = list(rows[:, 3 * n:4 * n])
+        m.v_rows = rows[:, 4 * n:4 * n + 2].view()
+        m.v_rows.setflags(write=False)
+
+    def _update_python(self, t, u, x, s):
         """One step of the phase clock and of every leg's automaton (plain floats per leg:
         with four to six legs that is several times faster than numpy on tiny arrays;
         per-leg constants precomputed, entries of the lists replaced, never changed). A
@@ -320,7 +525,7 @@ class GaitController(Block):
             target = self._next_gait(target, speed, speed_cmd)
         beta = d["beta"]
         step = self._blend_step
-        beta = min(beta + step, target) if target > beta else max(beta - step, target)
+        beta = float(min(beta + step, target) if target > beta else max(beta - step, target))   # (a float index)
         in_gait = self._in_gait.get(beta)
         duty, offsets = self._blend(beta) if in_gait is None else in_gait
         # world yaw rate: third row of R (Z-Y-X) times omega_B
@@ -637,14 +842,14 @@ class GaitController(Block):
             across = (qx - cx) * ux + (qy - cy) * uy          # across the support only: along
             ox, oy = across * ux, across * uy                 # it the body keeps v_d
         else:            # sway: toward the next support's centroid (swing feet at their set-down points)
-            xs, ys = [], []
+            sx = sy = 0.0       # (summed left to right, as kernels.gait_step does)
             for i, st in enumerate(state):
                 if i != next_lift:
                     q = foot[i] if st == STANCE else set_down[i]
-                    xs.append(q[0])
-                    ys.append(q[1])
-            ox = sum(xs) / len(xs) - cx
-            oy = sum(ys) / len(ys) - cy
+                    sx += q[0]
+                    sy += q[1]
+            ox = sx / (len(state) - 1) - cx
+            oy = sy / (len(state) - 1) - cy
         lateral = weight * (-syaw * ox + cyaw * oy)
         return [vdx - syaw * lateral, vdy + cyaw * lateral]
 
