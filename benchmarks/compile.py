@@ -16,6 +16,9 @@ load average beside them; then per diagram the medians and the extra start-up (c
 warm), and the extra on two free cores: the longer CPU path (the process's, or its CPU
 up to the fork plus the child's) less the warm run's CPU (the wall time of an idle machine). Goal: less than 5 s of extra wall time for each diagram
 (exit 1 when not met). A busy machine inflates wall time: read the load beside it.
+The optional kernels the child compiles after its share (``jit.optional``: the cold run
+uses their plain twins) are in no CPU figure here: the child goes on after the run ends;
+"the cache complete" says when it has done.
 """
 from __future__ import annotations
 

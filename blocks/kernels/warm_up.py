@@ -65,7 +65,7 @@ class _State:
     waiting: frozenset = frozenset()   # names of the child's share not yet announced
     optional: frozenset = frozenset()  # names of OPTIONAL, while the child may still compile them
     buffer = b""
-    child_cpu = 0.0          # CPU seconds of the child, once it has ended
+    child_cpu = 0.0          # CPU seconds of the child: its share's (announced), or all of it once reaped
     forked_at = 0.0          # this process's CPU seconds when it forked
 
 
@@ -191,8 +191,9 @@ def _child(read: int, write: int, parent: int) -> None:
             _compile(item)
             if i == len(items) - 1:        # the stamp before the last word: all is cached
                 (_cache_dir() / STAMP).touch()
+            words = f"{item[1]}\n" + (f"cpu {time.process_time()}\n" if i == len(CHILD) - 1 else "")
             try:
-                os.write(write, f"{item[1]}\n".encode())
+                os.write(write, words.encode())
             except OSError:                # the parent has ended (its end of the pipe closed)
                 pass
         code = 0
@@ -252,7 +253,7 @@ def _wait_for(name: str) -> None:
             return
         deadline = time.monotonic() + TIMEOUT      # it is making progress
         *lines, _State.buffer = (_State.buffer + chunk).split(b"\n")
-        _State.ready.update(line.decode() for line in lines)
+        _announced(lines)
 
 
 def stop() -> None:
@@ -282,6 +283,17 @@ def stop() -> None:
     _State.waiting = _State.optional = frozenset()
 
 
+def _announced(lines) -> None:
+    """The child's words: the names of the items it has cached, and ``cpu <seconds>``, its
+    CPU time at the end of its share."""
+    for line in lines:
+        word = line.decode()
+        if word.startswith("cpu "):
+            _State.child_cpu = float(word[4:])
+        else:
+            _State.ready.add(word)
+
+
 def _read_ready() -> bool:
     """Take in what the child has announced so far, without waiting; whether it has ended."""
     while select.select([_State.pipe], [], [], 0)[0]:
@@ -289,5 +301,5 @@ def _read_ready() -> bool:
         if not chunk:
             return True
         *lines, _State.buffer = (_State.buffer + chunk).split(b"\n")
-        _State.ready.update(line.decode() for line in lines)
+        _announced(lines)
     return False
