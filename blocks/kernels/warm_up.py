@@ -7,12 +7,13 @@ The trigger is the process's first compile of a kernel (:class:`.jit.Kernel` cal
 (no stamp of a finished warm-up in it), writable, the process has one thread, and
 ``GAITFLOW_NUMBA_WARM_UP`` is not ``0``, numba's typing and target contexts are set up
 (both processes need them), the process forks, and each side compiles its share: :data:`CHILD` in the child, which says
-on a pipe when each item is in the cache and leaves the stamp when all are; :data:`PARENT`
+on a pipe when each item is in the cache and leaves the stamp when all are (the optional
+kernels too, below); :data:`PARENT`
 here, then whatever the run asks for. When this process needs a kernel of the child's
 share, it waits for the child's word (at most :data:`TIMEOUT` seconds), then numba loads
 it from the cache. A child that fails, dies or is late is stopped and its share compiled
-here: the results are the same, only slower. The child writes nothing but numba's cache
-and the stamp, and is stopped when this process exits.
+here: the results are the same, only slower. The child writes nothing but numba's cache,
+its lock and the stamp, and is stopped if this process exits before its share is done.
 
 The shares are measured (benchmarks/compile.py prints both CPU paths): this process
 compiles PARENT (0.8 s CPU on a quiet machine), the plant (1.4, at its import) and the legs
