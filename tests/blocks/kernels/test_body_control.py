@@ -23,7 +23,7 @@ INERTIAS = (np.diag([0.38, 1.83, 1.76]), _Q @ np.diag([0.5, 2.0, 2.2]) @ _Q.T)
 def test_the_compiled_law_gives_the_plain_laws_floats(inertia):
     law = ctl.BodyControlLaw(27.0, inertia, ctl.ControllerGains.make((0.7, 0.8, 0.707, 0.6, 0.9, 0.5),
                                                                       (3.0, 2.5, 3.14, 4.0, 5.0, 2.0)))
-    compiled = jit.optional(body_control.law) or body_control.law    # compiled here if need be
+    compiled = _compiled(body_control.law)
     rng = np.random.default_rng(5)
     for flags in itertools.product((False, True), repeat=3):
         for _ in range(300):
@@ -35,14 +35,21 @@ def test_the_compiled_law_gives_the_plain_laws_floats(inertia):
             assert jit.entry(compiled)(law.constants_array, *flags, *args) == want
 
 
+def _compiled(kernel):
+    """jit.optional as on a warm cache: the kernel compiled (here, if the cache lacks it)."""
+    kernel.compile_declared()
+    return kernel
+
+
 def test_the_block_gives_the_same_with_the_plain_law(monkeypatch):
     def make():
         pset, errors = bind_params(control.BodyController.params, {"mass": 27.0, "period": 0.005})
         assert not errors
         return control.BodyController("controller", pset)
 
+    monkeypatch.setattr(control.jit, "optional", _compiled)      # as on a warm cache
     fast = make()
-    monkeypatch.setattr(control.jit, "optional", lambda kernel: None)
+    monkeypatch.setattr(control.jit, "optional", lambda kernel: None)   # as on a cold one
     plain = make()
     assert plain._law is ctl.law_on_floats and fast._law is not ctl.law_on_floats
     rng = np.random.default_rng(2)

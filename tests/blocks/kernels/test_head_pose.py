@@ -6,7 +6,7 @@ import numpy as np
 
 from gaitflow.blocks.framework.block import BlockState
 from gaitflow.blocks.framework.params import bind_params
-from gaitflow.blocks.kernels import head_pose, jit
+from gaitflow.blocks.kernels import head_pose
 from gaitflow.blocks.kernels import rigid_body as rb
 from gaitflow.blocks.locomotion import kinematics
 from gaitflow.blocks.locomotion.creature import creature_to_dict, parse_creature
@@ -24,8 +24,14 @@ def head_block(**params) -> kinematics.HeadNeckTail:
     return blk
 
 
+def _compiled(kernel):
+    """jit.optional as on a warm cache: the kernel compiled (here, if the cache lacks it)."""
+    kernel.compile_declared()
+    return kernel
+
+
 def test_the_compiled_pose_gives_the_plain_functions_floats():
-    compiled = jit.optional(head_pose.pose) or head_pose.pose
+    compiled = _compiled(head_pose.pose)
     rng = np.random.default_rng(4)
     for _ in range(500):
         shape = rng.uniform(-1.0, 1.0, 19)
@@ -41,8 +47,9 @@ def test_the_compiled_pose_gives_the_plain_functions_floats():
 
 
 def test_the_head_block_gives_the_same_with_the_plain_pose(monkeypatch):
+    monkeypatch.setattr(kinematics.jit, "optional", _compiled)      # as on a warm cache
     fast = head_block(head_noise=0.3)
-    monkeypatch.setattr(kinematics.jit, "optional", lambda kernel: None)
+    monkeypatch.setattr(kinematics.jit, "optional", lambda kernel: None)   # as on a cold one
     plain = head_block(head_noise=0.3)
     assert plain._pose is head_pose.head_pose_into and fast._pose is not head_pose.head_pose_into
     rng = np.random.default_rng(9)
