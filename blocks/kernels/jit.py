@@ -137,6 +137,14 @@ def optional(kernel: Kernel):
     return kernel
 
 
+def entry_or(kernel: Kernel, twin):
+    """:func:`optional` ``kernel`` at its compiled entry point (:func:`entry`), or ``twin``
+    (its plain-Python twin, or None) when this process may not have it: for a block whose
+    calls pass the kernel's declared types."""
+    compiled = optional(kernel)
+    return twin if compiled is None else entry(compiled)
+
+
 def entry(kernel: Kernel):
     """The compiled entry point of ``kernel``'s one overload (compiled or loaded already):
     a call without numba's type dispatch, which costs 0.1-0.2 us an argument (2 us on the

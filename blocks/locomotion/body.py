@@ -13,7 +13,7 @@ from gaitflow.blocks.framework.block import Block, Port
 from gaitflow.blocks.framework.params import Param, ParamError
 from gaitflow.blocks.framework.registry import register
 from gaitflow.blocks.kernels.fused_step import body_rk4
-from gaitflow.blocks.kernels.jit import entry, optional
+from gaitflow.blocks.kernels.jit import entry_or
 from gaitflow.blocks.kernels.plant import body_derivative, body_readout, feet_wrench
 from gaitflow.blocks.kernels.rigid_body import RigidBodyDynamics, rotmat_to_rpy, rpy_to_quat
 
@@ -112,8 +112,7 @@ def _rk4_kernel():
     against 0.9 us a call): it is handed the executor's state and dX/dt at it (float
     vectors of 13, the executor's and this block's own) and this block's wrench and
     constants."""
-    kernel = optional(body_rk4)
-    return None if kernel is None else entry(kernel)
+    return entry_or(body_rk4, None)
 
 
 class _WrenchMemo:

@@ -129,9 +129,8 @@ class BodyController(Block):
             raise ParamError(str(exc)) from None
         # the law compiled (its entry point: the arguments are floats and the law's own
         # constants), else the plain-Python law (a cold cache: the same floats)
-        compiled = jit.optional(body_control.law)
-        self._law = law_on_floats if compiled is None else jit.entry(compiled)
-        self._law_constants = self._kernel.constants if compiled is None else self._kernel.constants_array
+        self._law = jit.entry_or(body_control.law, law_on_floats)
+        self._law_constants = self._kernel.constants if self._law is law_on_floats else self._kernel.constants_array
         super().__init__(name, p)
 
     def sample_time(self):

@@ -333,9 +333,8 @@ class HeadNeckTail(Block):
         self._a_noise = math.exp(-p.period / p.head_noise_time)
         self._s_noise = p.head_noise * math.sqrt(max(0.0, 1.0 - self._a_noise ** 2))
         self._b_look = 1.0 if p.look_time == 0 else 1.0 - math.exp(-p.period / p.look_time)
-        compiled = jit.optional(head_pose.pose)     # its entry point: the arguments are checked in output
-        self._pose = head_pose.head_pose_into if compiled is None else jit.entry(compiled)
-        if compiled is not None:
+        self._pose = jit.entry_or(head_pose.pose, head_pose.head_pose_into)   # (output checks the arrays)
+        if self._pose is not head_pose.head_pose_into:
             self._shape = np.array(self._shape)
             self._shape.setflags(write=False)
         super().__init__(name, p)
